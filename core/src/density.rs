@@ -1,0 +1,77 @@
+//! Energy densities and their integration points.
+
+use crate::interpolation::DerivativeIndex;
+use crate::invariant::Invariants;
+use crate::scalar::Scalar;
+use nalgebra::Vector3;
+
+/// Where a kinematic vector is sampled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Site {
+    /// At the integration point itself.
+    Point,
+    /// At a fixed reference point `(ξ, η, ζ)`, e.g. an ANS tying point (thesis Section 18.2).
+    Fixed([f64; 3]),
+}
+
+/// A kinematic vector: a partial derivative of the position field at a site.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KinematicVector {
+    pub derivative: DerivativeIndex,
+    pub site: Site,
+}
+
+impl KinematicVector {
+    pub const fn at_point(derivative: DerivativeIndex) -> Self {
+        Self {
+            derivative,
+            site: Site::Point,
+        }
+    }
+}
+
+/// The integration domain of a density.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measure {
+    /// Per unit reference midplane area (`dA = |r₀,x × r₀,y| dx dy`).
+    Area,
+    /// Per unit reference volume (`dV = det[r₀,x r₀,y r₀,z] dx dy dz`).
+    Volume,
+}
+
+/// Reference data of a density at one integration point.
+#[derive(Clone, Debug)]
+pub struct Prepared<P> {
+    /// Data the density needs (reference metric, frame, constants).
+    pub point: P,
+    /// The invariants at this point (coefficients may depend on the point, e.g. ANS weights).
+    pub invariants: Invariants,
+}
+
+/// An energy density written once over any scalar, as a function of `N` invariants.
+///
+/// This is the one place an energy is defined: the fast path differentiates
+/// [`Density::density`] with second-order duals over its `N` arguments, the oracle evaluates
+/// it on duals over all element coordinates.
+pub trait Density<const N: usize>: Send + Sync + Clone + std::fmt::Debug + 'static {
+    /// Reference data at an integration point.
+    type Point: Send + Sync + Clone + std::fmt::Debug;
+
+    /// A short name (`"kirchhoff"`, `"membrane"`, ...), used in messages.
+    fn name(&self) -> &'static str;
+
+    /// Integration domain.
+    fn measure(&self) -> Measure {
+        Measure::Area
+    }
+
+    /// The kinematic vectors the invariants are built from.
+    fn kinematics(&self) -> Vec<KinematicVector>;
+
+    /// Reference data at the point `xi`, from the reference kinematic vectors `g0`.
+    /// An error names the degeneracy (vanishing normal, left-handed slopes, ...).
+    fn prepare(&self, xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<Self::Point>, String>;
+
+    /// The energy per unit reference measure.
+    fn density<D: Scalar>(&self, inv: &[D; N], point: &Self::Point) -> D;
+}

@@ -1,0 +1,331 @@
+//! The element trait surface used by solvers, and the generic ANCF element.
+//!
+//! [`Element`] is object-safe and works on `f64` coordinate slices: it is all a solver
+//! crate needs (energy, internal forces, exact tangent, mass matrix, generalized external
+//! forces). [`AncfElement`] implements it for any interpolation `I` and any energy model
+//! `M` (a [`Term`] or a tuple of terms, each with its own quadrature rule).
+
+use crate::density::Density;
+use crate::interpolation::{shape_derivatives, Interpolation, NodalDof};
+use crate::quadrature::{gauss_legendre, CellRule};
+use crate::scalar::Scalar;
+use crate::term::{as_vectors, mirror_upper_blocks, reference_measure, Term};
+use crate::density::Measure;
+use nalgebra::Vector3;
+use std::fmt;
+
+/// A failure to evaluate an element, naming the cause.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ElementError {
+    pub message: String,
+}
+
+impl fmt::Display for ElementError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for ElementError {}
+
+/// An edge of the reference cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Edge {
+    /// `η = −1`
+    South,
+    /// `ξ = +1`
+    East,
+    /// `η = +1`
+    North,
+    /// `ξ = −1`
+    West,
+}
+
+impl Edge {
+    /// The point on the edge at parameter `t ∈ [−1, 1]` and the index of the reference
+    /// coordinate that varies along it.
+    fn point(&self, t: f64) -> ([f64; 3], usize) {
+        match self {
+            Edge::South => ([t, -1.0, 0.0], 0),
+            Edge::East => ([1.0, t, 0.0], 1),
+            Edge::North => ([t, 1.0, 0.0], 0),
+            Edge::West => ([-1.0, t, 0.0], 1),
+        }
+    }
+}
+
+/// A load on one element, turned into generalized forces `Q_f = ∫ Nᵀ F` (thesis eq. 6.13).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ElementLoad {
+    /// A force at the reference point `(ξ, η)`.
+    Point { xi: [f64; 2], force: Vector3<f64> },
+    /// A force per unit reference length along an edge.
+    Edge { edge: Edge, force_per_length: Vector3<f64> },
+    /// A force per unit reference midplane area.
+    Surface { force_per_area: Vector3<f64> },
+    /// Gravity: acceleration `g` acting on mass density `ρ` over the volume.
+    Gravity { acceleration: Vector3<f64>, density: f64 },
+}
+
+/// The element surface a solver uses. All slices are flat element coordinate vectors in
+/// the node-major order of [`Element::dofs`], three components per nodal vector.
+pub trait Element: Send + Sync {
+    /// Name of the variant, e.g. `"thin48-c1 kirchhoff gauss3"`.
+    fn name(&self) -> &str;
+    /// The nodal vectors of the element (node and functional of each).
+    fn dofs(&self) -> &'static [NodalDof];
+    fn n_nodes(&self) -> usize;
+    fn n_dof(&self) -> usize {
+        3 * self.dofs().len()
+    }
+    /// Reference coordinates `q₀`.
+    fn reference_coordinates(&self) -> &[f64];
+    /// Half extents `(L/2, W/2, h/2)`.
+    fn half_extents(&self) -> [f64; 3];
+    /// Elastic energy `W(q)`.
+    fn energy(&self, q: &[f64]) -> Result<f64, ElementError>;
+    /// Internal forces `Q = ∂W/∂q` (overwrites `f`). Returns `W`.
+    fn internal_force(&self, q: &[f64], f: &mut [f64]) -> Result<f64, ElementError>;
+    /// Internal forces and the exact tangent `K = ∂²W/∂q²`, row-major `n_dof × n_dof`
+    /// (overwrites both). Returns `W`.
+    fn force_and_tangent(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> Result<f64, ElementError>;
+    /// Scalar shape functions at a reference point: `r(ξ) = Σ_I N_I q_I`.
+    fn shape_values(&self, xi: [f64; 3]) -> Vec<f64>;
+    /// Position `r(ξ)` for coordinates `q`.
+    fn position(&self, q: &[f64], xi: [f64; 3]) -> Vector3<f64> {
+        let n = self.shape_values(xi);
+        let mut r = Vector3::zeros();
+        for (i, ni) in n.iter().enumerate() {
+            r += Vector3::new(q[3 * i], q[3 * i + 1], q[3 * i + 2]) * *ni;
+        }
+        r
+    }
+    /// The scalar mass matrix `m_IJ = ρ ∫_V N_I N_J dV`; the element mass matrix is
+    /// `m ⊗ I₃` (thesis eq. 6.13). Row-major `N_SHAPE × N_SHAPE`.
+    fn scalar_mass_matrix(&self, density: f64) -> Vec<f64>;
+    /// Generalized external forces of a load (length `n_dof`).
+    fn generalized_force(&self, load: &ElementLoad) -> Vec<f64>;
+}
+
+/// An energy model: a term or a tuple of terms.
+pub trait EnergyModel<I: Interpolation>: Send + Sync + Clone + fmt::Debug + 'static {
+    fn energy(&self, q: &[f64]) -> f64;
+    fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64;
+    /// Accumulate forces and the *upper block triangle* of the tangent.
+    fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64;
+    /// Energy on any scalar (the oracle).
+    fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D;
+}
+
+impl<I: Interpolation, Den: Density<N>, const N: usize> EnergyModel<I> for Term<I, Den, N> {
+    fn energy(&self, q: &[f64]) -> f64 {
+        Term::energy(self, q)
+    }
+    fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        Term::add_force(self, q, f)
+    }
+    fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        Term::add_force_tangent_upper(self, q, f, k)
+    }
+    fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
+        Term::energy_generic(self, q)
+    }
+}
+
+macro_rules! tuple_model {
+    ($($t:ident $i:tt),+) => {
+        impl<I: Interpolation, $($t: EnergyModel<I>),+> EnergyModel<I> for ($($t,)+) {
+            fn energy(&self, q: &[f64]) -> f64 {
+                0.0 $(+ self.$i.energy(q))+
+            }
+            fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+                0.0 $(+ self.$i.add_force(q, f))+
+            }
+            fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+                0.0 $(+ self.$i.add_force_tangent_upper(q, f, k))+
+            }
+            fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
+                D::zero() $(+ self.$i.energy_generic(q))+
+            }
+        }
+    };
+}
+tuple_model!(A 0);
+tuple_model!(A 0, B 1);
+tuple_model!(A 0, B 1, C 2);
+tuple_model!(A 0, B 1, C 2, E 3);
+tuple_model!(A 0, B 1, C 2, E 3, F 4);
+
+/// A generic ANCF element: interpolation `I`, energy model `M`.
+#[derive(Clone, Debug)]
+pub struct AncfElement<I: Interpolation, M: EnergyModel<I>> {
+    name: String,
+    model: M,
+    half: [f64; 3],
+    q0: Vec<f64>,
+    _interp: std::marker::PhantomData<I>,
+}
+
+fn check_finite(what: &str, name: &str, v: &[f64]) -> Result<(), ElementError> {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(ElementError {
+            message: format!(
+                "{name}: non-finite {what} (entry {i} = {}); the element is degenerate in the current \
+                 configuration (e.g. collapsed midplane with vanishing normal) or the coordinates are not finite",
+                v[i]
+            ),
+        });
+    }
+    Ok(())
+}
+
+impl<I: Interpolation, M: EnergyModel<I>> AncfElement<I, M> {
+    pub fn new(name: impl Into<String>, model: M, half: [f64; 3], q0: Vec<f64>) -> Self {
+        Self {
+            name: name.into(),
+            model,
+            half,
+            q0,
+            _interp: std::marker::PhantomData,
+        }
+    }
+
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    fn has_thickness_field() -> bool {
+        I::MONOMIALS.iter().any(|m| m[2] > 0)
+    }
+
+    fn max_degree(axis: usize) -> usize {
+        I::MONOMIALS.iter().map(|m| m[axis] as usize).max().unwrap_or(0)
+    }
+
+    /// A rule exact for products of two shape functions on an affine reference, with one
+    /// extra point for distorted references.
+    fn product_rule(&self) -> CellRule {
+        let rx = gauss_legendre(Self::max_degree(0) + 2);
+        let ry = gauss_legendre(Self::max_degree(1) + 2);
+        let rz = gauss_legendre(Self::max_degree(2) + 1);
+        CellRule::volume(&rx, &ry, &rz)
+    }
+
+    /// Reference volume measure per `dξ dη dζ` at a point.
+    fn volume_measure(&self, xi: [f64; 3]) -> f64 {
+        let q0 = as_vectors(&self.q0);
+        let sd = shape_derivatives::<I, f64>(xi, self.half);
+        if Self::has_thickness_field() {
+            reference_measure(Measure::Volume, &sd, &q0, self.half)
+        } else {
+            reference_measure(Measure::Area, &sd, &q0, self.half) * self.half[2]
+        }
+    }
+}
+
+impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn dofs(&self) -> &'static [NodalDof] {
+        I::DOFS
+    }
+    fn n_nodes(&self) -> usize {
+        I::N_NODES
+    }
+    fn reference_coordinates(&self) -> &[f64] {
+        &self.q0
+    }
+    fn half_extents(&self) -> [f64; 3] {
+        self.half
+    }
+    fn energy(&self, q: &[f64]) -> Result<f64, ElementError> {
+        check_finite("coordinates", &self.name, q)?;
+        let w = self.model.energy(q);
+        check_finite("energy", &self.name, &[w])?;
+        Ok(w)
+    }
+    fn internal_force(&self, q: &[f64], f: &mut [f64]) -> Result<f64, ElementError> {
+        check_finite("coordinates", &self.name, q)?;
+        f.iter_mut().for_each(|x| *x = 0.0);
+        let w = self.model.add_force(q, f);
+        check_finite("internal force", &self.name, f)?;
+        Ok(w)
+    }
+    fn force_and_tangent(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> Result<f64, ElementError> {
+        check_finite("coordinates", &self.name, q)?;
+        f.iter_mut().for_each(|x| *x = 0.0);
+        k.iter_mut().for_each(|x| *x = 0.0);
+        let w = self.model.add_force_tangent_upper(q, f, k);
+        mirror_upper_blocks(k, I::N_SHAPE);
+        check_finite("internal force", &self.name, f)?;
+        check_finite("tangent stiffness", &self.name, k)?;
+        Ok(w)
+    }
+    fn shape_values(&self, xi: [f64; 3]) -> Vec<f64> {
+        shape_derivatives::<I, f64>(xi, self.half).n
+    }
+    fn scalar_mass_matrix(&self, density: f64) -> Vec<f64> {
+        let ns = I::N_SHAPE;
+        let mut m = vec![0.0; ns * ns];
+        let rule = self.product_rule();
+        for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
+            let n = self.shape_values(xi);
+            let wm = w * density * self.volume_measure(xi);
+            for i in 0..ns {
+                for j in 0..ns {
+                    m[i * ns + j] += wm * n[i] * n[j];
+                }
+            }
+        }
+        m
+    }
+    fn generalized_force(&self, load: &ElementLoad) -> Vec<f64> {
+        let ns = I::N_SHAPE;
+        let mut f = vec![0.0; 3 * ns];
+        let mut add = |n: &[f64], force: Vector3<f64>| {
+            for i in 0..ns {
+                for a in 0..3 {
+                    f[3 * i + a] += n[i] * force[a];
+                }
+            }
+        };
+        match *load {
+            ElementLoad::Point { xi, force } => add(&self.shape_values([xi[0], xi[1], 0.0]), force),
+            ElementLoad::Edge { edge, force_per_length } => {
+                let r = gauss_legendre(Self::max_degree(0).max(Self::max_degree(1)) + 2);
+                let q0 = as_vectors(&self.q0);
+                for (&t, &w) in r.points.iter().zip(&r.weights) {
+                    let (xi, axis) = edge.point(t);
+                    let sd = shape_derivatives::<I, f64>(xi, self.half);
+                    let tangent = if axis == 0 { &sd.n_x } else { &sd.n_y };
+                    let mut rt = Vector3::zeros();
+                    for (b, qi) in tangent.iter().zip(&q0) {
+                        rt += qi * *b;
+                    }
+                    let ds = rt.norm() * self.half[axis];
+                    add(&sd.n, force_per_length * (w * ds));
+                }
+            }
+            ElementLoad::Surface { force_per_area } => {
+                let rx = gauss_legendre(Self::max_degree(0) + 2);
+                let ry = gauss_legendre(Self::max_degree(1) + 2);
+                let rule = CellRule::surface(&rx, &ry);
+                let q0 = as_vectors(&self.q0);
+                for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
+                    let sd = shape_derivatives::<I, f64>(xi, self.half);
+                    let da = reference_measure(Measure::Area, &sd, &q0, self.half);
+                    add(&sd.n, force_per_area * (w * da));
+                }
+            }
+            ElementLoad::Gravity { acceleration, density } => {
+                let rule = self.product_rule();
+                for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
+                    let n = self.shape_values(xi);
+                    add(&n, acceleration * (w * density * self.volume_measure(xi)));
+                }
+            }
+        }
+        f
+    }
+}

@@ -1,0 +1,21 @@
+//! `ancf-core`: interpolation, quadrature, AD energies, the `Element` trait and assembly.
+//!
+//! See the crate README and `../shared/DESIGN.md` for the architecture: energies are
+//! written once over dual numbers ([`density::Density`]), the fast path differentiates
+//! them over a few kinematic invariants ([`invariant`]) and accumulates forces and exact
+//! tangents with the Kronecker structure of the interpolation ([`term`]), and the oracle
+//! ([`oracle`]) differentiates the same energy over all element coordinates.
+pub mod density;
+pub mod element;
+pub mod frame;
+pub mod geometry;
+pub mod interpolation;
+pub mod invariant;
+pub mod material;
+pub mod oracle;
+pub mod quadrature;
+pub mod scalar;
+pub mod term;
+
+pub use nalgebra;
+pub use num_dual;

@@ -1,0 +1,466 @@
+//! An energy term: a density integrated over the element with its own quadrature rule.
+//!
+//! # The fast path
+//!
+//! At every integration point the kinematic vectors are linear in the element coordinates
+//! with Kronecker structure, `g_c = Σ_I b_cI q_I` (`q_I ∈ R³`, `b_cI` scalar shape-function
+//! derivatives, precomputed once). With `ψ` the density and `w` the integration weight,
+//!
+//! ```text
+//! Q_I  += w Σ_c b_cI ∂ψ/∂g_c
+//! K_IJ += w Σ_c Σ_d b_cI (∂²ψ/∂g_c∂g_d) b_dJ          (3×3 blocks)
+//! ```
+//!
+//! `∂ψ/∂g` and `∂²ψ/∂g²` come from forward-mode AD of the density over its few invariants
+//! (see [`crate::invariant`]); [`Term::drive`] does the Kronecker accumulation for any
+//! kernel that supplies them, which is also how a benchmark compares a hand-derived kernel
+//! on equal terms.
+//!
+//! # The oracle
+//!
+//! [`Term::energy_generic`] evaluates the total energy of the term on any scalar, with the
+//! shape functions re-evaluated from the interpolation; second-order duals over all
+//! element coordinates make it the reference for the fast path.
+
+use crate::density::{Density, KinematicVector, Measure, Prepared, Site};
+use crate::interpolation::{shape_derivatives, Interpolation, ShapeDerivatives};
+use crate::invariant::{add_gradient, add_hessian};
+use crate::quadrature::CellRule;
+use crate::scalar::Scalar;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use num_dual::{Derivative, Dual2SVec64, DualSVec64};
+use std::marker::PhantomData;
+
+/// Reference data of a term at one integration point.
+#[derive(Clone, Debug)]
+pub struct TermPoint<P> {
+    /// Reference coordinates of the point.
+    pub xi: [f64; 3],
+    /// Quadrature weight times the reference measure (`dA` or `dV` per `dξ dη (dζ)`).
+    pub weight: f64,
+    /// Row-major `n_vec × n_shape`: `b[c * n_shape + I]`.
+    pub b: Vec<f64>,
+    /// The density's reference data and invariants.
+    pub prepared: Prepared<P>,
+}
+
+/// A density `Den` with `N` invariants integrated over an element of interpolation `I`.
+#[derive(Clone, Debug)]
+pub struct Term<I: Interpolation, Den: Density<N>, const N: usize> {
+    density: Den,
+    kinematics: Vec<KinematicVector>,
+    rule: CellRule,
+    half: [f64; 3],
+    points: Vec<TermPoint<Den::Point>>,
+    _interp: PhantomData<I>,
+}
+
+/// Gather `Σ_I b_I q_I` for one kinematic vector.
+#[inline]
+fn gather<D: Scalar>(b: &[f64], q: &[Vector3<D>]) -> Vector3<D> {
+    let mut g = Vector3::new(D::zero(), D::zero(), D::zero());
+    for (bi, qi) in b.iter().zip(q) {
+        if *bi != 0.0 {
+            g += qi * D::from(*bi);
+        }
+    }
+    g
+}
+
+/// Reference measure factor at a point: `|r₀,x × r₀,y|` or `det[r₀,x r₀,y r₀,z]`, times
+/// the half extents that turn `dξ dη (dζ)` into physical `dx dy (dz)`.
+pub fn reference_measure(
+    measure: Measure,
+    sd: &ShapeDerivatives<f64>,
+    q0: &[Vector3<f64>],
+    half: [f64; 3],
+) -> f64 {
+    let rx = gather(&sd.n_x, q0);
+    let ry = gather(&sd.n_y, q0);
+    match measure {
+        Measure::Area => rx.cross(&ry).norm() * half[0] * half[1],
+        Measure::Volume => {
+            let rz = gather(&sd.n_z, q0);
+            rx.cross(&ry).dot(&rz) * half[0] * half[1] * half[2]
+        }
+    }
+}
+
+/// View a flat coordinate slice as nodal 3-vectors.
+pub fn as_vectors<D: Scalar>(q: &[D]) -> Vec<Vector3<D>> {
+    q.chunks_exact(3)
+        .map(|c| Vector3::new(c[0], c[1], c[2]))
+        .collect()
+}
+
+impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
+    /// Set up the term on the reference configuration `q0` (flat, `3 · N_SHAPE`) of an
+    /// element with half extents `half = (L/2, W/2, h/2)`.
+    pub fn new(density: Den, rule: CellRule, half: [f64; 3], q0: &[f64]) -> Result<Self, String> {
+        let n_shape = I::N_SHAPE;
+        if q0.len() != 3 * n_shape {
+            return Err(format!(
+                "{}: reference coordinates have length {}, expected {}",
+                I::NAME,
+                q0.len(),
+                3 * n_shape
+            ));
+        }
+        if half.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(format!(
+                "{}: element dimensions must be positive and finite, got L/2, W/2, h/2 = {:?}",
+                I::NAME,
+                half
+            ));
+        }
+        let q0v = as_vectors(q0);
+        let kinematics = density.kinematics();
+        let mut points = Vec::with_capacity(rule.len());
+        for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
+            let at_point = shape_derivatives::<I, f64>(xi, half);
+            let mut b = Vec::with_capacity(kinematics.len() * n_shape);
+            for kv in &kinematics {
+                match kv.site {
+                    Site::Point => b.extend_from_slice(at_point.derivative(kv.derivative)),
+                    Site::Fixed(p) => {
+                        let sd = shape_derivatives::<I, f64>(p, half);
+                        b.extend_from_slice(sd.derivative(kv.derivative));
+                    }
+                }
+            }
+            let g0: Vec<Vector3<f64>> = b.chunks_exact(n_shape).map(|bc| gather(bc, &q0v)).collect();
+            let measure = reference_measure(density.measure(), &at_point, &q0v, half);
+            if !(measure.is_finite() && measure > 0.0) {
+                return Err(format!(
+                    "{}: degenerate or inverted reference geometry at (ξ, η, ζ) = ({:.3}, {:.3}, {:.3}): \
+                     reference measure {:.3e} (zero-area element, collinear slopes, or a transverse slope \
+                     pointing against the normal of the node ordering)",
+                    I::NAME,
+                    xi[0],
+                    xi[1],
+                    xi[2],
+                    measure
+                ));
+            }
+            let prepared = density
+                .prepare(xi, &g0)
+                .map_err(|e| format!("{} {}: {e}", I::NAME, density.name()))?;
+            if prepared.invariants.len() != N {
+                return Err(format!(
+                    "{}: density declares {} invariants, Density<{N}> expects {N}",
+                    density.name(),
+                    prepared.invariants.len()
+                ));
+            }
+            points.push(TermPoint {
+                xi,
+                weight: w * measure,
+                b,
+                prepared,
+            });
+        }
+        Ok(Self {
+            density,
+            kinematics,
+            rule,
+            half,
+            points,
+            _interp: PhantomData,
+        })
+    }
+
+    pub fn density(&self) -> &Den {
+        &self.density
+    }
+
+    pub fn rule(&self) -> &CellRule {
+        &self.rule
+    }
+
+    pub fn points(&self) -> &[TermPoint<Den::Point>] {
+        &self.points
+    }
+
+    pub fn kinematics(&self) -> &[KinematicVector] {
+        &self.kinematics
+    }
+
+    fn n_vec(&self) -> usize {
+        self.kinematics.len()
+    }
+
+    /// Kinematic vectors at a point.
+    #[inline]
+    pub fn kinematic_vectors(&self, p: &TermPoint<Den::Point>, q: &[Vector3<f64>], g: &mut [Vector3<f64>]) {
+        let n_shape = I::N_SHAPE;
+        for (c, gc) in g.iter_mut().enumerate() {
+            *gc = gather(&p.b[c * n_shape..(c + 1) * n_shape], q);
+        }
+    }
+
+    /// Invariant values at a point.
+    #[inline]
+    fn invariant_values(p: &TermPoint<Den::Point>, g: &[Vector3<f64>]) -> [f64; N] {
+        let mut inv = [0.0; N];
+        p.prepared.invariants.eval(g, &mut inv);
+        inv
+    }
+
+    /// Total energy of the term.
+    pub fn energy(&self, q: &[f64]) -> f64 {
+        let qv = as_vectors(q);
+        let mut g = vec![Vector3::zeros(); self.n_vec()];
+        let mut w = 0.0;
+        for p in &self.points {
+            self.kinematic_vectors(p, &qv, &mut g);
+            let inv = Self::invariant_values(p, &g);
+            w += p.weight * self.density.density(&inv, &p.prepared.point);
+        }
+        w
+    }
+
+    /// The energy density and its derivatives at every point: the fast-path kernel.
+    ///
+    /// Returns `ψ`; writes `∂ψ/∂g` into `grad` and, if asked, `∂²ψ/∂g∂g` into the
+    /// row-major block array `hess` (`n_vec × n_vec` blocks of 3×3).
+    pub fn density_derivatives(
+        &self,
+        p: &TermPoint<Den::Point>,
+        g: &[Vector3<f64>],
+        grad: &mut [Vector3<f64>],
+        hess: Option<&mut [Matrix3<f64>]>,
+    ) -> f64 {
+        let n = self.n_vec();
+        let inv = Self::invariant_values(p, g);
+        let terms = &p.prepared.invariants.terms;
+        // ∂I_k/∂g_c
+        let mut dinv = vec![Vector3::zeros(); N * n];
+        for (k, tk) in terms.iter().enumerate() {
+            for t in tk {
+                add_gradient(t.prim, t.coef, g, &mut dinv[k * n..(k + 1) * n]);
+            }
+        }
+        for gr in grad.iter_mut() {
+            *gr = Vector3::zeros();
+        }
+        match hess {
+            None => {
+                let x: [DualSVec64<N>; N] = std::array::from_fn(|k| {
+                    let mut e = SMatrix::<f64, N, 1>::zeros();
+                    e[k] = 1.0;
+                    DualSVec64::new(inv[k], Derivative::some(e))
+                });
+                let psi = self.density.density(&x, &p.prepared.point);
+                let d1: SVector<f64, N> = psi.eps.unwrap_generic(nalgebra::Const::<N>, nalgebra::U1);
+                for k in 0..N {
+                    if d1[k] != 0.0 {
+                        for c in 0..n {
+                            grad[c] += dinv[k * n + c] * d1[k];
+                        }
+                    }
+                }
+                psi.re
+            }
+            Some(h) => {
+                let x: [Dual2SVec64<N>; N] = std::array::from_fn(|k| {
+                    let mut e = SMatrix::<f64, 1, N>::zeros();
+                    e[k] = 1.0;
+                    Dual2SVec64::new(inv[k], Derivative::some(e), Derivative::none())
+                });
+                let psi = self.density.density(&x, &p.prepared.point);
+                let d1: SMatrix<f64, 1, N> = psi.v1.unwrap_generic(nalgebra::U1, nalgebra::Const::<N>);
+                let d2: SMatrix<f64, N, N> =
+                    psi.v2.unwrap_generic(nalgebra::Const::<N>, nalgebra::Const::<N>);
+                for hb in h.iter_mut() {
+                    *hb = Matrix3::zeros();
+                }
+                for k in 0..N {
+                    if d1[k] != 0.0 {
+                        for c in 0..n {
+                            grad[c] += dinv[k * n + c] * d1[k];
+                        }
+                        for t in &terms[k] {
+                            add_hessian(t.prim, t.coef * d1[k], g, n, h);
+                        }
+                    }
+                }
+                // Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ = Σ_l E_l[c] (∂I_l/∂g_d)ᵀ
+                let mut e = vec![Vector3::zeros(); N * n];
+                for l in 0..N {
+                    for k in 0..N {
+                        let s = d2[(k, l)];
+                        if s != 0.0 {
+                            for c in 0..n {
+                                e[l * n + c] += dinv[k * n + c] * s;
+                            }
+                        }
+                    }
+                }
+                for l in 0..N {
+                    for c in 0..n {
+                        let ec = e[l * n + c];
+                        if ec == Vector3::zeros() {
+                            continue;
+                        }
+                        for d in 0..n {
+                            let dd = dinv[l * n + d];
+                            if dd != Vector3::zeros() {
+                                h[c * n + d] += ec * dd.transpose();
+                            }
+                        }
+                    }
+                }
+                psi.re
+            }
+        }
+    }
+
+    /// Kronecker accumulation of forces (and tangent, if `k` is given) from any kernel that
+    /// supplies `ψ, ∂ψ/∂g, ∂²ψ/∂g²` at a point. `f` has length `ndof`; `k` is row-major
+    /// `ndof × ndof` and receives only its upper block triangle (blocks `J ≥ I`); call
+    /// [`mirror_upper_blocks`] once after all terms. Returns the energy.
+    pub fn drive<F>(&self, q: &[f64], f: &mut [f64], mut k: Option<&mut [f64]>, mut kernel: F) -> f64
+    where
+        F: FnMut(&TermPoint<Den::Point>, &[Vector3<f64>], &mut [Vector3<f64>], Option<&mut [Matrix3<f64>]>) -> f64,
+    {
+        let n = self.n_vec();
+        let ns = I::N_SHAPE;
+        let qv = as_vectors(q);
+        let mut g = vec![Vector3::zeros(); n];
+        let mut grad = vec![Vector3::zeros(); n];
+        let mut hess = vec![Matrix3::zeros(); n * n];
+        let mut t = vec![Matrix3::zeros(); ns * n];
+        let mut energy = 0.0;
+        for p in &self.points {
+            self.kinematic_vectors(p, &qv, &mut g);
+            let w = p.weight;
+            match k.as_deref_mut() {
+                None => {
+                    energy += w * kernel(p, &g, &mut grad, None);
+                    accumulate_force(&p.b, w, n, ns, &grad, f);
+                }
+                Some(kk) => {
+                    energy += w * kernel(p, &g, &mut grad, Some(&mut hess));
+                    accumulate_force(&p.b, w, n, ns, &grad, f);
+                    accumulate_tangent_upper(&p.b, w, n, ns, &hess, &mut t, kk);
+                }
+            }
+        }
+        energy
+    }
+
+    /// Internal forces `Q = ∂W/∂q` by the fast path, accumulated into `f`. Returns `W`.
+    pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        self.drive(q, f, None, |p, g, grad, _| self.density_derivatives(p, g, grad, None))
+    }
+
+    /// Forces and the upper block triangle of the tangent `K = ∂²W/∂q²` by the fast path,
+    /// accumulated. Returns `W`.
+    pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        self.drive(q, f, Some(k), |p, g, grad, h| self.density_derivatives(p, g, grad, h))
+    }
+
+    /// Energy of the term on any scalar, shape functions re-evaluated from `I` (the oracle).
+    pub fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
+        let half = self.half;
+        let mut w = D::zero();
+        let mut g = vec![Vector3::new(D::zero(), D::zero(), D::zero()); self.n_vec()];
+        let mut inv = [D::zero(); N];
+        for p in &self.points {
+            let at_point = shape_derivatives::<I, f64>(p.xi, half);
+            for (kv, gc) in self.kinematics.iter().zip(g.iter_mut()) {
+                *gc = match kv.site {
+                    Site::Point => gather(at_point.derivative(kv.derivative), q),
+                    Site::Fixed(x) => gather(shape_derivatives::<I, f64>(x, half).derivative(kv.derivative), q),
+                };
+            }
+            p.prepared.invariants.eval(&g, &mut inv);
+            w += self.density.density(&inv, &p.prepared.point) * p.weight;
+        }
+        w
+    }
+}
+
+/// `Q_I += w Σ_c b_cI ∂ψ/∂g_c` for one point.
+#[inline]
+pub fn accumulate_force(b: &[f64], w: f64, n: usize, ns: usize, grad: &[Vector3<f64>], f: &mut [f64]) {
+    for i in 0..ns {
+        let mut qi = Vector3::zeros();
+        for c in 0..n {
+            let bci = b[c * ns + i];
+            if bci != 0.0 {
+                qi += grad[c] * bci;
+            }
+        }
+        f[3 * i] += w * qi[0];
+        f[3 * i + 1] += w * qi[1];
+        f[3 * i + 2] += w * qi[2];
+    }
+}
+
+/// `K_IJ += w Σ_cd b_cI H_cd b_dJ` for the blocks `J ≥ I`, via `T_Id = w Σ_c b_cI H_cd`.
+#[inline]
+pub fn accumulate_tangent_upper(
+    b: &[f64],
+    w: f64,
+    n: usize,
+    ns: usize,
+    hess: &[Matrix3<f64>],
+    t: &mut [Matrix3<f64>],
+    k: &mut [f64],
+) {
+    let ndof = 3 * ns;
+    for i in 0..ns {
+        for d in 0..n {
+            let mut acc = Matrix3::zeros();
+            for c in 0..n {
+                let bci = b[c * ns + i];
+                if bci != 0.0 {
+                    acc += hess[c * n + d] * bci;
+                }
+            }
+            t[i * n + d] = acc * w;
+        }
+    }
+    for i in 0..ns {
+        for j in i..ns {
+            let mut acc = Matrix3::zeros();
+            for d in 0..n {
+                let bdj = b[d * ns + j];
+                if bdj != 0.0 {
+                    acc += t[i * n + d] * bdj;
+                }
+            }
+            for a in 0..3 {
+                let row = (3 * i + a) * ndof + 3 * j;
+                for bb in 0..3 {
+                    k[row + bb] += acc[(a, bb)];
+                }
+            }
+        }
+    }
+}
+
+/// Copy the upper block triangle (blocks `J ≥ I`, 3×3) of a row-major matrix into the lower.
+pub fn mirror_upper_blocks(k: &mut [f64], ns: usize) {
+    let ndof = 3 * ns;
+    for i in 0..ns {
+        for j in (i + 1)..ns {
+            for a in 0..3 {
+                for bb in 0..3 {
+                    k[(3 * j + bb) * ndof + 3 * i + a] = k[(3 * i + a) * ndof + 3 * j + bb];
+                }
+            }
+        }
+        // diagonal block: symmetrize its own lower part from upper
+        for a in 0..3 {
+            for bb in (a + 1)..3 {
+                let up = k[(3 * i + a) * ndof + 3 * i + bb];
+                let lo = k[(3 * i + bb) * ndof + 3 * i + a];
+                let s = 0.5 * (up + lo);
+                k[(3 * i + a) * ndof + 3 * i + bb] = s;
+                k[(3 * i + bb) * ndof + 3 * i + a] = s;
+            }
+        }
+    }
+}

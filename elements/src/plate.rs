@@ -1,0 +1,141 @@
+//! Thin plate elements: an interpolation with the Kirchhoff energy.
+
+use crate::kirchhoff::{CurvatureMeasure, Kirchhoff, KirchhoffMembrane, Parts};
+use ancf_core::element::{AncfElement, EnergyModel};
+use ancf_core::interpolation::Interpolation;
+use ancf_core::material::Elastic;
+use ancf_core::nalgebra::Vector3;
+use ancf_core::quadrature::{CellRule, RuleKind};
+use ancf_core::scalar::Scalar;
+use ancf_core::term::Term;
+use serde::{Deserialize, Serialize};
+
+/// Options of a thin plate element: quadrature per energy part and the curvature measure.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThinPlateOptions {
+    /// Rule for the membrane energy (per direction).
+    pub membrane_rule: RuleKind,
+    /// Rule for the bending energy (per direction).
+    pub bending_rule: RuleKind,
+    pub curvature: CurvatureMeasure,
+}
+
+impl Default for ThinPlateOptions {
+    fn default() -> Self {
+        Self {
+            membrane_rule: RuleKind::Gauss(3),
+            bending_rule: RuleKind::Gauss(3),
+            curvature: CurvatureMeasure::Thesis,
+        }
+    }
+}
+
+impl ThinPlateOptions {
+    /// The same rule for both parts.
+    pub fn gauss(n: usize) -> Self {
+        Self {
+            membrane_rule: RuleKind::Gauss(n),
+            bending_rule: RuleKind::Gauss(n),
+            ..Self::default()
+        }
+    }
+}
+
+/// The Kirchhoff energy of a thin plate: one term when membrane and bending share a rule,
+/// two terms otherwise.
+#[derive(Clone, Debug)]
+pub enum KirchhoffModel<I: Interpolation> {
+    Combined(Term<I, Kirchhoff, 6>),
+    Split(Term<I, KirchhoffMembrane, 3>, Term<I, Kirchhoff, 6>),
+}
+
+impl<I: Interpolation> EnergyModel<I> for KirchhoffModel<I> {
+    fn energy(&self, q: &[f64]) -> f64 {
+        match self {
+            Self::Combined(t) => t.energy(q),
+            Self::Split(m, b) => m.energy(q) + b.energy(q),
+        }
+    }
+    fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        match self {
+            Self::Combined(t) => t.add_force(q, f),
+            Self::Split(m, b) => m.add_force(q, f) + b.add_force(q, f),
+        }
+    }
+    fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        match self {
+            Self::Combined(t) => t.add_force_tangent_upper(q, f, k),
+            Self::Split(m, b) => m.add_force_tangent_upper(q, f, k) + b.add_force_tangent_upper(q, f, k),
+        }
+    }
+    fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
+        match self {
+            Self::Combined(t) => t.energy_generic(q),
+            Self::Split(m, b) => m.energy_generic(q) + b.energy_generic(q),
+        }
+    }
+}
+
+/// A thin gradient-deficient plate element.
+pub type ThinPlate<I> = AncfElement<I, KirchhoffModel<I>>;
+
+/// Build a thin plate element of interpolation `I` with nominal length `L`, width `W`
+/// (the parametric scaling of the slopes), thickness `h` and reference coordinates `q0`.
+pub fn thin_plate<I: Interpolation>(
+    material: Elastic,
+    thickness: f64,
+    length: f64,
+    width: f64,
+    q0: Vec<f64>,
+    options: ThinPlateOptions,
+) -> Result<ThinPlate<I>, String> {
+    material.validate()?;
+    if !(thickness.is_finite() && thickness > 0.0) {
+        return Err(format!("thickness must be positive and finite, got {thickness}"));
+    }
+    options.membrane_rule.validate()?;
+    options.bending_rule.validate()?;
+    let half = [0.5 * length, 0.5 * width, 0.5 * thickness];
+    let rule = |r: RuleKind| {
+        let r1 = r.rule();
+        CellRule::surface(&r1, &r1)
+    };
+    let kirchhoff = |parts| Kirchhoff {
+        material,
+        thickness,
+        curvature: options.curvature,
+        parts,
+    };
+    let model = if options.membrane_rule == options.bending_rule {
+        KirchhoffModel::Combined(Term::new(
+            kirchhoff(Parts {
+                membrane: true,
+                bending: true,
+            }),
+            rule(options.bending_rule),
+            half,
+            &q0,
+        )?)
+    } else {
+        KirchhoffModel::Split(
+            Term::new(KirchhoffMembrane { material, thickness }, rule(options.membrane_rule), half, &q0)?,
+            Term::new(
+                kirchhoff(Parts {
+                    membrane: false,
+                    bending: true,
+                }),
+                rule(options.bending_rule),
+                half,
+                &q0,
+            )?,
+        )
+    };
+    let name = format!(
+        "{} kirchhoff {:?}/{:?}",
+        I::NAME,
+        options.membrane_rule,
+        options.bending_rule
+    );
+    Ok(AncfElement::new(name, model, half, q0))
+}

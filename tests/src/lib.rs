@@ -1,0 +1,171 @@
+//! Shared fixtures of the integration tests: reference geometries of the kinds the
+//! property tests draw from (rectangular, skew, distorted, in-plane curved, cylindrical),
+//! rigid motions, and comparison helpers.
+
+use ancf_core::geometry::{BilinearQuad, Geometry};
+use ancf_core::nalgebra::{Rotation3, Vector3};
+use ancf_core::scalar::Scalar;
+
+/// An annular sector `r ∈ [r_in, r_in + width]`, `θ ∈ [θ₀, θ₀ + span]`: a flat element with
+/// in-plane curved edges (thesis Section 11).
+#[derive(Clone, Copy, Debug)]
+pub struct AnnularSector {
+    pub r_in: f64,
+    pub width: f64,
+    pub theta0: f64,
+    pub span: f64,
+}
+
+impl Geometry for AnnularSector {
+    fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
+        let theta = (xi[0] + 1.0) * (0.5 * self.span) + self.theta0;
+        let r = (xi[1] + 1.0) * (0.5 * self.width) + self.r_in;
+        Vector3::new(r * theta.cos(), r * theta.sin(), D::zero())
+    }
+}
+
+impl AnnularSector {
+    /// Nominal length (mid arc) and width.
+    pub fn size(&self) -> (f64, f64) {
+        ((self.r_in + 0.5 * self.width) * self.span, self.width)
+    }
+}
+
+/// A cylindrical panel: bent out of plane about the y axis with radius `radius`.
+#[derive(Clone, Copy, Debug)]
+pub struct CylindricalPanel {
+    pub length: f64,
+    pub width: f64,
+    pub radius: f64,
+}
+
+impl Geometry for CylindricalPanel {
+    fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
+        let phi = xi[0] * (0.5 * self.length / self.radius);
+        Vector3::new(
+            phi.sin() * self.radius,
+            xi[1] * (0.5 * self.width),
+            (D::one() - phi.cos()) * self.radius,
+        )
+    }
+}
+
+/// The kinds of reference geometry drawn by the property tests.
+#[derive(Clone, Copy, Debug)]
+pub enum Reference {
+    Rectangle { length: f64, width: f64 },
+    Quad(BilinearQuad),
+    Sector(AnnularSector),
+    Cylinder(CylindricalPanel),
+}
+
+impl Reference {
+    /// Nominal `(L, W)` for the slope scaling.
+    pub fn size(&self) -> (f64, f64) {
+        match self {
+            Reference::Rectangle { length, width } => (*length, *width),
+            Reference::Quad(q) => {
+                let c = &q.corners;
+                (
+                    0.5 * ((c[1] - c[0]).norm() + (c[2] - c[3]).norm()),
+                    0.5 * ((c[3] - c[0]).norm() + (c[2] - c[1]).norm()),
+                )
+            }
+            Reference::Sector(s) => s.size(),
+            Reference::Cylinder(c) => (c.length, c.width),
+        }
+    }
+
+    /// Reference area (for the rigid-body energy bound).
+    pub fn area(&self) -> f64 {
+        let (l, w) = self.size();
+        l * w
+    }
+
+    pub fn nodal_coordinates<I: ancf_core::interpolation::Interpolation>(&self, thickness: f64) -> Vec<f64> {
+        let (l, w) = self.size();
+        let half = [0.5 * l, 0.5 * w, 0.5 * thickness];
+        use ancf_core::geometry::nodal_coordinates;
+        match self {
+            Reference::Rectangle { length, width } => nodal_coordinates::<I, _>(
+                &BilinearQuad {
+                    corners: [
+                        Vector3::new(0.0, 0.0, 0.0),
+                        Vector3::new(*length, 0.0, 0.0),
+                        Vector3::new(*length, *width, 0.0),
+                        Vector3::new(0.0, *width, 0.0),
+                    ],
+                    half_thickness: 0.5 * thickness,
+                },
+                half,
+            ),
+            Reference::Quad(q) => nodal_coordinates::<I, _>(q, half),
+            Reference::Sector(s) => nodal_coordinates::<I, _>(s, half),
+            Reference::Cylinder(c) => nodal_coordinates::<I, _>(c, half),
+        }
+    }
+}
+
+/// Apply a rigid motion `r ↦ R r + t` to element coordinates: positions rotate and
+/// translate, slopes (derivative functionals) only rotate.
+pub fn rigid_motion(q: &[f64], is_position: &[bool], rot: &Rotation3<f64>, t: &Vector3<f64>) -> Vec<f64> {
+    let mut out = Vec::with_capacity(q.len());
+    for (k, c) in q.chunks_exact(3).enumerate() {
+        let v = rot * Vector3::new(c[0], c[1], c[2]);
+        let v = if is_position[k] { v + t } else { v };
+        out.extend_from_slice(v.as_slice());
+    }
+    out
+}
+
+/// `max |a − b| / max(max |b|, floor)`.
+pub fn rel_max_diff(a: &[f64], b: &[f64], floor: f64) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(floor);
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+/// Characteristic scale `L^{1 − order}` of a nodal vector of derivative order `order`:
+/// positions scale with `L`, first slopes are dimensionless, twists scale with `1/L`.
+pub fn coordinate_scale(order: u8, length: f64) -> f64 {
+    length.powi(1 - order as i32)
+}
+
+/// Central finite differences of a scalar function.
+pub fn fd_gradient(f: impl Fn(&[f64]) -> f64, q: &[f64], steps: &[f64]) -> Vec<f64> {
+    let mut x = q.to_vec();
+    (0..q.len())
+        .map(|i| {
+            let h = steps[i];
+            x[i] = q[i] + h;
+            let fp = f(&x);
+            x[i] = q[i] - h;
+            let fm = f(&x);
+            x[i] = q[i];
+            (fp - fm) / (2.0 * h)
+        })
+        .collect()
+}
+
+/// Central finite differences of a vector function: row-major Jacobian, column `j` the
+/// derivative with respect to `q_j`.
+pub fn fd_jacobian(f: impl Fn(&[f64]) -> Vec<f64>, q: &[f64], steps: &[f64]) -> Vec<f64> {
+    let n = q.len();
+    let mut x = q.to_vec();
+    let mut jac = vec![0.0; n * n];
+    for j in 0..n {
+        let h = steps[j];
+        x[j] = q[j] + h;
+        let fp = f(&x);
+        x[j] = q[j] - h;
+        let fm = f(&x);
+        x[j] = q[j];
+        for i in 0..n {
+            jac[i * n + j] = (fp[i] - fm[i]) / (2.0 * h);
+        }
+    }
+    jac
+}
