@@ -12,9 +12,12 @@ pub mod geometry;
 pub mod interpolation;
 pub mod invariant;
 pub mod material;
+pub mod mesh;
+pub mod model;
 pub mod oracle;
 pub mod quadrature;
 pub mod scalar;
+pub mod system;
 pub mod term;
 
 pub use nalgebra;

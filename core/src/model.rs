@@ -1,0 +1,535 @@
+//! Assembled models: nodes with named vector coordinates, elements, supports and loads.
+//!
+//! A node carries exactly the nodal vectors (coordinate kinds `r`, `r_x`, `r_y`, `r_xy`,
+//! `r_z`, ...) that the elements attached to it use, no more. Neighbouring elements share a
+//! nodal vector when they declare the same functional at the same node; their reference
+//! values must agree (checked on build). Fixed and prescribed coordinates are eliminated:
+//! the unknowns are the remaining coordinates, numbered in node order. The tangent's
+//! sparsity pattern is built once.
+//!
+//! Assembly evaluates elements in parallel (rayon) in batches, then scatters each batch
+//! sequentially in element order, so the result is bit-identical for any thread count.
+//! A model holds no mass matrix, velocities or accelerations: a static analysis needs
+//! none, and dynamic solvers build them from [`Element::scalar_mass_matrix`] themselves.
+
+use crate::element::{Element, ElementLoad};
+use crate::interpolation::Functional;
+use crate::system::{AssemblyTimings, SparsityPattern, StaticSystem, SystemError};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// A global nodal vector: a functional at a node.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct NodalVector {
+    pub node: usize,
+    pub functional: (u8, u8, u8),
+}
+
+impl NodalVector {
+    pub fn functional(&self) -> Functional {
+        Functional::new(self.functional.0, self.functional.1, self.functional.2)
+    }
+}
+
+struct ModelElement {
+    element: Box<dyn Element>,
+    /// Global coordinate index of each element coordinate.
+    coords: Vec<usize>,
+}
+
+/// Builds a [`Model`].
+#[derive(Default)]
+pub struct ModelBuilder {
+    nodes: Vec<[f64; 3]>,
+    elements: Vec<(Box<dyn Element>, Vec<usize>)>,
+    fixed: Vec<(usize, Functional, [bool; 3])>,
+    prescribed: Vec<(usize, Functional, usize, f64)>,
+    nodal_forces: Vec<(usize, Vector3<f64>)>,
+    element_loads: Vec<(usize, ElementLoad)>,
+    dead_element_loads: Vec<(usize, ElementLoad)>,
+}
+
+impl ModelBuilder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Add a node at its reference position; returns its index.
+    pub fn add_node(&mut self, position: [f64; 3]) -> usize {
+        self.nodes.push(position);
+        self.nodes.len() - 1
+    }
+
+    /// Add an element on the given nodes (one per element node, in the element's order).
+    pub fn add_element(&mut self, element: Box<dyn Element>, nodes: Vec<usize>) -> usize {
+        self.elements.push((element, nodes));
+        self.elements.len() - 1
+    }
+
+    /// Fix components of a nodal vector at their reference values.
+    pub fn fix(&mut self, node: usize, functional: Functional, components: [bool; 3]) {
+        self.fixed.push((node, functional, components));
+    }
+
+    /// Prescribe one component of a nodal vector (its value, not a displacement).
+    pub fn prescribe(&mut self, node: usize, functional: Functional, component: usize, value: f64) {
+        self.prescribed.push((node, functional, component, value));
+    }
+
+    /// A force on the position of a node, scaled by the load factor.
+    pub fn add_nodal_force(&mut self, node: usize, force: Vector3<f64>) {
+        self.nodal_forces.push((node, force));
+    }
+
+    /// An element load, scaled by the load factor.
+    pub fn add_element_load(&mut self, element: usize, load: ElementLoad) {
+        self.element_loads.push((element, load));
+    }
+
+    /// An element load applied in full at every load factor (e.g. self weight).
+    pub fn add_dead_element_load(&mut self, element: usize, load: ElementLoad) {
+        self.dead_element_loads.push((element, load));
+    }
+
+    /// Assemble the model: nodal vectors, dof map, loads, sparsity pattern.
+    pub fn build(self) -> Result<Model, String> {
+        let n_nodes = self.nodes.len();
+        // Nodal vectors used by the elements, numbered in (node, functional) order.
+        let mut vector_set: BTreeMap<NodalVector, usize> = BTreeMap::new();
+        for (e, (el, nodes)) in self.elements.iter().enumerate() {
+            if nodes.len() != el.n_nodes() {
+                return Err(format!(
+                    "element {e} ({}) has {} nodes, {} given",
+                    el.name(),
+                    el.n_nodes(),
+                    nodes.len()
+                ));
+            }
+            for d in el.dofs() {
+                let node = nodes[d.node];
+                if node >= n_nodes {
+                    return Err(format!("element {e} refers to node {node}, but the model has {n_nodes} nodes"));
+                }
+                let f = d.functional;
+                vector_set.insert(
+                    NodalVector {
+                        node,
+                        functional: (f.dx, f.dy, f.dz),
+                    },
+                    0,
+                );
+            }
+        }
+        let vectors: Vec<NodalVector> = vector_set.keys().copied().collect();
+        for (k, v) in vectors.iter().enumerate() {
+            vector_set.insert(*v, k);
+        }
+        let n_coords = 3 * vectors.len();
+        // Reference coordinates, checked for agreement between elements.
+        let mut q_ref = vec![f64::NAN; n_coords];
+        let mut owner = vec![usize::MAX; vectors.len()];
+        let mut elements = Vec::with_capacity(self.elements.len());
+        for (e, (el, nodes)) in self.elements.into_iter().enumerate() {
+            let q0 = el.reference_coordinates().to_vec();
+            let mut coords = Vec::with_capacity(el.n_dof());
+            for (k, d) in el.dofs().iter().enumerate() {
+                let f = d.functional;
+                let v = vector_set[&NodalVector {
+                    node: nodes[d.node],
+                    functional: (f.dx, f.dy, f.dz),
+                }];
+                let scale = q0[3 * k..3 * k + 3].iter().fold(1.0f64, |m, x| m.max(x.abs()));
+                for a in 0..3 {
+                    let c = 3 * v + a;
+                    if owner[v] == usize::MAX {
+                        q_ref[c] = q0[3 * k + a];
+                    } else if (q_ref[c] - q0[3 * k + a]).abs() > 1e-9 * scale {
+                        return Err(format!(
+                            "elements {} and {e} disagree on the reference value of {} at node {} \
+                             ({} vs {}): neighbouring elements must share nodal positions and slopes \
+                             (slopes are derivatives along the element axes, so non-rectangular \
+                             neighbours need consistent parametrizations)",
+                            owner[v],
+                            f.name(),
+                            nodes[d.node],
+                            q_ref[c],
+                            q0[3 * k + a]
+                        ));
+                    }
+                    coords.push(c);
+                }
+                if owner[v] == usize::MAX {
+                    owner[v] = e;
+                }
+            }
+            elements.push(ModelElement { element: el, coords });
+        }
+        let find_vector = |node: usize, f: Functional, what: &str| -> Result<usize, String> {
+            if node >= n_nodes {
+                return Err(format!("{what}: node {node} does not exist (the model has {n_nodes} nodes)"));
+            }
+            vector_set
+                .get(&NodalVector {
+                    node,
+                    functional: (f.dx, f.dy, f.dz),
+                })
+                .copied()
+                .ok_or_else(|| {
+                    let kinds: Vec<String> = vectors
+                        .iter()
+                        .filter(|v| v.node == node)
+                        .map(|v| v.functional().name())
+                        .collect();
+                    format!(
+                        "{what}: node {node} has no coordinate {} (its elements use {})",
+                        f.name(),
+                        kinds.join(", ")
+                    )
+                })
+        };
+        // Fixed and prescribed coordinates.
+        let mut fixed = vec![false; n_coords];
+        let mut values = q_ref.clone();
+        for (node, f, comps) in &self.fixed {
+            let v = find_vector(*node, *f, "support")?;
+            for a in 0..3 {
+                if comps[a] {
+                    fixed[3 * v + a] = true;
+                }
+            }
+        }
+        for (node, f, comp, value) in &self.prescribed {
+            let v = find_vector(*node, *f, "prescribed coordinate")?;
+            if *comp > 2 || !value.is_finite() {
+                return Err(format!("prescribed coordinate: component {comp} = {value} is invalid"));
+            }
+            fixed[3 * v + comp] = true;
+            values[3 * v + comp] = *value;
+        }
+        let mut unknown_of = vec![usize::MAX; n_coords];
+        let mut coord_of_unknown = Vec::new();
+        for c in 0..n_coords {
+            if !fixed[c] {
+                unknown_of[c] = coord_of_unknown.len();
+                coord_of_unknown.push(c);
+            }
+        }
+        // External loads.
+        let mut f_ext = vec![0.0; n_coords];
+        let mut f_dead = vec![0.0; n_coords];
+        for (node, force) in &self.nodal_forces {
+            let v = find_vector(*node, Functional::new(0, 0, 0), "nodal force")?;
+            if !force.iter().all(|x| x.is_finite()) {
+                return Err(format!("nodal force at node {node} is not finite"));
+            }
+            let mut on_free = false;
+            for a in 0..3 {
+                f_ext[3 * v + a] += force[a];
+                on_free |= force[a] != 0.0 && !fixed[3 * v + a];
+            }
+            if !on_free && force.norm() > 0.0 {
+                return Err(format!(
+                    "nodal force {:?} at node {node} acts only on fixed coordinates: it would do no work \
+                     and only appear as a reaction",
+                    force.as_slice()
+                ));
+            }
+        }
+        for (list, target) in [(&self.element_loads, &mut f_ext), (&self.dead_element_loads, &mut f_dead)] {
+            for (e, load) in list {
+                let me = elements
+                    .get(*e)
+                    .ok_or_else(|| format!("element load on element {e}, which does not exist"))?;
+                let fe = me.element.generalized_force(load);
+                for (k, c) in me.coords.iter().enumerate() {
+                    target[*c] += fe[k];
+                }
+            }
+        }
+        let pattern = build_pattern(&elements, &unknown_of, coord_of_unknown.len());
+        let load_norm = f_ext
+            .iter()
+            .zip(&unknown_of)
+            .filter(|(_, u)| **u != usize::MAX)
+            .map(|(f, _)| f * f)
+            .sum::<f64>()
+            .sqrt();
+        Ok(Model {
+            nodes: self.nodes,
+            elements,
+            vectors,
+            q_ref,
+            values,
+            unknown_of,
+            coord_of_unknown,
+            f_ext,
+            f_dead,
+            pattern,
+            load_norm,
+        })
+    }
+}
+
+fn build_pattern(elements: &[ModelElement], unknown_of: &[usize], n: usize) -> SparsityPattern {
+    let mut rows: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for me in elements {
+        let us: Vec<usize> = me
+            .coords
+            .iter()
+            .map(|c| unknown_of[*c])
+            .filter(|u| *u != usize::MAX)
+            .collect();
+        for &i in &us {
+            rows[i].extend_from_slice(&us);
+        }
+    }
+    let mut row_ptr = Vec::with_capacity(n + 1);
+    let mut col_idx = Vec::new();
+    row_ptr.push(0);
+    for r in &mut rows {
+        r.sort_unstable();
+        r.dedup();
+        col_idx.extend_from_slice(r);
+        row_ptr.push(col_idx.len());
+    }
+    SparsityPattern { n, row_ptr, col_idx }
+}
+
+/// An assembled model (see the module docs).
+pub struct Model {
+    nodes: Vec<[f64; 3]>,
+    elements: Vec<ModelElement>,
+    vectors: Vec<NodalVector>,
+    q_ref: Vec<f64>,
+    /// Values of fixed/prescribed coordinates (reference values elsewhere).
+    values: Vec<f64>,
+    unknown_of: Vec<usize>,
+    coord_of_unknown: Vec<usize>,
+    f_ext: Vec<f64>,
+    f_dead: Vec<f64>,
+    pattern: SparsityPattern,
+    load_norm: f64,
+}
+
+/// Elements evaluated together before a sequential scatter.
+const BATCH: usize = 256;
+
+impl Model {
+    pub fn n_nodes(&self) -> usize {
+        self.nodes.len()
+    }
+    pub fn n_elements(&self) -> usize {
+        self.elements.len()
+    }
+    pub fn element(&self, e: usize) -> &dyn Element {
+        self.elements[e].element.as_ref()
+    }
+    pub fn nodal_vectors(&self) -> &[NodalVector] {
+        &self.vectors
+    }
+    pub fn node_reference_position(&self, node: usize) -> [f64; 3] {
+        self.nodes[node]
+    }
+    /// Number of global coordinates (fixed and free).
+    pub fn n_coordinates(&self) -> usize {
+        self.q_ref.len()
+    }
+    pub fn reference_coordinates(&self) -> &[f64] {
+        &self.q_ref
+    }
+
+    /// Index of the nodal vector `functional` at `node`.
+    pub fn vector_index(&self, node: usize, functional: Functional) -> Option<usize> {
+        self.vectors
+            .binary_search(&NodalVector {
+                node,
+                functional: (functional.dx, functional.dy, functional.dz),
+            })
+            .ok()
+    }
+
+    /// All global coordinates for the unknowns `u`.
+    pub fn coordinates(&self, u: &[f64]) -> Vec<f64> {
+        let mut q = self.values.clone();
+        for (k, c) in self.coord_of_unknown.iter().enumerate() {
+            q[*c] = u[k];
+        }
+        q
+    }
+
+    /// The element coordinates of element `e` from global coordinates.
+    pub fn element_coordinates(&self, e: usize, q: &[f64]) -> Vec<f64> {
+        self.elements[e].coords.iter().map(|c| q[*c]).collect()
+    }
+
+    /// Position of a node (its `r` vector) in the configuration `q`.
+    pub fn node_position(&self, q: &[f64], node: usize) -> Option<Vector3<f64>> {
+        let v = self.vector_index(node, Functional::new(0, 0, 0))?;
+        Some(Vector3::new(q[3 * v], q[3 * v + 1], q[3 * v + 2]))
+    }
+
+    /// Whether a global coordinate is fixed or prescribed.
+    pub fn is_fixed(&self, coord: usize) -> bool {
+        self.unknown_of[coord] == usize::MAX
+    }
+
+    /// Global internal forces minus external loads at all coordinates; at fixed
+    /// coordinates this is the reaction the supports exert (with opposite sign).
+    pub fn global_residual(&self, q: &[f64], lambda: f64) -> Result<Vec<f64>, SystemError> {
+        let mut r = vec![0.0; q.len()];
+        for (e, me) in self.elements.iter().enumerate() {
+            let qe = self.element_coordinates(e, q);
+            let mut fe = vec![0.0; qe.len()];
+            me.element.internal_force(&qe, &mut fe).map_err(|err| SystemError {
+                message: format!("element {e}: {err}"),
+            })?;
+            for (k, c) in me.coords.iter().enumerate() {
+                r[*c] += fe[k];
+            }
+        }
+        for c in 0..r.len() {
+            r[c] -= lambda * self.f_ext[c] + self.f_dead[c];
+        }
+        Ok(r)
+    }
+
+    /// Evaluate elements in parallel batches and scatter sequentially (deterministic).
+    fn assemble(
+        &self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        mut k_values: Option<&mut [f64]>,
+    ) -> Result<AssemblyTimings, SystemError> {
+        let q = self.coordinates(u);
+        r.iter_mut().for_each(|x| *x = 0.0);
+        if let Some(k) = k_values.as_deref_mut() {
+            k.iter_mut().for_each(|x| *x = 0.0);
+        }
+        let want_k = k_values.is_some();
+        let mut timings = AssemblyTimings::default();
+        let threads = rayon::current_num_threads().max(1) as f64;
+        for start in (0..self.elements.len()).step_by(BATCH) {
+            let end = (start + BATCH).min(self.elements.len());
+            let t0 = Instant::now();
+            let results: Vec<Result<(Vec<f64>, Vec<f64>, f64), SystemError>> = (start..end)
+                .into_par_iter()
+                .map(|e| {
+                    let t = Instant::now();
+                    let me = &self.elements[e];
+                    let qe = self.element_coordinates(e, &q);
+                    let n = qe.len();
+                    let mut fe = vec![0.0; n];
+                    let res = if want_k {
+                        let mut ke = vec![0.0; n * n];
+                        me.element
+                            .force_and_tangent(&qe, &mut fe, &mut ke)
+                            .map(|_| (fe, ke, t.elapsed().as_secs_f64()))
+                    } else {
+                        me.element
+                            .internal_force(&qe, &mut fe)
+                            .map(|_| (fe, Vec::new(), t.elapsed().as_secs_f64()))
+                    };
+                    res.map_err(|err| SystemError {
+                        message: format!("element {e} ({}): {err}", me.element.name()),
+                    })
+                })
+                .collect();
+            let batch_wall = t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            let mut element_cpu = 0.0;
+            for (offset, res) in results.into_iter().enumerate() {
+                let (fe, ke, secs) = res?;
+                element_cpu += secs;
+                let me = &self.elements[start + offset];
+                let us: Vec<usize> = me.coords.iter().map(|c| self.unknown_of[*c]).collect();
+                let n = us.len();
+                for (a, &ua) in us.iter().enumerate() {
+                    if ua == usize::MAX {
+                        continue;
+                    }
+                    r[ua] += fe[a];
+                    if let Some(k) = k_values.as_deref_mut() {
+                        let row = &self.pattern.col_idx[self.pattern.row_ptr[ua]..self.pattern.row_ptr[ua + 1]];
+                        let base = self.pattern.row_ptr[ua];
+                        for (b, &ub) in us.iter().enumerate() {
+                            if ub == usize::MAX {
+                                continue;
+                            }
+                            // The pattern contains every pair of the element's unknowns.
+                            let pos = row.binary_search(&ub).unwrap_or_else(|_| unreachable!());
+                            k[base + pos] += ke[a * n + b];
+                        }
+                    }
+                }
+            }
+            timings.element_seconds += batch_wall.min(element_cpu / threads).max(0.0);
+            timings.scatter_seconds += t1.elapsed().as_secs_f64();
+        }
+        for (k, c) in self.coord_of_unknown.iter().enumerate() {
+            r[k] -= lambda * self.f_ext[*c] + self.f_dead[*c];
+        }
+        if let Some((i, _)) = r.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(SystemError {
+                message: format!("non-finite residual at unknown {i}"),
+            });
+        }
+        Ok(timings)
+    }
+
+    /// The external load vector (global coordinates) at `λ = 1`.
+    pub fn external_load(&self) -> &[f64] {
+        &self.f_ext
+    }
+
+    /// Total elastic energy of the configuration `q` (global coordinates).
+    pub fn energy_of(&self, q: &[f64]) -> Result<f64, SystemError> {
+        let mut w = 0.0;
+        for (e, me) in self.elements.iter().enumerate() {
+            let qe = self.element_coordinates(e, q);
+            w += me.element.energy(&qe).map_err(|err| SystemError {
+                message: format!("element {e}: {err}"),
+            })?;
+        }
+        Ok(w)
+    }
+
+    /// Approximate bytes held by the model (element data excluded), for memory reports.
+    pub fn heap_bytes(&self) -> usize {
+        8 * (self.q_ref.len() * 4 + self.unknown_of.len() + self.coord_of_unknown.len())
+            + 8 * (self.pattern.col_idx.len() + self.pattern.row_ptr.len())
+            + self.elements.iter().map(|e| 8 * e.coords.len()).sum::<usize>()
+    }
+}
+
+impl StaticSystem for Model {
+    fn n_unknowns(&self) -> usize {
+        self.coord_of_unknown.len()
+    }
+    fn pattern(&self) -> &SparsityPattern {
+        &self.pattern
+    }
+    fn initial_unknowns(&self) -> Vec<f64> {
+        self.coord_of_unknown.iter().map(|c| self.q_ref[*c]).collect()
+    }
+    fn residual(&self, u: &[f64], lambda: f64, r: &mut [f64]) -> Result<(), SystemError> {
+        self.assemble(u, lambda, r, None).map(|_| ())
+    }
+    fn residual_and_tangent(
+        &self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        k_values: &mut [f64],
+    ) -> Result<AssemblyTimings, SystemError> {
+        self.assemble(u, lambda, r, Some(k_values))
+    }
+    fn energy(&self, u: &[f64]) -> Result<f64, SystemError> {
+        self.energy_of(&self.coordinates(u))
+    }
+    fn load_norm(&self) -> f64 {
+        self.load_norm
+    }
+}

@@ -1,0 +1,83 @@
+//! The interface between assembled models and solvers.
+//!
+//! A solver crate sees a model only through [`StaticSystem`]: unknowns `u` (the free
+//! coordinates), the residual `r(u, λ) = Q_int(u) − λ F_ext − F_dead` at load factor `λ`,
+//! and its exact tangent `K(u) = ∂r/∂u` on a sparsity pattern built once. Prescribed and
+//! fixed coordinates are eliminated by the model, so `K` is square in the unknowns.
+
+use std::fmt;
+
+/// A compressed sparse row pattern of a square symmetric matrix (both triangles stored,
+/// column indices sorted within each row).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SparsityPattern {
+    pub n: usize,
+    pub row_ptr: Vec<usize>,
+    pub col_idx: Vec<usize>,
+}
+
+impl SparsityPattern {
+    pub fn nnz(&self) -> usize {
+        self.col_idx.len()
+    }
+
+    /// Position of entry `(i, j)` in the value array, if it is in the pattern.
+    pub fn find(&self, i: usize, j: usize) -> Option<usize> {
+        let row = &self.col_idx[self.row_ptr[i]..self.row_ptr[i + 1]];
+        row.binary_search(&j).ok().map(|k| self.row_ptr[i] + k)
+    }
+}
+
+/// An error evaluating a model, naming the element and the cause.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SystemError {
+    pub message: String,
+}
+
+impl fmt::Display for SystemError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for SystemError {}
+
+/// Timings of one assembly, in seconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AssemblyTimings {
+    /// Element evaluation (forces and tangents), summed over threads and divided by the
+    /// number of threads: wall-clock share.
+    pub element_seconds: f64,
+    /// Scatter into the global vectors and matrix.
+    pub scatter_seconds: f64,
+}
+
+/// A nonlinear static problem in the unknowns `u`.
+pub trait StaticSystem: Sync {
+    /// Number of unknowns.
+    fn n_unknowns(&self) -> usize;
+
+    /// The tangent's sparsity pattern (built once).
+    fn pattern(&self) -> &SparsityPattern;
+
+    /// The unknowns of the reference (undeformed) configuration: Newton's start at `λ = 0`.
+    fn initial_unknowns(&self) -> Vec<f64>;
+
+    /// Residual `r(u, λ)` (overwrites `r`).
+    fn residual(&self, u: &[f64], lambda: f64, r: &mut [f64]) -> Result<(), SystemError>;
+
+    /// Residual and tangent values in pattern order (overwrites both).
+    fn residual_and_tangent(
+        &self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        k_values: &mut [f64],
+    ) -> Result<AssemblyTimings, SystemError>;
+
+    /// Elastic energy at `u`.
+    fn energy(&self, u: &[f64]) -> Result<f64, SystemError>;
+
+    /// A norm of the external load at `λ = 1`, for relative residual tolerances.
+    fn load_norm(&self) -> f64;
+}
