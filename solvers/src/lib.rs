@@ -1,1 +1,58 @@
+//! `ancf-solvers`: nonlinear static solution of [`ancf_core::system::StaticSystem`]s.
+//!
+//! # Algorithm
+//!
+//! [`solve_static`] solves `r(u, λ) = Q_e(u) − λ Q_f = 0` for `λ = 1` by Newton–Raphson
+//! with the exact tangent `K_T = ∂r/∂u` (thesis eq. 6.22):
+//!
+//! ```text
+//! q^{n+1} = q^n − K_T⁻¹ (Q_e − Q_f),
+//! ```
+//!
+//! i.e. at each iterate the sparse symmetric system `K_T Δu = −r` is solved and
+//! `u ← u + α Δu`, where `α ∈ (0, 1]` comes from an optional backtracking line search
+//! (Armijo on the residual norm, or on the total potential estimated from residual
+//! projections). With exact tangents the convergence is quadratic near the solution;
+//! [`convergence_ratios`] returns `r_{k+1} / r_k²` to check it.
+//!
+//! A step converges when (configurably) the residual test
+//! `‖r‖ ≤ max(tol_r · λ · ‖F_ext‖, atol_r)` and the increment test
+//! `‖Δu‖ ≤ tol_u · ‖u‖ + atol_u` hold, where `Δu` is the Newton correction computed at
+//! the current iterate (an estimate of its error).
+//!
+//! # Load stepping
+//!
+//! The load is applied in steps `λ₀ = 0 < λ₁ < … < 1` (initially `1 / initial_steps`).
+//! Each step starts from the last converged state. When a step fails — divergence,
+//! too many iterations, a non-finite residual, or an element error from a degenerate
+//! trial state — it is cut (halved by default) and retried from the last converged state;
+//! after fast convergence (≤ `fast_iterations`) the next step grows (×1.5 by default,
+//! capped to the remaining load). Below `min_step` the solve gives up and returns a
+//! [`SolveError`] with the last converged load factor and unknowns. A singular tangent at
+//! the converged starting state of a step cannot be cured by cutting and ends the solve.
+//!
+//! # Linear solves
+//!
+//! [`linear::SparseSymmetricSolver`] performs the fill-reducing symbolic analysis of the
+//! tangent's [`SparsityPattern`](ancf_core::system::SparsityPattern) **once** (faer's
+//! `factorize_symbolic_cholesky`, AMD ordering) and reuses it for every numeric `LDLᵀ`
+//! factorization, i.e. every Newton iteration of every load step. Indefinite tangents
+//! (near limit points, compressive prestress) are factorized as long as no pivot
+//! collapses; a collapsed pivot switches to sparse `LU` with partial pivoting (its
+//! symbolic analysis also computed once). Singular tangents are reported as errors naming
+//! the unknown, never as NaN. [`LinearSolverStats`] counts symbolic analyses and numeric
+//! factorizations.
 
+pub mod linear;
+pub mod newton;
+
+pub use linear::{
+    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats,
+    SparseSymmetricSolver, SupernodalMode,
+};
+pub use newton::{
+    convergence_orders, convergence_ratios, solve_static, solve_static_with_solver,
+    ConvergenceCriterion, IterationRecord, LineSearchMethod, LineSearchOptions,
+    LoadSteppingOptions, NewtonOptions, Progress, ProgressEvent, SolveError, SolveErrorKind,
+    SolveReport, StaticSolution, StepRecord, Timings,
+};

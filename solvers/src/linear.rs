@@ -1,0 +1,836 @@
+//! Sparse symmetric linear solves with one symbolic analysis and many numeric
+//! factorizations.
+//!
+//! [`SparseSymmetricSolver`] is built once from the tangent's [`SparsityPattern`]. At
+//! construction it validates the pattern and runs faer's symbolic Cholesky analysis
+//! (approximate-minimum-degree fill-reducing ordering, elimination tree, supernode
+//! partition) — `faer::sparse::linalg::cholesky::factorize_symbolic_cholesky`, giving a
+//! [`SymbolicCholesky`]. Every numeric factorization afterwards
+//! (`SymbolicCholesky::factorize_numeric_ldlt`) reuses it and only recomputes the values
+//! of `L` and `D` in `K = P L D Lᵀ Pᵀ`.
+//!
+//! The `LDLᵀ` factorization has no numerical pivoting, which handles the indefinite
+//! tangents met near limit points or under large compressive stress as long as no pivot
+//! collapses. Every pivot is compared with the diagonal entry it came from: a pivot with
+//! `|dₖ| ≤ pivot_tolerance · |aₖₖ|` means the Schur complement lost (almost) all of that
+//! unknown's stiffness — a singular or nearly singular tangent, or an unlucky pivot of an
+//! indefinite but regular matrix. The solver then falls back to a sparse `LU`
+//! factorization with partial pivoting (`faer::sparse::linalg::solvers::SymbolicLu`,
+//! analysed lazily once and reused for every later `LU` factorization). If `LU` also
+//! produces a non-finite solution, or a solution whose size proves the tangent
+//! numerically singular (a lower bound of its condition number above
+//! `max_condition_estimate`), the solver reports [`LinearSolverError::SingularTangent`].
+//!
+//! Every solution is checked: finite, and a small normwise backward error
+//! `‖b − K x‖∞ / (‖K‖∞ ‖x‖∞ + ‖b‖∞)` (with up to `max_refinement_steps` steps of
+//! iterative refinement).
+//!
+//! The number of negative pivots of an accepted `LDLᵀ` factorization equals the number of
+//! negative eigenvalues of `K` (Sylvester's law of inertia); it is exposed by
+//! [`SparseSymmetricSolver::negative_pivots`] to detect loss of stability.
+
+use std::fmt;
+use std::time::Instant;
+
+use ancf_core::system::SparsityPattern;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::linalg::solvers::SolveCore;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams,
+    LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::linalg::{LuError, SupernodalThreshold};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use serde::{Deserialize, Serialize};
+
+/// Which factorization the solver uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinearMethod {
+    /// `LDLᵀ` without pivoting; `LU` with partial pivoting when a pivot collapses or the
+    /// solution is inaccurate (default).
+    #[default]
+    Auto,
+    /// `LDLᵀ` only: a collapsed pivot is reported as a singular tangent.
+    Ldlt,
+    /// Sparse `LU` with partial pivoting only.
+    Lu,
+}
+
+/// Choice between faer's simplicial and supernodal `LDLᵀ` variants.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SupernodalMode {
+    /// faer decides from the flop count per factor entry (default).
+    #[default]
+    Auto,
+    /// Always the supernodal (blocked, dense-kernel) variant.
+    Always,
+    /// Always the simplicial variant.
+    Never,
+}
+
+/// Options of [`SparseSymmetricSolver`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinearSolverOptions {
+    /// Factorization to use.
+    pub method: LinearMethod,
+    /// Simplicial or supernodal `LDLᵀ`.
+    pub supernodal: SupernodalMode,
+    /// A pivot `dₖ` of `LDLᵀ` with `|dₖ| ≤ pivot_tolerance · |aₖₖ|` counts as collapsed.
+    pub pivot_tolerance: f64,
+    /// Largest accepted normwise backward error `‖b − K x‖∞ / (‖K‖∞ ‖x‖∞ + ‖b‖∞)`.
+    pub backward_error_tolerance: f64,
+    /// Iterative refinement steps tried when the backward error exceeds
+    /// `refinement_threshold`.
+    pub max_refinement_steps: usize,
+    /// Backward error above which iterative refinement is tried.
+    pub refinement_threshold: f64,
+    /// A lower bound of the (diagonally scaled) condition number,
+    /// `‖S K S‖∞ ‖S⁻¹ x‖∞ / ‖S b‖∞` with `S = diag(|aᵢᵢ|^{-1/2})`, above which the tangent
+    /// is reported singular.
+    pub max_condition_estimate: f64,
+}
+
+impl Default for LinearSolverOptions {
+    fn default() -> Self {
+        Self {
+            method: LinearMethod::Auto,
+            supernodal: SupernodalMode::Auto,
+            pivot_tolerance: 1e-12,
+            backward_error_tolerance: 1e-10,
+            max_refinement_steps: 2,
+            refinement_threshold: 1e-14,
+            max_condition_estimate: 1e14,
+        }
+    }
+}
+
+/// Counters and timings of a [`SparseSymmetricSolver`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LinearSolverStats {
+    /// Symbolic `LDLᵀ` analyses (ordering + elimination tree): 1 per solver.
+    pub symbolic_analyses: usize,
+    /// Symbolic `LU` analyses: 0, or 1 once the `LU` fallback was first needed.
+    pub lu_symbolic_analyses: usize,
+    /// Numeric factorizations of either kind, all reusing the symbolic analyses.
+    pub numeric_factorizations: usize,
+    /// Numeric `LDLᵀ` factorizations.
+    pub ldlt_factorizations: usize,
+    /// Numeric `LU` factorizations.
+    pub lu_factorizations: usize,
+    /// Calls of [`SparseSymmetricSolver::factorize`] that ended with `LU` after `LDLᵀ`
+    /// had a collapsed pivot or was inaccurate.
+    pub lu_fallbacks: usize,
+    /// Solves (right-hand sides).
+    pub solves: usize,
+    /// Iterative refinement steps over all solves.
+    pub refinement_steps: usize,
+    /// Seconds in symbolic analyses.
+    pub symbolic_seconds: f64,
+    /// Seconds in numeric factorizations (including pivot checks).
+    pub factorization_seconds: f64,
+    /// Seconds in triangular solves, refinement and checks.
+    pub solve_seconds: f64,
+}
+
+/// An error of the sparse linear solver.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LinearSolverError {
+    /// The sparsity pattern is malformed (not square CSR, unsorted, missing diagonal,
+    /// not structurally symmetric).
+    InvalidPattern(String),
+    /// A vector has the wrong length.
+    DimensionMismatch {
+        /// What was passed.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        found: usize,
+    },
+    /// The matrix has a NaN or infinite entry.
+    NonFiniteMatrix {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+    },
+    /// The tangent is (numerically) singular.
+    SingularTangent {
+        /// The unknown whose pivot collapsed, when known.
+        unknown: Option<usize>,
+        /// `|pivot| / |diagonal|` of that unknown, when known.
+        pivot_ratio: Option<f64>,
+        /// What detected it.
+        detail: String,
+    },
+    /// The solution's backward error stays above the tolerance.
+    IllConditioned {
+        /// Normwise backward error reached.
+        backward_error: f64,
+    },
+    /// [`SparseSymmetricSolver::solve`] was called before a successful factorization.
+    NotFactorized,
+    /// faer reported a non-numerical failure (e.g. out of memory).
+    Backend(String),
+}
+
+impl fmt::Display for LinearSolverError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::InvalidPattern(m) => write!(f, "invalid tangent sparsity pattern: {m}"),
+            Self::DimensionMismatch {
+                what,
+                expected,
+                found,
+            } => write!(f, "{what} has length {found}, expected {expected}"),
+            Self::NonFiniteMatrix { row, col } => write!(
+                f,
+                "non-finite tangent entry at ({row}, {col}): the model evaluation produced NaN or infinity"
+            ),
+            Self::SingularTangent {
+                unknown,
+                pivot_ratio,
+                detail,
+            } => {
+                write!(f, "singular tangent: {detail}")?;
+                if let Some(i) = unknown {
+                    write!(f, " at unknown {i}")?;
+                }
+                if let Some(r) = pivot_ratio {
+                    write!(f, " (|pivot| / |diagonal| = {r:.3e})")?;
+                }
+                write!(
+                    f,
+                    " — the model has an unconstrained rigid-body mode or a mechanism, or is at a \
+                     bifurcation/limit point; check supports"
+                )
+            }
+            Self::IllConditioned { backward_error } => write!(
+                f,
+                "ill-conditioned tangent: the linear solve reached only a backward error of \
+                 {backward_error:.3e}"
+            ),
+            Self::NotFactorized => write!(f, "solve called before a successful factorization"),
+            Self::Backend(m) => write!(f, "sparse factorization failed: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for LinearSolverError {}
+
+/// Where the pivot check of an `LDLᵀ` factorization failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct CollapsedPivot {
+    unknown: Option<usize>,
+    ratio: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Active {
+    None,
+    Ldlt,
+    Lu,
+}
+
+/// A sparse symmetric solver for a fixed pattern: one symbolic analysis, any number of
+/// numeric factorizations and solves. See the [module docs](self).
+pub struct SparseSymmetricSolver {
+    n: usize,
+    row_ptr: Vec<usize>,
+    col_idx: Vec<usize>,
+    diag_pos: Vec<usize>,
+    options: LinearSolverOptions,
+    par: Par,
+    ldlt_symbolic: Option<SymbolicCholesky<usize>>,
+    ldlt_values: Vec<f64>,
+    ldlt_factor_buffer: Option<MemBuffer>,
+    ldlt_solve_buffer: Option<MemBuffer>,
+    lu_symbolic: Option<SymbolicLu<usize>>,
+    lu: Option<Lu<usize, f64>>,
+    values: Vec<f64>,
+    scale: Vec<f64>,
+    scaled_norm: f64,
+    matrix_norm: f64,
+    active: Active,
+    collapsed: Option<CollapsedPivot>,
+    negative_pivots: Option<usize>,
+    stats: LinearSolverStats,
+}
+
+impl fmt::Debug for SparseSymmetricSolver {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("SparseSymmetricSolver")
+            .field("n", &self.n)
+            .field("nnz", &self.col_idx.len())
+            .field("options", &self.options)
+            .field("active", &self.active)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
+fn validate_pattern(p: &SparsityPattern) -> Result<Vec<usize>, LinearSolverError> {
+    let n = p.n;
+    let bad = |m: String| Err(LinearSolverError::InvalidPattern(m));
+    if p.row_ptr.len() != n + 1 {
+        return bad(format!(
+            "row_ptr has length {}, expected n + 1 = {}",
+            p.row_ptr.len(),
+            n + 1
+        ));
+    }
+    if p.row_ptr[0] != 0 || p.row_ptr[n] != p.col_idx.len() {
+        return bad("row_ptr must start at 0 and end at nnz".into());
+    }
+    let mut diag_pos = vec![usize::MAX; n];
+    for i in 0..n {
+        let (a, b) = (p.row_ptr[i], p.row_ptr[i + 1]);
+        if a > b {
+            return bad(format!("row_ptr decreases at row {i}"));
+        }
+        let row = &p.col_idx[a..b];
+        for (k, &j) in row.iter().enumerate() {
+            if j >= n {
+                return bad(format!("column index {j} out of range in row {i}"));
+            }
+            if k > 0 && row[k - 1] >= j {
+                return bad(format!("columns of row {i} not strictly increasing"));
+            }
+            if j == i {
+                diag_pos[i] = a + k;
+            }
+        }
+        if diag_pos[i] == usize::MAX {
+            return bad(format!("row {i} has no diagonal entry"));
+        }
+    }
+    for i in 0..n {
+        for &j in &p.col_idx[p.row_ptr[i]..p.row_ptr[i + 1]] {
+            let row = &p.col_idx[p.row_ptr[j]..p.row_ptr[j + 1]];
+            if row.binary_search(&i).is_err() {
+                return bad(format!(
+                    "not structurally symmetric: ({i}, {j}) present, ({j}, {i}) missing"
+                ));
+            }
+        }
+    }
+    Ok(diag_pos)
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+impl SparseSymmetricSolver {
+    /// Validates the pattern and performs the symbolic analysis (fill-reducing ordering),
+    /// once. `LU`'s symbolic analysis is done lazily on the first fallback (or here, for
+    /// [`LinearMethod::Lu`]).
+    pub fn new(
+        pattern: &SparsityPattern,
+        options: LinearSolverOptions,
+    ) -> Result<Self, LinearSolverError> {
+        let diag_pos = validate_pattern(pattern)?;
+        let n = pattern.n;
+        let mut this = Self {
+            n,
+            row_ptr: pattern.row_ptr.clone(),
+            col_idx: pattern.col_idx.clone(),
+            diag_pos,
+            options,
+            par: faer::get_global_parallelism(),
+            ldlt_symbolic: None,
+            ldlt_values: Vec::new(),
+            ldlt_factor_buffer: None,
+            ldlt_solve_buffer: None,
+            lu_symbolic: None,
+            lu: None,
+            values: vec![0.0; pattern.nnz()],
+            scale: vec![1.0; n],
+            scaled_norm: 0.0,
+            matrix_norm: 0.0,
+            active: Active::None,
+            collapsed: None,
+            negative_pivots: None,
+            stats: LinearSolverStats::default(),
+        };
+        if this.options.method == LinearMethod::Lu {
+            this.ensure_lu_symbolic()?;
+        } else {
+            let start = Instant::now();
+            let params = CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: match this.options.supernodal {
+                    SupernodalMode::Auto => SupernodalThreshold::AUTO,
+                    SupernodalMode::Always => SupernodalThreshold::FORCE_SUPERNODAL,
+                    SupernodalMode::Never => SupernodalThreshold::FORCE_SIMPLICIAL,
+                },
+                ..Default::default()
+            };
+            let sym = {
+                let a = this.symbolic_ref();
+                factorize_symbolic_cholesky(a, Side::Upper, SymmetricOrdering::Amd, params)
+                .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?
+            };
+            let par = this.par;
+            let factor_req = sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
+            let solve_req = sym.solve_in_place_scratch::<f64>(1, par);
+            this.ldlt_factor_buffer = Some(
+                MemBuffer::try_new(factor_req)
+                    .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
+            );
+            this.ldlt_solve_buffer = Some(
+                MemBuffer::try_new(solve_req)
+                    .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
+            );
+            this.ldlt_values = vec![0.0; sym.len_val()];
+            this.ldlt_symbolic = Some(sym);
+            this.stats.symbolic_analyses += 1;
+            this.stats.symbolic_seconds += start.elapsed().as_secs_f64();
+        }
+        Ok(this)
+    }
+
+    /// Number of unknowns.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Counters (symbolic analyses vs numeric factorizations) and timings.
+    pub fn stats(&self) -> &LinearSolverStats {
+        &self.stats
+    }
+
+    /// The options.
+    pub fn options(&self) -> &LinearSolverOptions {
+        &self.options
+    }
+
+    /// Number of negative pivots of the last factorization when it was an accepted
+    /// `LDLᵀ` (= number of negative eigenvalues of the tangent); `None` after an `LU`.
+    pub fn negative_pivots(&self) -> Option<usize> {
+        self.negative_pivots
+    }
+
+    /// Whether the symbolic `LDLᵀ` analysis chose faer's supernodal (blocked) variant
+    /// rather than the simplicial one (`false` for [`LinearMethod::Lu`]).
+    pub fn is_supernodal(&self) -> bool {
+        matches!(
+            self.ldlt_symbolic.as_ref().map(|s| s.raw()),
+            Some(SymbolicCholeskyRaw::Supernodal(_))
+        )
+    }
+
+    /// Whether the last factorization is `LU` (the fallback) rather than `LDLᵀ`.
+    pub fn uses_lu(&self) -> bool {
+        self.active == Active::Lu
+    }
+
+    /// The pattern viewed as CSC: the matrix is symmetric, so its CSR arrays are the CSC
+    /// arrays of the same matrix.
+    fn symbolic_ref(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_ptr, None, &self.col_idx)
+    }
+
+    fn ensure_lu_symbolic(&mut self) -> Result<(), LinearSolverError> {
+        if self.lu_symbolic.is_none() {
+            let start = Instant::now();
+            let sym = SymbolicLu::try_new(self.symbolic_ref())
+                .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?;
+            self.lu_symbolic = Some(sym);
+            self.stats.lu_symbolic_analyses += 1;
+            self.stats.symbolic_seconds += start.elapsed().as_secs_f64();
+        }
+        Ok(())
+    }
+
+    /// Numeric factorization of the matrix with `values` in pattern order, reusing the
+    /// symbolic analysis. On success, [`solve`](Self::solve) may be called any number of
+    /// times.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<(), LinearSolverError> {
+        let start = Instant::now();
+        let result = self.factorize_inner(values);
+        self.stats.factorization_seconds += start.elapsed().as_secs_f64();
+        if result.is_err() {
+            self.active = Active::None;
+        }
+        result
+    }
+
+    fn factorize_inner(&mut self, values: &[f64]) -> Result<(), LinearSolverError> {
+        self.active = Active::None;
+        self.collapsed = None;
+        self.negative_pivots = None;
+        if values.len() != self.col_idx.len() {
+            return Err(LinearSolverError::DimensionMismatch {
+                what: "tangent values",
+                expected: self.col_idx.len(),
+                found: values.len(),
+            });
+        }
+        for i in 0..self.n {
+            for k in self.row_ptr[i]..self.row_ptr[i + 1] {
+                if !values[k].is_finite() {
+                    return Err(LinearSolverError::NonFiniteMatrix {
+                        row: i,
+                        col: self.col_idx[k],
+                    });
+                }
+            }
+        }
+        self.values.copy_from_slice(values);
+        self.update_norms();
+
+        match self.options.method {
+            LinearMethod::Lu => self.factorize_lu(),
+            LinearMethod::Ldlt => {
+                self.factorize_ldlt()?;
+                match self.collapsed {
+                    None => Ok(()),
+                    Some(c) => Err(LinearSolverError::SingularTangent {
+                        unknown: c.unknown,
+                        pivot_ratio: c.ratio,
+                        detail: "collapsed pivot in the LDLᵀ factorization".into(),
+                    }),
+                }
+            }
+            LinearMethod::Auto => {
+                self.factorize_ldlt()?;
+                if self.collapsed.is_some() {
+                    self.stats.lu_fallbacks += 1;
+                    self.factorize_lu()
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+
+    fn update_norms(&mut self) {
+        for i in 0..self.n {
+            let d = self.values[self.diag_pos[i]].abs();
+            self.scale[i] = if d > 0.0 && d.is_finite() {
+                1.0 / d.sqrt()
+            } else {
+                1.0
+            };
+        }
+        let mut scaled = 0.0_f64;
+        let mut plain = 0.0_f64;
+        for i in 0..self.n {
+            let (mut s, mut p) = (0.0, 0.0);
+            for k in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let a = self.values[k].abs();
+                p += a;
+                s += a * self.scale[i] * self.scale[self.col_idx[k]];
+            }
+            scaled = scaled.max(s);
+            plain = plain.max(p);
+        }
+        self.scaled_norm = scaled;
+        self.matrix_norm = plain;
+    }
+
+    /// `LDLᵀ` numeric factorization and pivot check. Sets `active = Ldlt` when accepted,
+    /// `collapsed` when a pivot collapsed.
+    fn factorize_ldlt(&mut self) -> Result<(), LinearSolverError> {
+        let (Some(sym), Some(buf)) = (self.ldlt_symbolic.as_ref(), self.ldlt_factor_buffer.as_mut())
+        else {
+            return Err(LinearSolverError::Backend(
+                "LDLᵀ symbolic analysis missing".into(),
+            ));
+        };
+        self.stats.numeric_factorizations += 1;
+        self.stats.ldlt_factorizations += 1;
+        let a_sym =
+            SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_ptr, None, &self.col_idx);
+        let a = SparseColMatRef::new(a_sym, &self.values);
+        let fwd: Option<Vec<usize>> = sym.perm().map(|p| p.arrays().0.to_vec());
+        let unknown_of = |k: usize| -> usize {
+            match &fwd {
+                Some(f) => f.get(k).copied().unwrap_or(k),
+                None => k,
+            }
+        };
+        let result = sym.factorize_numeric_ldlt::<f64>(
+            &mut self.ldlt_values,
+            a,
+            Side::Upper,
+            // Exactly zero pivots are replaced by a sentinel (the smallest normal number)
+            // instead of stopping the factorization, so the pivot check below finds and
+            // names them.
+            LdltRegularization {
+                dynamic_regularization_signs: None,
+                dynamic_regularization_delta: f64::MIN_POSITIVE,
+                dynamic_regularization_epsilon: f64::MIN_POSITIVE,
+            },
+            self.par,
+            MemStack::new(buf),
+            Default::default(),
+        )
+        .map(|_| ());
+        match result {
+            Err(_) => {
+                // faer stops at a non-finite pivot (overflow after a collapsed one); its
+                // index is not reliable across faer's variants.
+                self.collapsed = Some(CollapsedPivot {
+                    unknown: None,
+                    ratio: None,
+                });
+                Ok(())
+            }
+            Ok(_) => {
+                let mut pivots = vec![0.0; self.n];
+                match sym.raw() {
+                    SymbolicCholeskyRaw::Simplicial(s) => {
+                        for (k, p) in pivots.iter_mut().enumerate() {
+                            *p = self.ldlt_values[s.col_ptr()[k]];
+                        }
+                    }
+                    SymbolicCholeskyRaw::Supernodal(s) => {
+                        let l = SupernodalLdltRef::new(s, &self.ldlt_values);
+                        for sn in 0..s.n_supernodes() {
+                            let node = l.supernode(sn);
+                            let start = node.start();
+                            let m = node.val();
+                            for j in 0..m.ncols() {
+                                pivots[start + j] = m[(j, j)];
+                            }
+                        }
+                    }
+                }
+                let tol = self.options.pivot_tolerance;
+                let mut negative = 0;
+                // The first collapsed pivot in elimination order is the cause; later
+                // ones may be its consequences.
+                let mut first: Option<(usize, f64)> = None;
+                for (k, &d) in pivots.iter().enumerate() {
+                    let i = unknown_of(k);
+                    let diag = self.values[self.diag_pos[i]].abs();
+                    let ratio = if diag > 0.0 { d.abs() / diag } else { d.abs() };
+                    let collapsed = !d.is_finite() || d.abs() <= f64::MIN_POSITIVE || ratio <= tol;
+                    if collapsed && first.is_none() {
+                        let r = if d.abs() <= f64::MIN_POSITIVE {
+                            0.0
+                        } else if d.is_finite() {
+                            ratio
+                        } else {
+                            f64::NAN
+                        };
+                        first = Some((i, r));
+                    }
+                    if d < 0.0 {
+                        negative += 1;
+                    }
+                }
+                match first {
+                    Some((i, r)) => {
+                        self.collapsed = Some(CollapsedPivot {
+                            unknown: Some(i),
+                            ratio: if r.is_nan() { None } else { Some(r) },
+                        });
+                    }
+                    None => {
+                        self.active = Active::Ldlt;
+                        self.negative_pivots = Some(negative);
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// `LU` numeric factorization (symbolic analysis reused). Sets `active = Lu`.
+    fn factorize_lu(&mut self) -> Result<(), LinearSolverError> {
+        self.ensure_lu_symbolic()?;
+        let Some(sym) = self.lu_symbolic.clone() else {
+            return Err(LinearSolverError::Backend("LU symbolic analysis missing".into()));
+        };
+        self.stats.numeric_factorizations += 1;
+        self.stats.lu_factorizations += 1;
+        let a_sym =
+            SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_ptr, None, &self.col_idx);
+        // The CSR arrays read as CSC describe Kᵀ; `solve` uses the transposed solve, so
+        // the result is exact even for a slightly unsymmetric tangent.
+        let a = SparseColMatRef::new(a_sym, &self.values);
+        match Lu::try_new_with_symbolic(sym, a) {
+            Ok(lu) => {
+                self.lu = Some(lu);
+                self.active = Active::Lu;
+                self.negative_pivots = None;
+                Ok(())
+            }
+            Err(LuError::SymbolicSingular { index }) => {
+                self.lu = None;
+                Err(LinearSolverError::SingularTangent {
+                    unknown: self.collapsed.and_then(|c| c.unknown),
+                    pivot_ratio: self.collapsed.and_then(|c| c.ratio),
+                    detail: format!("LU found no nonzero pivot at elimination step {index}"),
+                })
+            }
+            Err(LuError::Generic(e)) => {
+                self.lu = None;
+                Err(LinearSolverError::Backend(format!("{e:?}")))
+            }
+        }
+    }
+
+    /// Applies the active factorization to `x` in place.
+    fn apply(&mut self, x: &mut [f64]) -> Result<(), LinearSolverError> {
+        let n = self.n;
+        match self.active {
+            Active::None => Err(LinearSolverError::NotFactorized),
+            Active::Ldlt => {
+                let (Some(sym), Some(buf)) =
+                    (self.ldlt_symbolic.as_ref(), self.ldlt_solve_buffer.as_mut())
+                else {
+                    return Err(LinearSolverError::NotFactorized);
+                };
+                let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
+                LdltRef::new(sym, &self.ldlt_values).solve_in_place_with_conj(
+                    Conj::No,
+                    rhs,
+                    self.par,
+                    MemStack::new(buf),
+                );
+                Ok(())
+            }
+            Active::Lu => {
+                let Some(lu) = self.lu.as_ref() else {
+                    return Err(LinearSolverError::NotFactorized);
+                };
+                let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
+                lu.solve_transpose_in_place_with_conj(Conj::No, rhs);
+                Ok(())
+            }
+        }
+    }
+
+    /// `r = b − K x`, returns the normwise backward error.
+    fn backward_error(&self, b: &[f64], x: &[f64], r: &mut [f64]) -> f64 {
+        for i in 0..self.n {
+            let mut s = b[i];
+            for k in self.row_ptr[i]..self.row_ptr[i + 1] {
+                s -= self.values[k] * x[self.col_idx[k]];
+            }
+            r[i] = s;
+        }
+        let denom = self.matrix_norm * inf_norm(x) + inf_norm(b);
+        if denom > 0.0 {
+            inf_norm(r) / denom
+        } else {
+            0.0
+        }
+    }
+
+    /// One solve with the active factorization, refinement and checks.
+    fn solve_checked(&mut self, b: &[f64], x: &mut [f64]) -> Result<(), LinearSolverError> {
+        x.copy_from_slice(b);
+        self.apply(x)?;
+        let is_lu = self.active == Active::Lu;
+        let singular = |detail: &str, collapsed: Option<CollapsedPivot>| {
+            LinearSolverError::SingularTangent {
+                unknown: collapsed.and_then(|c| c.unknown),
+                pivot_ratio: collapsed.and_then(|c| c.ratio),
+                detail: detail.into(),
+            }
+        };
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(if is_lu {
+                singular("LU produced a non-finite solution (zero pivot)", self.collapsed)
+            } else {
+                LinearSolverError::IllConditioned {
+                    backward_error: f64::INFINITY,
+                }
+            });
+        }
+        let mut r = vec![0.0; self.n];
+        let mut dx = vec![0.0; self.n];
+        let mut eta = self.backward_error(b, x, &mut r);
+        let mut steps = 0;
+        while eta.is_finite()
+            && eta > self.options.refinement_threshold
+            && steps < self.options.max_refinement_steps
+        {
+            dx.copy_from_slice(&r);
+            self.apply(&mut dx)?;
+            if dx.iter().any(|v| !v.is_finite()) {
+                break;
+            }
+            let old: Vec<f64> = x.to_vec();
+            for (xi, d) in x.iter_mut().zip(&dx) {
+                *xi += d;
+            }
+            steps += 1;
+            self.stats.refinement_steps += 1;
+            let new_eta = self.backward_error(b, x, &mut r);
+            if !(new_eta < eta) {
+                x.copy_from_slice(&old);
+                break;
+            }
+            eta = new_eta;
+        }
+        // Condition estimate: a solution much larger than the scaled right-hand side
+        // proves the (scaled) tangent numerically singular.
+        let sb = b
+            .iter()
+            .zip(&self.scale)
+            .fold(0.0_f64, |m, (bi, s)| m.max((bi * s).abs()));
+        let sx = x
+            .iter()
+            .zip(&self.scale)
+            .fold(0.0_f64, |m, (xi, s)| m.max((xi / s).abs()));
+        if sb > 0.0 {
+            let estimate = self.scaled_norm * sx / sb;
+            if !(estimate <= self.options.max_condition_estimate) {
+                return Err(singular(
+                    &format!("condition number estimate {estimate:.3e} (numerically singular)"),
+                    self.collapsed,
+                ));
+            }
+        }
+        if !(eta <= self.options.backward_error_tolerance) {
+            return Err(LinearSolverError::IllConditioned { backward_error: eta });
+        }
+        Ok(())
+    }
+
+    /// Solves `K x = b` with the current factorization; `x` is overwritten. The solution
+    /// is checked (finite, backward error, condition estimate). In [`LinearMethod::Auto`],
+    /// an inaccurate `LDLᵀ` solution triggers a re-factorization with `LU`.
+    pub fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<(), LinearSolverError> {
+        for (what, len) in [("right-hand side", b.len()), ("solution", x.len())] {
+            if len != self.n {
+                return Err(LinearSolverError::DimensionMismatch {
+                    what,
+                    expected: self.n,
+                    found: len,
+                });
+            }
+        }
+        if let Some(i) = b.iter().position(|v| !v.is_finite()) {
+            return Err(LinearSolverError::Backend(format!(
+                "right-hand side entry {i} is not finite"
+            )));
+        }
+        let start = Instant::now();
+        self.stats.solves += 1;
+        let mut result = self.solve_checked(b, x);
+        if result.is_err()
+            && self.active == Active::Ldlt
+            && self.options.method == LinearMethod::Auto
+        {
+            let t = Instant::now();
+            self.stats.lu_fallbacks += 1;
+            let f = self.factorize_lu();
+            self.stats.factorization_seconds += t.elapsed().as_secs_f64();
+            result = f.and_then(|_| self.solve_checked(b, x));
+        }
+        self.stats.solve_seconds += start.elapsed().as_secs_f64();
+        result
+    }
+}
