@@ -134,8 +134,8 @@ pub fn solve(
             if v.functional() == Functional::new(0, 0, 0) {
                 for (a, r) in reaction.iter_mut().enumerate() {
                     if model.is_fixed(3 * k + a) {
-                        // The support exerts minus the unbalanced force.
-                        *r -= res[3 * k + a];
+                        // Equilibrium Q_int = F_ext + R: the support exerts R = Q_int − F_ext.
+                        *r += res[3 * k + a];
                     }
                 }
             }

@@ -39,6 +39,18 @@ pub struct Axis {
     #[serde(default)]
     pub scale_loads: bool,
     pub values: Vec<Value>,
+    /// How to show each value in tables and plots (default: the value itself).
+    #[serde(default)]
+    pub labels: Option<Vec<String>>,
+}
+
+impl Axis {
+    fn label(&self, v: &Value) -> String {
+        match &self.labels {
+            Some(l) => self.values.iter().position(|x| x == v).and_then(|i| l.get(i).cloned()).unwrap_or_else(|| show(v)),
+            None => show(v),
+        }
+    }
 }
 
 /// The quantity of interest: a displacement component of a named point.
@@ -182,6 +194,9 @@ pub fn run_study_file(path: &Path, out: Option<&Path>, force: bool, jobs: Option
     for a in &study.axes {
         if a.values.is_empty() {
             return Err(format!("{}: axis \"{}\" has no values", path.display(), a.name));
+        }
+        if a.labels.as_ref().is_some_and(|l| l.len() != a.values.len()) {
+            return Err(format!("{}: axis \"{}\" has {} labels for {} values", path.display(), a.name, a.labels.as_ref().map_or(0, |l| l.len()), a.values.len()));
         }
         if a.path.is_none() && !a.scale_loads {
             return Err(format!("{}: axis \"{}\" needs a path or scale_loads = true", path.display(), a.name));
@@ -345,7 +360,7 @@ fn write_outputs(
     let hdr: Vec<&str> = headers.iter().map(|s| s.as_str()).collect();
     let mut table = Table::new(&hdr);
     for (r, nv) in results.iter().zip(&normalized) {
-        let mut row: Vec<String> = r.values.iter().map(show).collect();
+        let mut row: Vec<String> = study.axes.iter().zip(&r.values).map(|(a, v)| a.label(v)).collect();
         row.push(r.unknowns.to_string());
         row.push(fmt_sig(r.quantity, 6));
         if let Some(n) = nv {
@@ -376,11 +391,17 @@ fn write_outputs(
         None => vec![0],
     };
     let key = |r: &CaseResult, with_rest: bool| -> String {
-        let mut parts: Vec<String> = series_axes.iter().map(|&i| show(&r.values[i])).collect();
+        let mut parts: Vec<String> = series_axes
+            .iter()
+            .map(|&i| {
+                let a = &study.axes[i];
+                if i == 0 { a.label(&r.values[i]) } else { format!("{} = {}", a.name, a.label(&r.values[i])) }
+            })
+            .collect();
         if with_rest {
             for (i, a) in study.axes.iter().enumerate() {
                 if !series_axes.contains(&i) && a.name != "mesh" && a.values.len() > 1 && Some(i) != norm_axis {
-                    parts.push(format!("{}={}", a.name, show(&r.values[i])));
+                    parts.push(format!("{} = {}", a.name, a.label(&r.values[i])));
                 }
             }
         }
@@ -465,7 +486,14 @@ fn write_outputs(
         study_path.display()
     );
     for re in &study.references {
-        let when: Vec<String> = re.when.iter().map(|(k, v)| format!("{k} = {}", show(v))).collect();
+        let when: Vec<String> = re
+            .when
+            .iter()
+            .map(|(k, v)| {
+                let shown = study.axes.iter().find(|a| &a.name == k).map_or_else(|| show(v), |a| a.label(v));
+                format!("{k} = {shown}")
+            })
+            .collect();
         md += &format!(
             "Reference{}: {} — {}.\n\n",
             if when.is_empty() { String::new() } else { format!(" ({})", when.join(", ")) },

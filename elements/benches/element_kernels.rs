@@ -640,8 +640,8 @@ where
     let mut group = c.benchmark_group(format!("{prefix}/oracle"));
     group
         .sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2));
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_millis(1500));
     group.bench_function("Q", |b| b.iter(|| oracle_gradient(&el, black_box(&q))));
     group.bench_function("Q+K", |b| b.iter(|| oracle(&el, black_box(&q))));
     group.finish();
@@ -658,9 +658,9 @@ fn benches(c: &mut Criterion) {
 criterion_group! {
     name = element_kernels;
     config = Criterion::default()
-        .sample_size(40)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_millis(1500));
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_millis(1000));
     targets = benches
 }
 criterion_main!(element_kernels);

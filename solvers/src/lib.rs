@@ -43,12 +43,14 @@
 //! the unknown, never as NaN. [`LinearSolverStats`] counts symbolic analyses and numeric
 //! factorizations.
 
+#![warn(missing_docs)]
+
 pub mod linear;
 pub mod newton;
 
 pub use linear::{
-    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats,
-    SparseSymmetricSolver, SupernodalMode,
+    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
+    SupernodalMode,
 };
 pub use newton::{
     convergence_orders, convergence_ratios, solve_static, solve_static_with_solver,

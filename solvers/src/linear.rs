@@ -29,6 +29,7 @@
 //! negative eigenvalues of `K` (Sylvester's law of inertia); it is exposed by
 //! [`SparseSymmetricSolver::negative_pivots`] to detect loss of stability.
 
+use std::cmp::Ordering;
 use std::fmt;
 use std::time::Instant;
 
@@ -37,8 +38,8 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams,
-    LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams, LdltRef,
+    SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::linalg::{LuError, SupernodalThreshold};
@@ -289,10 +290,10 @@ fn validate_pattern(p: &SparsityPattern) -> Result<Vec<usize>, LinearSolverError
         return bad("row_ptr must start at 0 and end at nnz".into());
     }
     let mut diag_pos = vec![usize::MAX; n];
-    for i in 0..n {
+    for (i, dp) in diag_pos.iter_mut().enumerate() {
         let (a, b) = (p.row_ptr[i], p.row_ptr[i + 1]);
-        if a > b {
-            return bad(format!("row_ptr decreases at row {i}"));
+        if a > b || b > p.col_idx.len() {
+            return bad(format!("row_ptr decreasing or out of range at row {i}"));
         }
         let row = &p.col_idx[a..b];
         for (k, &j) in row.iter().enumerate() {
@@ -303,10 +304,10 @@ fn validate_pattern(p: &SparsityPattern) -> Result<Vec<usize>, LinearSolverError
                 return bad(format!("columns of row {i} not strictly increasing"));
             }
             if j == i {
-                diag_pos[i] = a + k;
+                *dp = a + k;
             }
         }
-        if diag_pos[i] == usize::MAX {
+        if *dp == usize::MAX {
             return bad(format!("row {i} has no diagonal entry"));
         }
     }
@@ -374,7 +375,7 @@ impl SparseSymmetricSolver {
             let sym = {
                 let a = this.symbolic_ref();
                 factorize_symbolic_cholesky(a, Side::Upper, SymmetricOrdering::Amd, params)
-                .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?
+                    .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?
             };
             let par = this.par;
             let factor_req = sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
@@ -472,15 +473,12 @@ impl SparseSymmetricSolver {
                 found: values.len(),
             });
         }
-        for i in 0..self.n {
-            for k in self.row_ptr[i]..self.row_ptr[i + 1] {
-                if !values[k].is_finite() {
-                    return Err(LinearSolverError::NonFiniteMatrix {
-                        row: i,
-                        col: self.col_idx[k],
-                    });
-                }
-            }
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            let row = self.row_ptr.partition_point(|&p| p <= k).saturating_sub(1);
+            return Err(LinearSolverError::NonFiniteMatrix {
+                row,
+                col: self.col_idx[k],
+            });
         }
         self.values.copy_from_slice(values);
         self.update_norms();
@@ -538,16 +536,23 @@ impl SparseSymmetricSolver {
     /// `LDLᵀ` numeric factorization and pivot check. Sets `active = Ldlt` when accepted,
     /// `collapsed` when a pivot collapsed.
     fn factorize_ldlt(&mut self) -> Result<(), LinearSolverError> {
-        let (Some(sym), Some(buf)) = (self.ldlt_symbolic.as_ref(), self.ldlt_factor_buffer.as_mut())
-        else {
+        let (Some(sym), Some(buf)) = (
+            self.ldlt_symbolic.as_ref(),
+            self.ldlt_factor_buffer.as_mut(),
+        ) else {
             return Err(LinearSolverError::Backend(
                 "LDLᵀ symbolic analysis missing".into(),
             ));
         };
         self.stats.numeric_factorizations += 1;
         self.stats.ldlt_factorizations += 1;
-        let a_sym =
-            SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_ptr, None, &self.col_idx);
+        let a_sym = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.row_ptr,
+            None,
+            &self.col_idx,
+        );
         let a = SparseColMatRef::new(a_sym, &self.values);
         let fwd: Option<Vec<usize>> = sym.perm().map(|p| p.arrays().0.to_vec());
         let unknown_of = |k: usize| -> usize {
@@ -556,23 +561,24 @@ impl SparseSymmetricSolver {
                 None => k,
             }
         };
-        let result = sym.factorize_numeric_ldlt::<f64>(
-            &mut self.ldlt_values,
-            a,
-            Side::Upper,
-            // Exactly zero pivots are replaced by a sentinel (the smallest normal number)
-            // instead of stopping the factorization, so the pivot check below finds and
-            // names them.
-            LdltRegularization {
-                dynamic_regularization_signs: None,
-                dynamic_regularization_delta: f64::MIN_POSITIVE,
-                dynamic_regularization_epsilon: f64::MIN_POSITIVE,
-            },
-            self.par,
-            MemStack::new(buf),
-            Default::default(),
-        )
-        .map(|_| ());
+        let result = sym
+            .factorize_numeric_ldlt::<f64>(
+                &mut self.ldlt_values,
+                a,
+                Side::Upper,
+                // Exactly zero pivots are replaced by a sentinel (the smallest normal number)
+                // instead of stopping the factorization, so the pivot check below finds and
+                // names them.
+                LdltRegularization {
+                    dynamic_regularization_signs: None,
+                    dynamic_regularization_delta: f64::MIN_POSITIVE,
+                    dynamic_regularization_epsilon: f64::MIN_POSITIVE,
+                },
+                self.par,
+                MemStack::new(buf),
+                Default::default(),
+            )
+            .map(|_| ());
         match result {
             Err(_) => {
                 // faer stops at a non-finite pivot (overflow after a collapsed one); its
@@ -648,12 +654,19 @@ impl SparseSymmetricSolver {
     fn factorize_lu(&mut self) -> Result<(), LinearSolverError> {
         self.ensure_lu_symbolic()?;
         let Some(sym) = self.lu_symbolic.clone() else {
-            return Err(LinearSolverError::Backend("LU symbolic analysis missing".into()));
+            return Err(LinearSolverError::Backend(
+                "LU symbolic analysis missing".into(),
+            ));
         };
         self.stats.numeric_factorizations += 1;
         self.stats.lu_factorizations += 1;
-        let a_sym =
-            SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_ptr, None, &self.col_idx);
+        let a_sym = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.row_ptr,
+            None,
+            &self.col_idx,
+        );
         // The CSR arrays read as CSC describe Kᵀ; `solve` uses the transposed solve, so
         // the result is exact even for a slightly unsymmetric tangent.
         let a = SparseColMatRef::new(a_sym, &self.values);
@@ -732,16 +745,18 @@ impl SparseSymmetricSolver {
         x.copy_from_slice(b);
         self.apply(x)?;
         let is_lu = self.active == Active::Lu;
-        let singular = |detail: &str, collapsed: Option<CollapsedPivot>| {
-            LinearSolverError::SingularTangent {
+        let singular =
+            |detail: &str, collapsed: Option<CollapsedPivot>| LinearSolverError::SingularTangent {
                 unknown: collapsed.and_then(|c| c.unknown),
                 pivot_ratio: collapsed.and_then(|c| c.ratio),
                 detail: detail.into(),
-            }
-        };
+            };
         if x.iter().any(|v| !v.is_finite()) {
             return Err(if is_lu {
-                singular("LU produced a non-finite solution (zero pivot)", self.collapsed)
+                singular(
+                    "LU produced a non-finite solution (zero pivot)",
+                    self.collapsed,
+                )
             } else {
                 LinearSolverError::IllConditioned {
                     backward_error: f64::INFINITY,
@@ -768,7 +783,7 @@ impl SparseSymmetricSolver {
             steps += 1;
             self.stats.refinement_steps += 1;
             let new_eta = self.backward_error(b, x, &mut r);
-            if !(new_eta < eta) {
+            if new_eta.partial_cmp(&eta) != Some(Ordering::Less) {
                 x.copy_from_slice(&old);
                 break;
             }
@@ -786,15 +801,17 @@ impl SparseSymmetricSolver {
             .fold(0.0_f64, |m, (xi, s)| m.max((xi / s).abs()));
         if sb > 0.0 {
             let estimate = self.scaled_norm * sx / sb;
-            if !(estimate <= self.options.max_condition_estimate) {
+            if estimate.is_nan() || estimate > self.options.max_condition_estimate {
                 return Err(singular(
                     &format!("condition number estimate {estimate:.3e} (numerically singular)"),
                     self.collapsed,
                 ));
             }
         }
-        if !(eta <= self.options.backward_error_tolerance) {
-            return Err(LinearSolverError::IllConditioned { backward_error: eta });
+        if eta.is_nan() || eta > self.options.backward_error_tolerance {
+            return Err(LinearSolverError::IllConditioned {
+                backward_error: eta,
+            });
         }
         Ok(())
     }

@@ -8,7 +8,9 @@ use std::time::Instant;
 use ancf_core::system::StaticSystem;
 use serde::{Deserialize, Serialize};
 
-use crate::linear::{LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver};
+use crate::linear::{
+    LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
+};
 
 /// Which convergence tests must pass.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -115,8 +117,13 @@ pub struct NewtonOptions {
     pub residual_tolerance: f64,
     /// Absolute floor of the residual test (default `1e-10`).
     pub absolute_residual_tolerance: f64,
-    /// Increment test: `‖Δu‖₂ ≤ increment_tolerance · ‖u‖₂ + absolute_increment_tolerance`,
-    /// with `Δu` the Newton correction computed at the current iterate (default `1e-8`).
+    /// Increment test: `‖Δu‖₂ ≤ increment_tolerance · ‖u − u_ref‖₂ + absolute_increment_tolerance`,
+    /// with `Δu` the Newton correction computed at the current iterate and `u − u_ref` the
+    /// displacement from the reference configuration (default `1e-8`). A correction at the
+    /// rounding level of the coordinates (`‖Δu‖ ≤ 64 ε ‖u‖`) ends the step as converged
+    /// whatever the criterion: the residual's floor is set by round-off in the internal
+    /// forces, which no tolerance on the load can anticipate. For the same reason a residual
+    /// at its round-off floor `ε ‖K‖_max ‖u‖_max √n` ends the step as converged.
     pub increment_tolerance: f64,
     /// Absolute part of the increment test (default 0).
     pub absolute_increment_tolerance: f64,
@@ -158,9 +165,15 @@ impl NewtonOptions {
     pub fn validate(&self) -> Result<(), String> {
         let nonneg = [
             ("residual_tolerance", self.residual_tolerance),
-            ("absolute_residual_tolerance", self.absolute_residual_tolerance),
+            (
+                "absolute_residual_tolerance",
+                self.absolute_residual_tolerance,
+            ),
             ("increment_tolerance", self.increment_tolerance),
-            ("absolute_increment_tolerance", self.absolute_increment_tolerance),
+            (
+                "absolute_increment_tolerance",
+                self.absolute_increment_tolerance,
+            ),
             ("line_search.armijo", self.line_search.armijo),
             ("linear.pivot_tolerance", self.linear.pivot_tolerance),
         ];
@@ -174,21 +187,36 @@ impl NewtonOptions {
             return Err("stepping.initial_steps must be ≥ 1".into());
         }
         if !(s.growth_factor.is_finite() && s.growth_factor >= 1.0) {
-            return Err(format!("stepping.growth_factor must be ≥ 1, got {}", s.growth_factor));
+            return Err(format!(
+                "stepping.growth_factor must be ≥ 1, got {}",
+                s.growth_factor
+            ));
         }
         if !(s.cut_factor > 0.0 && s.cut_factor < 1.0) {
-            return Err(format!("stepping.cut_factor must be in (0, 1), got {}", s.cut_factor));
+            return Err(format!(
+                "stepping.cut_factor must be in (0, 1), got {}",
+                s.cut_factor
+            ));
         }
         if !(s.min_step > 0.0 && s.min_step <= 1.0) {
-            return Err(format!("stepping.min_step must be in (0, 1], got {}", s.min_step));
+            return Err(format!(
+                "stepping.min_step must be in (0, 1], got {}",
+                s.min_step
+            ));
         }
         if !(s.max_step >= s.min_step && s.max_step.is_finite()) {
-            return Err(format!("stepping.max_step must be ≥ min_step, got {}", s.max_step));
+            return Err(format!(
+                "stepping.max_step must be ≥ min_step, got {}",
+                s.max_step
+            ));
         }
-        if !(self.divergence_factor > 1.0) {
-            return Err(format!("divergence_factor must be > 1, got {}", self.divergence_factor));
+        if self.divergence_factor.is_nan() || self.divergence_factor <= 1.0 {
+            return Err(format!(
+                "divergence_factor must be > 1, got {}",
+                self.divergence_factor
+            ));
         }
-        if !(self.line_search.armijo < 1.0) {
+        if self.line_search.armijo >= 1.0 {
             return Err("line_search.armijo must be < 1".into());
         }
         Ok(())
@@ -383,7 +411,10 @@ impl fmt::Display for SolveErrorKind {
             Self::Element(m) => write!(f, "element error: {m}"),
             Self::NonFinite(m) => write!(f, "non-finite value: {m}"),
             Self::Diverged { residual_norm } => {
-                write!(f, "Newton iteration diverged (residual norm {residual_norm:.3e})")
+                write!(
+                    f,
+                    "Newton iteration diverged (residual norm {residual_norm:.3e})"
+                )
             }
             Self::MaxIterations {
                 iterations,
@@ -498,6 +529,9 @@ struct Ctx<'a, 'o> {
     observer: Option<&'a mut (dyn FnMut(&Progress) + 'o)>,
     ws: Workspace,
     converged_lambda: f64,
+    /// The unknowns of the reference configuration: increments are measured against the
+    /// displacement `u − u_ref`, not against the absolute coordinates.
+    u_ref: Vec<f64>,
 }
 
 impl Ctx<'_, '_> {
@@ -532,8 +566,7 @@ impl Ctx<'_, '_> {
                 line_search_factor: 0.0,
                 seconds: Timings::default(),
             };
-            let assembled =
-                system.residual_and_tangent(u, lambda, &mut self.ws.r, &mut self.ws.k);
+            let assembled = system.residual_and_tangent(u, lambda, &mut self.ws.r, &mut self.ws.k);
             let timings = match assembled {
                 Ok(t) => t,
                 Err(e) => {
@@ -558,7 +591,14 @@ impl Ctx<'_, '_> {
             if k == 0 {
                 r0 = rnorm;
             }
-            let res_ok = rnorm <= tol_r;
+            // Round-off floor of the residual: forces are computed from absolute
+            // coordinates, so ‖r‖ cannot be resolved below about ε ‖K‖ ‖u‖ (a backward-error
+            // bound, with ‖K‖ the largest tangent entry and ‖u‖ the largest coordinate).
+            let k_max = self.ws.k.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let u_max = u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let floor = f64::EPSILON * k_max * u_max * (u.len() as f64).sqrt();
+            let at_floor = k > 0 && rnorm <= floor;
+            let res_ok = rnorm <= tol_r || at_floor;
             if opt.convergence == ConvergenceCriterion::Residual && res_ok {
                 finish(&mut it, record);
                 self.progress_iteration(step, k, lambda, rnorm);
@@ -602,14 +642,25 @@ impl Ctx<'_, '_> {
                     "Newton increment at iteration {k}"
                 ))));
             }
+            let displacement = u
+                .iter()
+                .zip(&self.u_ref)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
             let inc_ok =
-                dnorm <= opt.increment_tolerance * norm(u) + opt.absolute_increment_tolerance;
-            let converged = match opt.convergence {
-                ConvergenceCriterion::Both => res_ok && inc_ok,
-                ConvergenceCriterion::Residual => res_ok,
-                ConvergenceCriterion::Increment => inc_ok,
-                ConvergenceCriterion::Either => res_ok || inc_ok,
-            };
+                dnorm <= opt.increment_tolerance * displacement + opt.absolute_increment_tolerance;
+            // A correction at the rounding level of the coordinates themselves means the
+            // iteration has reached machine precision: the residual cannot fall further
+            // (its floor is set by the internal force magnitudes, not by the load).
+            let at_round_off = at_floor || (k > 0 && dnorm <= 64.0 * f64::EPSILON * norm(u));
+            let converged = at_round_off
+                || match opt.convergence {
+                    ConvergenceCriterion::Both => res_ok && inc_ok,
+                    ConvergenceCriterion::Residual => res_ok,
+                    ConvergenceCriterion::Increment => inc_ok,
+                    ConvergenceCriterion::Either => res_ok || inc_ok,
+                };
             if converged {
                 finish(&mut it, record);
                 self.progress_iteration(step, k, lambda, rnorm);
@@ -723,6 +774,9 @@ impl Ctx<'_, '_> {
 /// with line search and adaptive load stepping. See the [crate docs](crate).
 ///
 /// `observer`, if given, is called after every iteration, converged step and cut.
+// The error deliberately carries the partial report and the last converged state; it is
+// returned once per solve, so its size does not matter.
+#[allow(clippy::result_large_err)]
 pub fn solve_static(
     system: &dyn StaticSystem,
     options: &NewtonOptions,
@@ -748,6 +802,7 @@ pub fn solve_static(
 /// [`solve_static`] with a caller-owned linear solver (built for `system.pattern()`), so
 /// that several solves of the same model share one symbolic analysis. The report's
 /// linear statistics are the solver's cumulative counters.
+#[allow(clippy::result_large_err)]
 pub fn solve_static_with_solver(
     system: &dyn StaticSystem,
     options: &NewtonOptions,
@@ -795,6 +850,7 @@ pub fn solve_static_with_solver(
             r_trial: vec![0.0; n],
         },
         converged_lambda: 0.0,
+        u_ref: u.clone(),
     };
     let st = &options.stepping;
     let mut lambda = 0.0_f64;

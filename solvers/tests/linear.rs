@@ -51,11 +51,15 @@ fn grid(nx: usize, ny: usize, dofs: usize, sigma: f64) -> LinearSystem {
 
 fn dense_solve(sys: &LinearSystem, b: &[f64]) -> DVector<f64> {
     let m: DMatrix<f64> = sys.dense();
-    m.lu().solve(&DVector::from_column_slice(b)).expect("regular")
+    m.lu()
+        .solve(&DVector::from_column_slice(b))
+        .expect("regular")
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0, |m, (x, y)| f64::max(m, (x - y).abs()))
+    a.iter()
+        .zip(b)
+        .fold(0.0, |m, (x, y)| f64::max(m, (x - y).abs()))
 }
 
 fn opts(mode: SupernodalMode) -> LinearSolverOptions {
@@ -118,8 +122,14 @@ fn indefinite_grid(mode: SupernodalMode) {
         let n = sys.pattern.n;
         let eig = sys.dense().symmetric_eigen();
         let negative = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
-        let min_abs = eig.eigenvalues.iter().fold(f64::INFINITY, |m, l| m.min(l.abs()));
-        assert!(negative > 0 && min_abs > 1e-6, "test matrix should be indefinite, regular");
+        let min_abs = eig
+            .eigenvalues
+            .iter()
+            .fold(f64::INFINITY, |m, l| m.min(l.abs()));
+        assert!(
+            negative > 0 && min_abs > 1e-6,
+            "test matrix should be indefinite, regular"
+        );
         let mut solver = SparseSymmetricSolver::new(&sys.pattern, opts(mode)).unwrap();
         solver.factorize(&sys.values).expect("regular indefinite");
         let mut x = vec![0.0; n];
@@ -213,11 +223,19 @@ fn floating_chain(mode: SupernodalMode) {
     let sys = LinearSystem::from_triplets(n, &t, f, vec![0.0; n]);
     let mut solver = SparseSymmetricSolver::new(&sys.pattern, opts(mode)).unwrap();
     let mut x = vec![0.0; n];
-    let result = solver.factorize(&sys.values).and_then(|_| solver.solve(&sys.f, &mut x));
+    let result = solver
+        .factorize(&sys.values)
+        .and_then(|_| solver.solve(&sys.f, &mut x));
     let e = result.unwrap_err();
-    assert!(matches!(e, LinearSolverError::SingularTangent { .. }), "{e:?}");
+    assert!(
+        matches!(e, LinearSolverError::SingularTangent { .. }),
+        "{e:?}"
+    );
     let msg = e.to_string();
-    assert!(msg.contains("singular") && msg.contains("check supports"), "{msg}");
+    assert!(
+        msg.contains("singular") && msg.contains("check supports"),
+        "{msg}"
+    );
     println!("{msg}");
 }
 
@@ -243,7 +261,10 @@ fn disconnected_unknown(mode: SupernodalMode) {
         .and_then(|_| solver.solve(&sys.f, &mut x))
         .unwrap_err();
     let msg = e.to_string();
-    assert!(msg.contains("singular") && msg.contains("unknown 1"), "{msg}");
+    assert!(
+        msg.contains("singular") && msg.contains("unknown 1"),
+        "{msg}"
+    );
     println!("{msg}");
 }
 

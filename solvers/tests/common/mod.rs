@@ -45,7 +45,12 @@ pub struct LinearSystem {
 impl LinearSystem {
     /// From entries `(i, j, v)`; an off-diagonal entry is added to both `(i, j)` and
     /// `(j, i)`; duplicates are summed.
-    pub fn from_triplets(n: usize, triplets: &[(usize, usize, f64)], f: Vec<f64>, u0: Vec<f64>) -> Self {
+    pub fn from_triplets(
+        n: usize,
+        triplets: &[(usize, usize, f64)],
+        f: Vec<f64>,
+        u0: Vec<f64>,
+    ) -> Self {
         let pattern = pattern_from_entries(n, triplets.iter().map(|&(i, j, _)| (i, j)));
         let mut values = vec![0.0; pattern.nnz()];
         for &(i, j, v) in triplets {
@@ -56,7 +61,12 @@ impl LinearSystem {
                 values[q] += v;
             }
         }
-        Self { pattern, values, f, u0 }
+        Self {
+            pattern,
+            values,
+            f,
+            u0,
+        }
     }
 
     /// Dense copy of `K`.
@@ -139,7 +149,13 @@ impl SpringChain {
     /// `n` nodes, `kᵢ = 1 + 0.5 sin(i)` (or uniform `k`), end load `f_end`.
     pub fn new(n: usize, varied: bool, c: f64, f_end: f64) -> Self {
         let k = (0..n)
-            .map(|i| if varied { 1.0 + 0.5 * (i as f64).sin() } else { 1.0 })
+            .map(|i| {
+                if varied {
+                    1.0 + 0.5 * (i as f64).sin()
+                } else {
+                    1.0
+                }
+            })
             .collect();
         let mut load = vec![0.0; n];
         load[n - 1] = f_end;
@@ -221,9 +237,11 @@ impl StaticSystem for SpringChain {
         self.residual(u, lambda, r)?;
         kv.iter_mut().for_each(|v| *v = 0.0);
         let p = &self.pattern;
-        let pos = |i: usize, j: usize| p.find(i, j).ok_or_else(|| SystemError {
-            message: format!("({i}, {j}) not in pattern"),
-        });
+        let pos = |i: usize, j: usize| {
+            p.find(i, j).ok_or_else(|| SystemError {
+                message: format!("({i}, {j}) not in pattern"),
+            })
+        };
         for (a, b, k) in self.springs() {
             let e = Self::elongation(u, a, b);
             let kt = k + 3.0 * self.c * e * e;

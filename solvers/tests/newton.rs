@@ -1,0 +1,322 @@
+//! Newton–Raphson with load stepping on mock systems.
+mod common;
+
+use ancf_core::system::StaticSystem;
+use ancf_solvers::{
+    convergence_orders, convergence_ratios, solve_static, NewtonOptions, Progress, ProgressEvent,
+    SolveErrorKind,
+};
+use common::{LinearSystem, SpringChain, VonMisesTruss};
+
+fn residual_norm(sys: &dyn StaticSystem, u: &[f64], lambda: f64) -> f64 {
+    let mut r = vec![0.0; u.len()];
+    sys.residual(u, lambda, &mut r).expect("evaluates");
+    r.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// A pentadiagonal SPD system (chain with first and second neighbour springs) about a
+/// non-zero reference state.
+fn band(n: usize) -> LinearSystem {
+    let mut t = Vec::new();
+    for i in 0..n {
+        let k1 = 2.0 + (i as f64).sin();
+        t.push((i, i, k1 + 0.01));
+        if i + 1 < n {
+            t.push((i + 1, i + 1, k1));
+            t.push((i, i + 1, -k1));
+        }
+        if i + 2 < n {
+            let k2 = 0.5 + 0.25 * (i as f64).cos();
+            t.push((i, i, k2));
+            t.push((i + 2, i + 2, k2));
+            t.push((i, i + 2, -k2));
+        }
+    }
+    let f = (0..n).map(|i| (0.1 * i as f64).sin()).collect();
+    let u0 = (0..n).map(|i| i as f64 * 0.5).collect();
+    LinearSystem::from_triplets(n, &t, f, u0)
+}
+
+#[test]
+fn linear_spd_converges_in_one_iteration() {
+    let sys = band(400);
+    let sol = solve_static(&sys, &NewtonOptions::default(), None).expect("converges");
+    let rep = &sol.report;
+    assert_eq!(rep.converged_steps, 1);
+    assert_eq!(rep.total_iterations, 1, "{rep:#?}");
+    assert_eq!(rep.cutbacks, 0);
+    let rel = sol.residual_norm / sys.load_norm();
+    assert!(rel < 1e-13, "relative residual {rel:e}");
+    assert!((residual_norm(&sys, &sol.unknowns, 1.0) - sol.residual_norm).abs() < 1e-15);
+    let step = &rep.steps[0];
+    assert_eq!(step.records.len(), 2);
+    assert_eq!(step.records[0].line_search_factor, 1.0);
+    assert_eq!(step.negative_pivots, Some(0));
+    // Symbolic analysis once; one factorization per assembled state.
+    assert_eq!(rep.linear.symbolic_analyses, 1);
+    assert_eq!(rep.linear.numeric_factorizations, 2);
+    println!("relative residual after one iteration: {rel:.3e}");
+}
+
+#[test]
+fn nonlinear_chain_converges_quadratically() {
+    let sys = SpringChain::new(300, true, 1.0, 1.5);
+    let sol = solve_static(&sys, &NewtonOptions::default(), None).expect("converges");
+    // Exact elongations.
+    for i in 0..300 {
+        let e = sol.unknowns[i] - if i > 0 { sol.unknowns[i - 1] } else { 0.0 };
+        assert!((e - sys.exact_elongation(i, 1.0)).abs() < 1e-9);
+    }
+    let step = sol.report.steps.last().unwrap();
+    let r: Vec<f64> = step.records.iter().map(|r| r.residual_norm).collect();
+    let ratios = convergence_ratios(step);
+    let orders = convergence_orders(step);
+    println!("residuals {r:?}\nratios r_k+1/r_k^2 {ratios:?}\norders {orders:?}");
+    // Quadratic: the ratio stays bounded over the asymptotic iterations (those whose
+    // next residual is above round-off), and the observed order approaches 2.
+    let floor = 1e-10 * r[0];
+    let asymptotic: Vec<f64> = step
+        .records
+        .windows(2)
+        .filter(|w| w[1].residual_norm > floor && w[0].residual_norm < 0.1 * r[0])
+        .map(|w| w[1].residual_norm / w[0].residual_norm.powi(2))
+        .collect();
+    assert!(!asymptotic.is_empty());
+    assert!(asymptotic.iter().all(|&q| q < 10.0), "{asymptotic:?}");
+    assert!(orders.iter().any(|&p| p > 1.8), "{orders:?}");
+    assert!(sol.report.linear.numeric_factorizations >= 4);
+    assert_eq!(sol.report.linear.symbolic_analyses, 1);
+}
+
+#[test]
+fn symbolic_analysis_reused_over_many_steps() {
+    let sys = SpringChain::new(250, true, 2.0, 3.0);
+    let mut opt = NewtonOptions::default();
+    opt.stepping.initial_steps = 10;
+    opt.stepping.adaptive = false;
+    let sol = solve_static(&sys, &opt, None).expect("converges");
+    let rep = &sol.report;
+    assert_eq!(rep.converged_steps, 10);
+    assert_eq!(rep.linear.symbolic_analyses, 1);
+    assert_eq!(rep.linear.lu_symbolic_analyses, 0);
+    // One factorization per assembled state: corrections + the converged check per step.
+    assert_eq!(
+        rep.linear.numeric_factorizations,
+        rep.total_iterations + rep.converged_steps
+    );
+    println!(
+        "{} steps, {} iterations, {} numeric factorizations, {} symbolic analyses",
+        rep.converged_steps,
+        rep.total_iterations,
+        rep.linear.numeric_factorizations,
+        rep.linear.symbolic_analyses
+    );
+}
+
+#[test]
+fn floating_chain_reports_singular_tangent() {
+    let mut sys = SpringChain::new(200, true, 1.0, 1.0);
+    sys.grounded = false;
+    let err = solve_static(&sys, &NewtonOptions::default(), None).unwrap_err();
+    assert!(
+        matches!(err.kind, SolveErrorKind::SingularTangent(_)),
+        "{err}"
+    );
+    let msg = err.to_string();
+    assert!(msg.contains("singular"), "{msg}");
+    assert_eq!(err.last_converged_load_factor, 0.0);
+    assert_eq!(err.last_converged_unknowns, sys.initial_unknowns());
+    // Fatal at once: no futile cutting.
+    assert_eq!(err.report.steps.len(), 1);
+    println!("{msg}");
+}
+
+#[test]
+fn element_error_is_cured_by_step_cutting() {
+    // k = c = 1, F = 2: e* = 1, the linear predictor gives e = 2 > e_max = 1.5.
+    let mut sys = SpringChain::new(100, false, 1.0, 2.0);
+    sys.e_max = Some(1.5);
+    let mut opt = NewtonOptions::default();
+    opt.line_search.enabled = false;
+    let sol = solve_static(&sys, &opt, None).expect("recovers");
+    println!(
+        "u_end = {}, residual {:e}",
+        sol.unknowns[99], sol.residual_norm
+    );
+    assert!(sol.report.cutbacks >= 1, "{:#?}", sol.report);
+    let failed = sol.report.steps.iter().find(|s| !s.converged).unwrap();
+    assert!(failed.failure.as_deref().unwrap().contains("elongation"));
+    assert!((sol.unknowns[99] - 100.0).abs() < 1e-6);
+
+    // With the line search, the failing trial state is backtracked instead.
+    opt.line_search.enabled = true;
+    let sol = solve_static(&sys, &opt, None).expect("recovers");
+    assert_eq!(sol.report.cutbacks, 0);
+    assert!((sol.unknowns[99] - 100.0).abs() < 1e-6);
+}
+
+#[test]
+fn unreachable_load_gives_clean_error_with_partial_progress() {
+    // e_max = 0.9 caps the load at N(0.9) = 1.629 < 2: λ ≤ 0.8145.
+    let mut sys = SpringChain::new(100, false, 1.0, 2.0);
+    sys.e_max = Some(0.9);
+    let lambda_max = (0.9 + 0.729) / 2.0;
+    let mut events = 0usize;
+    let mut last_converged = 0.0_f64;
+    let mut monotone = true;
+    let mut obs = |p: &Progress| {
+        events += 1;
+        if p.event == ProgressEvent::StepConverged {
+            monotone &= p.converged_load_factor > last_converged;
+            last_converged = p.converged_load_factor;
+        }
+    };
+    let err = solve_static(&sys, &NewtonOptions::default(), Some(&mut obs)).unwrap_err();
+    assert!(monotone && events > 0);
+    let lam = err.last_converged_load_factor;
+    println!(
+        "{err}\nsteps {}, cutbacks {}",
+        err.report.steps.len(),
+        err.report.cutbacks
+    );
+    assert!(lam <= lambda_max && lam > 0.99 * lambda_max, "λ = {lam}");
+    assert_eq!(lam, last_converged);
+    assert!(
+        matches!(err.kind, SolveErrorKind::StepBelowMinimum { .. }),
+        "{err}"
+    );
+    // The returned state is the converged one at λ.
+    assert!(residual_norm(&sys, &err.last_converged_unknowns, lam) < 1e-8);
+    let e = err.last_converged_unknowns[0];
+    assert!((e - sys.exact_elongation(0, lam)).abs() < 1e-8);
+}
+
+#[test]
+fn von_mises_truss_below_limit_load() {
+    let probe = VonMisesTruss::new(1.0, 0.1, 1.0, 1.0);
+    let p = 0.8 * probe.limit_load();
+    let sys = VonMisesTruss::new(1.0, 0.1, 1.0, p);
+    let sol = solve_static(&sys, &NewtonOptions::default(), None).expect("converges");
+    let y = sol.unknowns[1];
+    assert!(sol.unknowns[0].abs() < 1e-12);
+    assert!(y > 0.1 / 3f64.sqrt() && y < 0.1, "stable branch, y = {y}");
+    assert!(((sys.load_at(y) - p) / p).abs() < 1e-7);
+    println!(
+        "y = {y}, report steps {}, cutbacks {}",
+        sol.report.steps.len(),
+        sol.report.cutbacks
+    );
+}
+
+#[test]
+fn von_mises_truss_beyond_limit_load() {
+    // Under load control there is no nearby equilibrium past the limit point: the solver
+    // must either snap through to the inverted branch or stop cleanly at the limit.
+    let probe = VonMisesTruss::new(1.0, 0.1, 1.0, 1.0);
+    let p = 1.5 * probe.limit_load();
+    let sys = VonMisesTruss::new(1.0, 0.1, 1.0, p);
+    let mut opt = NewtonOptions::default();
+    opt.stepping.initial_steps = 4;
+    match solve_static(&sys, &opt, None) {
+        Ok(sol) => {
+            let y = sol.unknowns[1];
+            println!("snapped through: y = {y}");
+            assert!(y < -0.1, "inverted branch, y = {y}");
+            assert!(((sys.load_at(y) - p) / p).abs() < 1e-7);
+        }
+        Err(err) => {
+            let lam = err.last_converged_load_factor;
+            println!("{err}; steps {}", err.report.steps.len());
+            assert!(lam <= 1.0 / 1.5 + 1e-9 && lam > 0.5, "λ = {lam}");
+            let y = err.last_converged_unknowns[1];
+            assert!(((sys.load_at(y) - lam * p) / p).abs() < 1e-7);
+        }
+    }
+}
+
+#[test]
+fn options_deserialize_with_defaults_and_reject_unknown_fields() {
+    let o: NewtonOptions = serde_json::from_str(
+        r#"{"max_iterations": 40, "line_search": {"enabled": false},
+            "stepping": {"initial_steps": 5, "min_step": 1e-4},
+            "convergence": "residual", "linear": {"method": "lu"}}"#,
+    )
+    .expect("valid");
+    assert_eq!(o.max_iterations, 40);
+    assert!(!o.line_search.enabled);
+    assert_eq!(o.line_search.max_halvings, 8);
+    assert_eq!(o.stepping.initial_steps, 5);
+    assert_eq!(o.stepping.growth_factor, 1.5);
+    assert_eq!(
+        o.residual_tolerance,
+        NewtonOptions::default().residual_tolerance
+    );
+    assert!(serde_json::from_str::<NewtonOptions>(r#"{"max_iteration": 3}"#).is_err());
+    assert!(serde_json::from_str::<NewtonOptions>(r#"{"stepping": {"bogus": 1}}"#).is_err());
+    let d: NewtonOptions = serde_json::from_str("{}").unwrap();
+    assert_eq!(d, NewtonOptions::default());
+
+    // Invalid values are reported, not panicked on.
+    let mut bad = NewtonOptions::default();
+    bad.stepping.initial_steps = 0;
+    let err = solve_static(&band(10), &bad, None).unwrap_err();
+    assert!(matches!(err.kind, SolveErrorKind::InvalidInput(_)));
+}
+
+#[test]
+fn other_criteria_and_methods() {
+    use ancf_solvers::{ConvergenceCriterion, LineSearchMethod};
+    let sys = SpringChain::new(120, true, 1.0, 2.5);
+    for crit in [
+        ConvergenceCriterion::Both,
+        ConvergenceCriterion::Residual,
+        ConvergenceCriterion::Increment,
+        ConvergenceCriterion::Either,
+    ] {
+        for method in [LineSearchMethod::ResidualNorm, LineSearchMethod::Energy] {
+            let mut opt = NewtonOptions {
+                convergence: crit,
+                ..Default::default()
+            };
+            opt.line_search.method = method;
+            let sol = solve_static(&sys, &opt, None).expect("converges");
+            let e = sol.unknowns[0];
+            assert!(
+                (e - sys.exact_elongation(0, 1.0)).abs() < 1e-6,
+                "{crit:?} {method:?}"
+            );
+        }
+    }
+    // LU only.
+    let mut opt = NewtonOptions::default();
+    opt.linear.method = ancf_solvers::LinearMethod::Lu;
+    let sol = solve_static(&sys, &opt, None).expect("converges");
+    assert_eq!(sol.report.linear.symbolic_analyses, 0);
+    assert_eq!(sol.report.linear.lu_symbolic_analyses, 1);
+    assert!(sol.report.linear.lu_factorizations > 1);
+}
+
+#[test]
+fn report_timings_and_records_are_consistent() {
+    let sys = SpringChain::new(200, true, 1.0, 2.0);
+    let mut opt = NewtonOptions::default();
+    opt.stepping.initial_steps = 3;
+    let mut iterations_seen = 0;
+    let mut obs = |p: &Progress| {
+        if p.event == ProgressEvent::Iteration {
+            iterations_seen += 1;
+        }
+    };
+    let sol = solve_static(&sys, &opt, Some(&mut obs)).expect("converges");
+    let rep = &sol.report;
+    let records: usize = rep.steps.iter().map(|s| s.records.len()).sum();
+    assert_eq!(iterations_seen, records);
+    assert!(rep.seconds.total >= rep.seconds.linear);
+    for s in &rep.steps {
+        for (k, r) in s.records.iter().enumerate() {
+            assert_eq!(r.iteration, k);
+            assert!(r.residual_norm.is_finite() && r.increment_norm.is_finite());
+        }
+    }
+    assert!((sol.report.steps.last().unwrap().load_factor - 1.0).abs() == 0.0);
+}
