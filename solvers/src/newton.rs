@@ -31,9 +31,10 @@ pub enum ConvergenceCriterion {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LineSearchMethod {
-    /// Armijo on the residual norm: accept when `‖r(u + αΔu)‖ ≤ (1 − c α) ‖r(u)‖`
-    /// (default).
-    #[default]
+    /// Armijo on the residual norm: accept when `‖r(u + αΔu)‖ ≤ (1 − c α) ‖r(u)‖`.
+    /// Misleading for thin shells: a good Newton step from the flat plate leaves membrane
+    /// residuals (strains quadratic in the deflection, times the large membrane stiffness)
+    /// that exceed the load, so the norm rises although the error fell.
     ResidualNorm,
     /// Armijo on the total potential `Π`, whose change along the step is estimated from
     /// the residual projections `s(α) = Δu · r(u + αΔu)` (trapezoidal rule,
@@ -41,6 +42,8 @@ pub enum LineSearchMethod {
     /// `Δu` is not a descent direction of `Π` (indefinite tangent, `s(0) ≥ 0`) the
     /// residual-norm test is used for that iteration. ([`StaticSystem::energy`] holds
     /// the elastic energy only, so the external potential cannot be evaluated directly.)
+    /// The default: it accepts the full Newton step whenever the potential decreases.
+    #[default]
     Energy,
 }
 
@@ -48,7 +51,12 @@ pub enum LineSearchMethod {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LineSearchOptions {
-    /// Whether to line-search at all (default `true`).
+    /// Whether to line-search at all (default `false`). Off by default because for thin
+    /// plates and shells the first Newton step from the flat state predicts the deflection
+    /// well but not the in-plane shortening, so its trial state carries large membrane
+    /// energy and residuals; both merit functions then cut the step to a few percent and
+    /// Newton crawls (B2 of the thesis: 145 iterations with, 16 without). Divergence is
+    /// handled by adaptive load stepping instead.
     pub enabled: bool,
     /// Acceptance test.
     pub method: LineSearchMethod,
@@ -61,8 +69,8 @@ pub struct LineSearchOptions {
 impl Default for LineSearchOptions {
     fn default() -> Self {
         Self {
-            enabled: true,
-            method: LineSearchMethod::ResidualNorm,
+            enabled: false,
+            method: LineSearchMethod::Energy,
             max_halvings: 8,
             armijo: 1e-4,
         }

@@ -278,6 +278,7 @@ fn other_criteria_and_methods() {
                 convergence: crit,
                 ..Default::default()
             };
+            opt.line_search.enabled = true;
             opt.line_search.method = method;
             let sol = solve_static(&sys, &opt, None).expect("converges");
             let e = sol.unknowns[0];

@@ -2,6 +2,8 @@
 //! property tests draw from (rectangular, skew, distorted, in-plane curved, cylindrical),
 //! rigid motions, and comparison helpers.
 
+pub mod scenes;
+
 use ancf_core::geometry::{BilinearQuad, Geometry};
 use ancf_core::nalgebra::{Rotation3, Vector3};
 use ancf_core::scalar::Scalar;
