@@ -12,7 +12,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "ancf", version, about = "ANCF plate and shell finite elements: static nonlinear analysis")]
+#[command(
+    name = "ancf",
+    version,
+    about = "ANCF plate and shell finite elements: static nonlinear analysis"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -119,7 +123,10 @@ fn run(scene: PathBuf, out: Option<PathBuf>, force: bool, quiet: bool) -> Result
     let mut observer = |p: &ancf_solvers::Progress| {
         if let Some(pb) = &bar {
             pb.set_position((p.converged_load_factor * 1000.0) as u64);
-            pb.set_message(format!("step {} iteration {} |r| = {:.2e}", p.step, p.iteration, p.residual_norm));
+            pb.set_message(format!(
+                "step {} iteration {} |r| = {:.2e}",
+                p.step, p.iteration, p.residual_norm
+            ));
         }
     };
     let (mut result, q) = solve(&file, &built, build_seconds, Some(&mut observer));
@@ -130,7 +137,8 @@ fn run(scene: PathBuf, out: Option<PathBuf>, force: bool, quiet: bool) -> Result
     if file.scene.output.vtu {
         let m = file.scene.output.resample.clamp(1, 64);
         let grid = deformed_grid(&built, &q, m);
-        ancf::output::vtu::write_vtu(&out.join("deformed.vtu"), &grid).map_err(|e| format!("writing deformed.vtu: {e}"))?;
+        ancf::output::vtu::write_vtu(&out.join("deformed.vtu"), &grid)
+            .map_err(|e| format!("writing deformed.vtu: {e}"))?;
     }
     result.timings.output = t_out.elapsed().as_secs_f64();
     let json = serde_json::to_string_pretty(&result).map_err(|e| e.to_string())?;

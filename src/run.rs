@@ -70,7 +70,11 @@ impl RunResult {
         }
         s += &format!(
             "  {} in {} Newton iterations over {} load step(s), {:.3} s (solve {:.3} s)\n",
-            if self.converged { "converged" } else { "NOT converged" },
+            if self.converged {
+                "converged"
+            } else {
+                "NOT converged"
+            },
             self.newton_iterations,
             self.load_steps,
             self.timings.build + self.timings.solve + self.timings.output,
@@ -190,7 +194,11 @@ pub fn deformed_grid(built: &BuiltScene, q: &[f64], m: usize) -> VtuGrid {
         let mut w = Vec::with_capacity((m + 1) * (m + 1));
         for j in 0..=m {
             for i in 0..=m {
-                let xi = [-1.0 + 2.0 * i as f64 / m as f64, -1.0 + 2.0 * j as f64 / m as f64, 0.0];
+                let xi = [
+                    -1.0 + 2.0 * i as f64 / m as f64,
+                    -1.0 + 2.0 * j as f64 / m as f64,
+                    0.0,
+                ];
                 let r = el.position(&qe, xi);
                 let r0 = el.position(&q0e, xi);
                 pts.push([r.x, r.y, r.z]);
@@ -228,6 +236,9 @@ pub fn prepare_output_dir(dir: &Path, force: bool, files: &[&str]) -> Result<(),
 
 /// Default output directory of a scene: `out/<scene stem>`.
 pub fn default_out_dir(scene: &Path) -> PathBuf {
-    let stem = scene.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "scene".into());
+    let stem = scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "scene".into());
     PathBuf::from("out").join(stem)
 }

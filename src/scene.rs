@@ -10,16 +10,16 @@ use ancf_core::element::{Edge, ElementLoad};
 use ancf_core::geometry::BilinearQuad;
 use ancf_core::interpolation::Functional;
 use ancf_core::material::Elastic;
-use ancf_core::quadrature::RuleKind;
-use ancf_elements::kirchhoff::CurvatureMeasure;
 use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
+use ancf_core::quadrature::RuleKind;
+use ancf_elements::kirchhoff::CurvatureMeasure;
+use ancf_solvers::NewtonOptions;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
-use ancf_solvers::NewtonOptions;
 use toml::Spanned;
 
 /// A scene error: the file, the line (when known) and what is wrong.
@@ -299,7 +299,10 @@ impl SceneFile {
     pub fn mesh(&self) -> Result<(QuadMesh, f64), SceneError> {
         let nx = *self.scene.mesh.nx.get_ref();
         let ny = *self.scene.mesh.ny.get_ref();
-        for (n, s, f) in [(nx, &self.scene.mesh.nx, "mesh.nx"), (ny, &self.scene.mesh.ny, "mesh.ny")] {
+        for (n, s, f) in [
+            (nx, &self.scene.mesh.nx, "mesh.nx"),
+            (ny, &self.scene.mesh.ny, "mesh.ny"),
+        ] {
             if n == 0 || n > 4096 {
                 return self.err(s.span(), format!("{f} = {n}: must be between 1 and 4096"));
             }
@@ -311,9 +314,14 @@ impl SceneFile {
         let mesh = match (g.kind.get_ref().as_str(), &g.aspect_ratio) {
             ("rectangle", None) => QuadMesh::rectangle(lx, ly, nx, ny),
             ("rectangle", Some(a)) => {
-                return self.err(a.span(), "geometry.aspect_ratio applies to kind = \"four-area\" only")
+                return self.err(
+                    a.span(),
+                    "geometry.aspect_ratio applies to kind = \"four-area\" only",
+                )
             }
-            ("four-area", None) => return self.err(g.kind.span(), "geometry.kind = \"four-area\" needs aspect_ratio"),
+            ("four-area", None) => {
+                return self.err(g.kind.span(), "geometry.kind = \"four-area\" needs aspect_ratio")
+            }
             ("four-area", Some(aspect_ratio)) => {
                 let ar = self.positive(aspect_ratio, "geometry.aspect_ratio")?;
                 let base = lx / ly;
@@ -327,7 +335,8 @@ impl SceneFile {
                 // ratio (lx/ly)(1 + t)/(1 − t).
                 let t = (ar - base) / (ar + base);
                 let split = [0.5 * lx * (1.0 + t), 0.5 * ly * (1.0 + t)];
-                QuadMesh::four_area(lx, ly, nx, ny, split).or_else(|m| self.err(self.scene.mesh.nx.span(), m))?
+                QuadMesh::four_area(lx, ly, nx, ny, split)
+                    .or_else(|m| self.err(self.scene.mesh.nx.span(), m))?
             }
             (other, _) => {
                 return self.err(
@@ -338,8 +347,11 @@ impl SceneFile {
         };
         for e in 0..mesh.quads.len() {
             let a = mesh.element_area(e);
-            if !(a > 1e-14 * h * h) {
-                return self.err(self.scene.mesh.nx.span(), format!("element {e} has zero or negative area ({a:e})"));
+            if a.is_nan() || a <= 1e-14 * h * h {
+                return self.err(
+                    self.scene.mesh.nx.span(),
+                    format!("element {e} has zero or negative area ({a:e})"),
+                );
             }
         }
         Ok((mesh, h))
@@ -433,7 +445,10 @@ impl SceneFile {
                 other => {
                     return self.err(
                         l.kind.span(),
-                        format!("{} = \"{other}\": must be point, line, surface or gravity", field("kind")),
+                        format!(
+                            "{} = \"{other}\": must be point, line, surface or gravity",
+                            field("kind")
+                        ),
                     )
                 }
             };
@@ -464,11 +479,24 @@ impl SceneFile {
                     let nodes = self.node_set(&mesh, a, &field("at"))?;
                     let edges = edges_on(&mesh, &nodes);
                     if edges.is_empty() {
-                        return self.err(a.span(), format!("{} = \"{}\": no element edge lies on it", field("at"), a.get_ref()));
+                        return self.err(
+                            a.span(),
+                            format!(
+                                "{} = \"{}\": no element edge lies on it",
+                                field("at"),
+                                a.get_ref()
+                            ),
+                        );
                     }
                     let f = vector(&l.force_per_length, "force_per_length")?;
                     for (e, edge) in edges {
-                        b.add_element_load(e, ElementLoad::Edge { edge, force_per_length: f });
+                        b.add_element_load(
+                            e,
+                            ElementLoad::Edge {
+                                edge,
+                                force_per_length: f,
+                            },
+                        );
                     }
                 }
                 "surface" => {
@@ -544,7 +572,12 @@ impl SceneFile {
         }
     }
 
-    fn kinds(&self, kinds: &Spanned<Vec<String>>, variant: Variant, field: &str) -> Result<Vec<Functional>, SceneError> {
+    fn kinds(
+        &self,
+        kinds: &Spanned<Vec<String>>,
+        variant: Variant,
+        field: &str,
+    ) -> Result<Vec<Functional>, SceneError> {
         let available = variant.functionals();
         let mut out = Vec::new();
         for k in kinds.get_ref() {
@@ -610,7 +643,11 @@ fn edges_on(mesh: &QuadMesh, nodes: &[usize]) -> Vec<(usize, Edge)> {
 
 /// 1-based line of a byte offset.
 pub fn line_of(source: &str, offset: usize) -> usize {
-    source[..offset.min(source.len())].bytes().filter(|b| *b == b'\n').count() + 1
+    source[..offset.min(source.len())]
+        .bytes()
+        .filter(|b| *b == b'\n')
+        .count()
+        + 1
 }
 
 /// A built scene: the model plus what outputs need.

@@ -47,7 +47,12 @@ pub struct Axis {
 impl Axis {
     fn label(&self, v: &Value) -> String {
         match &self.labels {
-            Some(l) => self.values.iter().position(|x| x == v).and_then(|i| l.get(i).cloned()).unwrap_or_else(|| show(v)),
+            Some(l) => self
+                .values
+                .iter()
+                .position(|x| x == v)
+                .and_then(|i| l.get(i).cloned())
+                .unwrap_or_else(|| show(v)),
             None => show(v),
         }
     }
@@ -130,12 +135,17 @@ fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
                     t.insert(part.to_string(), value);
                     return Ok(());
                 }
-                t.entry(part.to_string()).or_insert_with(|| Value::Table(Default::default()))
+                t.entry(part.to_string())
+                    .or_insert_with(|| Value::Table(Default::default()))
             }
             Value::Array(a) => {
-                let i: usize = part.parse().map_err(|_| format!("path {path}: \"{part}\" is not an array index"))?;
+                let i: usize = part
+                    .parse()
+                    .map_err(|_| format!("path {path}: \"{part}\" is not an array index"))?;
                 let len = a.len();
-                let slot = a.get_mut(i).ok_or_else(|| format!("path {path}: index {i} out of range ({len})"))?;
+                let slot = a
+                    .get_mut(i)
+                    .ok_or_else(|| format!("path {path}: index {i} out of range ({len})"))?;
                 if last {
                     *slot = value;
                     return Ok(());
@@ -158,7 +168,10 @@ fn scale_loads(root: &mut Value, factor: f64) -> Result<(), String> {
             for key in ["force", "force_per_length", "force_per_area", "acceleration"] {
                 if let Some(Value::Array(v)) = t.get_mut(key) {
                     for x in v.iter_mut() {
-                        let f = x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).unwrap_or(0.0);
+                        let f = x
+                            .as_float()
+                            .or_else(|| x.as_integer().map(|i| i as f64))
+                            .unwrap_or(0.0);
                         *x = Value::Float(f * factor);
                     }
                 }
@@ -173,17 +186,24 @@ fn as_f64(v: &Value) -> Option<f64> {
 }
 
 /// Run a study file; returns a short summary.
-pub fn run_study_file(path: &Path, out: Option<&Path>, force: bool, jobs: Option<usize>) -> Result<String, String> {
-    let source = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+pub fn run_study_file(
+    path: &Path,
+    out: Option<&Path>,
+    force: bool,
+    jobs: Option<usize>,
+) -> Result<String, String> {
+    let source =
+        std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let study: Study = toml::from_str(&source).map_err(|e| {
         let line = e.span().map(|s| line_of(&source, s.start)).unwrap_or(0);
         format!("{}:{line}: {}", path.display(), e.message().trim())
     })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let base_path = dir.join(&study.base);
-    let base_source =
-        std::fs::read_to_string(&base_path).map_err(|e| format!("{}: cannot read the base scene: {e}", base_path.display()))?;
-    let base: Value = toml::from_str(&base_source).map_err(|e| format!("{}: {}", base_path.display(), e.message()))?;
+    let base_source = std::fs::read_to_string(&base_path)
+        .map_err(|e| format!("{}: cannot read the base scene: {e}", base_path.display()))?;
+    let base: Value =
+        toml::from_str(&base_source).map_err(|e| format!("{}: {}", base_path.display(), e.message()))?;
     // Check the base scene itself.
     SceneFile::parse(&base_path, base_source.clone())
         .and_then(|f| f.build().map(|_| ()))
@@ -196,18 +216,34 @@ pub fn run_study_file(path: &Path, out: Option<&Path>, force: bool, jobs: Option
             return Err(format!("{}: axis \"{}\" has no values", path.display(), a.name));
         }
         if a.labels.as_ref().is_some_and(|l| l.len() != a.values.len()) {
-            return Err(format!("{}: axis \"{}\" has {} labels for {} values", path.display(), a.name, a.labels.as_ref().map_or(0, |l| l.len()), a.values.len()));
+            return Err(format!(
+                "{}: axis \"{}\" has {} labels for {} values",
+                path.display(),
+                a.name,
+                a.labels.as_ref().map_or(0, |l| l.len()),
+                a.values.len()
+            ));
         }
         if a.path.is_none() && !a.scale_loads {
-            return Err(format!("{}: axis \"{}\" needs a path or scale_loads = true", path.display(), a.name));
+            return Err(format!(
+                "{}: axis \"{}\" needs a path or scale_loads = true",
+                path.display(),
+                a.name
+            ));
         }
     }
     let out_base = match out {
         Some(o) => o.join(study.output.file_name().unwrap_or_default()),
         None => dir.join(&study.output),
     };
-    let out_dir = out_base.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
-    let stem = out_base.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "study".into());
+    let out_dir = out_base
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    let stem = out_base
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "study".into());
     let files = [
         format!("{stem}.md"),
         format!("{stem}.csv"),
@@ -235,10 +271,20 @@ pub fn run_study_file(path: &Path, out: Option<&Path>, force: bool, jobs: Option
         "x" => 0,
         "y" => 1,
         "z" => 2,
-        other => return Err(format!("{}: quantity.component \"{other}\" is not x, y or z", path.display())),
+        other => {
+            return Err(format!(
+                "{}: quantity.component \"{other}\" is not x, y or z",
+                path.display()
+            ))
+        }
     };
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().map_err(|e| e.to_string())?;
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+        .max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| e.to_string())?;
     let t_all = Instant::now();
     let results: Vec<Result<CaseResult, String>> = pool.install(|| {
         cases
@@ -261,20 +307,30 @@ pub fn run_study_file(path: &Path, out: Option<&Path>, force: bool, jobs: Option
                     }
                 }
                 let text = toml::to_string(&scene).map_err(|e| e.to_string())?;
-                let label: Vec<String> = study.axes.iter().zip(values).map(|(a, v)| format!("{}={}", a.name, show(v))).collect();
+                let label: Vec<String> = study
+                    .axes
+                    .iter()
+                    .zip(values)
+                    .map(|(a, v)| format!("{}={}", a.name, show(v)))
+                    .collect();
                 let case_path = PathBuf::from(format!("{} [{}]", base_path.display(), label.join(", ")));
                 let file = SceneFile::parse(&case_path, text).map_err(|e| e.to_string())?;
                 // One thread per case: timings comparable across cases.
-                let single = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
+                let single = rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .map_err(|e| e.to_string())?;
                 single.install(|| {
                     let t = Instant::now();
                     let built = file.build().map_err(|e| e.to_string())?;
                     let build = t.elapsed().as_secs_f64();
                     let (res, _) = solve(&file, &built, build, None);
-                    let p = res
-                        .points
-                        .get(&study.quantity.point)
-                        .ok_or_else(|| format!("quantity.point \"{}\" is not among the scene's output.points", study.quantity.point))?;
+                    let p = res.points.get(&study.quantity.point).ok_or_else(|| {
+                        format!(
+                            "quantity.point \"{}\" is not among the scene's output.points",
+                            study.quantity.point
+                        )
+                    })?;
                     Ok(CaseResult {
                         values: values.clone(),
                         unknowns: built.model.n_unknowns(),
@@ -337,13 +393,21 @@ fn write_outputs(
             norm_axis.map(|ai| {
                 let first = &study.axes[ai].values[0];
                 let base = results.iter().find(|o| {
-                    o.values.iter().enumerate().all(|(k, v)| if k == ai { v == first } else { *v == r.values[k] })
+                    o.values
+                        .iter()
+                        .enumerate()
+                        .all(|(k, v)| if k == ai { v == first } else { *v == r.values[k] })
                 });
                 base.map(|b| r.quantity / b.quantity).unwrap_or(f64::NAN)
             })
         })
         .collect();
-    let reference = |r: &CaseResult| study.references.iter().find(|re| matches(&re.when, study, &r.values));
+    let reference = |r: &CaseResult| {
+        study
+            .references
+            .iter()
+            .find(|re| matches(&re.when, study, &r.values))
+    };
     let mut headers: Vec<String> = study.axes.iter().map(|a| a.name.clone()).collect();
     headers.extend(["unknowns".into(), qlabel.clone()]);
     if norm_axis.is_some() {
@@ -360,7 +424,12 @@ fn write_outputs(
     let hdr: Vec<&str> = headers.iter().map(|s| s.as_str()).collect();
     let mut table = Table::new(&hdr);
     for (r, nv) in results.iter().zip(&normalized) {
-        let mut row: Vec<String> = study.axes.iter().zip(&r.values).map(|(a, v)| a.label(v)).collect();
+        let mut row: Vec<String> = study
+            .axes
+            .iter()
+            .zip(&r.values)
+            .map(|(a, v)| a.label(v))
+            .collect();
         row.push(r.unknowns.to_string());
         row.push(fmt_sig(r.quantity, 6));
         if let Some(n) = nv {
@@ -379,14 +448,24 @@ fn write_outputs(
         row.push(r.iterations.to_string());
         row.push(r.steps.to_string());
         row.push(fmt_sig(r.seconds, 3));
-        row.push(if r.converged { "yes".into() } else { format!("NO: {}", r.error.clone().unwrap_or_default()) });
+        row.push(if r.converged {
+            "yes".into()
+        } else {
+            format!("NO: {}", r.error.clone().unwrap_or_default())
+        });
         table.push(row);
     }
     // Plot series: the series axes' values; x along the remaining axes in order.
     let series_axes: Vec<usize> = match &study.series {
         Some(names) => names
             .iter()
-            .map(|n| study.axes.iter().position(|a| &a.name == n).ok_or_else(|| format!("series axis \"{n}\" is not an axis")))
+            .map(|n| {
+                study
+                    .axes
+                    .iter()
+                    .position(|a| &a.name == n)
+                    .ok_or_else(|| format!("series axis \"{n}\" is not an axis"))
+            })
             .collect::<Result<_, _>>()?,
         None => vec![0],
     };
@@ -395,12 +474,17 @@ fn write_outputs(
             .iter()
             .map(|&i| {
                 let a = &study.axes[i];
-                if i == 0 { a.label(&r.values[i]) } else { format!("{} = {}", a.name, a.label(&r.values[i])) }
+                if i == 0 {
+                    a.label(&r.values[i])
+                } else {
+                    format!("{} = {}", a.name, a.label(&r.values[i]))
+                }
             })
             .collect();
         if with_rest {
             for (i, a) in study.axes.iter().enumerate() {
-                if !series_axes.contains(&i) && a.name != "mesh" && a.values.len() > 1 && Some(i) != norm_axis {
+                if !series_axes.contains(&i) && a.name != "mesh" && a.values.len() > 1 && Some(i) != norm_axis
+                {
                     parts.push(format!("{} = {}", a.name, a.label(&r.values[i])));
                 }
             }
@@ -418,7 +502,9 @@ fn write_outputs(
             Some(re) => {
                 let err = (r.quantity - re.value).abs() / re.value.abs();
                 wp.entry(key(r, true)).or_default().push((r.seconds, err));
-                conv.entry(key(r, true)).or_default().push((r.unknowns as f64, err));
+                conv.entry(key(r, true))
+                    .or_default()
+                    .push((r.unknowns as f64, err));
             }
             None if !any_reference => {
                 let y = nv.unwrap_or(r.quantity.abs());
@@ -450,7 +536,10 @@ fn write_outputs(
             },
             &to_series(wp),
         )?;
-        plots.push((wp_file.clone(), "Work-precision: relative error against wall time (one core per case)."));
+        plots.push((
+            wp_file.clone(),
+            "Work-precision: relative error against wall time (one core per case).",
+        ));
     }
     let conv_y = if any_reference {
         "relative error".to_string()
@@ -490,13 +579,21 @@ fn write_outputs(
             .when
             .iter()
             .map(|(k, v)| {
-                let shown = study.axes.iter().find(|a| &a.name == k).map_or_else(|| show(v), |a| a.label(v));
+                let shown = study
+                    .axes
+                    .iter()
+                    .find(|a| &a.name == k)
+                    .map_or_else(|| show(v), |a| a.label(v));
                 format!("{k} = {shown}")
             })
             .collect();
         md += &format!(
             "Reference{}: {} — {}.\n\n",
-            if when.is_empty() { String::new() } else { format!(" ({})", when.join(", ")) },
+            if when.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", when.join(", "))
+            },
             fmt_sig(re.value, 6),
             re.source
         );

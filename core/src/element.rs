@@ -6,11 +6,11 @@
 //! `M` (a [`Term`] or a tuple of terms, each with its own quadrature rule).
 
 use crate::density::Density;
+use crate::density::Measure;
 use crate::interpolation::{shape_derivatives, Interpolation, NodalDof};
 use crate::quadrature::{gauss_legendre, CellRule};
 use crate::scalar::Scalar;
 use crate::term::{as_vectors, mirror_upper_blocks, reference_measure, Term};
-use crate::density::Measure;
 use nalgebra::Vector3;
 use std::fmt;
 
@@ -60,11 +60,17 @@ pub enum ElementLoad {
     /// A force at the reference point `(ξ, η)`.
     Point { xi: [f64; 2], force: Vector3<f64> },
     /// A force per unit reference length along an edge.
-    Edge { edge: Edge, force_per_length: Vector3<f64> },
+    Edge {
+        edge: Edge,
+        force_per_length: Vector3<f64>,
+    },
     /// A force per unit reference midplane area.
     Surface { force_per_area: Vector3<f64> },
     /// Gravity: acceleration `g` acting on mass density `ρ` over the volume.
-    Gravity { acceleration: Vector3<f64>, density: f64 },
+    Gravity {
+        acceleration: Vector3<f64>,
+        density: f64,
+    },
 }
 
 /// The element surface a solver uses. All slices are flat element coordinate vectors in
@@ -292,7 +298,10 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
         };
         match *load {
             ElementLoad::Point { xi, force } => add(&self.shape_values([xi[0], xi[1], 0.0]), force),
-            ElementLoad::Edge { edge, force_per_length } => {
+            ElementLoad::Edge {
+                edge,
+                force_per_length,
+            } => {
                 let r = gauss_legendre(Self::max_degree(0).max(Self::max_degree(1)) + 2);
                 let q0 = as_vectors(&self.q0);
                 for (&t, &w) in r.points.iter().zip(&r.weights) {
@@ -318,7 +327,10 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
                     add(&sd.n, force_per_area * (w * da));
                 }
             }
-            ElementLoad::Gravity { acceleration, density } => {
+            ElementLoad::Gravity {
+                acceleration,
+                density,
+            } => {
                 let rule = self.product_rule();
                 for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
                     let n = self.shape_values(xi);

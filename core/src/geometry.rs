@@ -75,8 +75,8 @@ pub fn nodal_coordinates<I: Interpolation, G: Geometry>(geometry: &G, half: [f64
         for comp in r.iter() {
             let v = match order {
                 0 => comp.re,
-                1 => comp.v1.clone().unwrap_generic(Const::<1>, Const::<3>)[idx[0]],
-                _ => comp.v2.clone().unwrap_generic(Const::<3>, Const::<3>)[(idx[0], idx[1])],
+                1 => comp.v1.unwrap_generic(Const::<1>, Const::<3>)[idx[0]],
+                _ => comp.v2.unwrap_generic(Const::<3>, Const::<3>)[(idx[0], idx[1])],
             };
             q.push(v / scale);
         }

@@ -153,8 +153,8 @@ pub fn add_hessian(prim: Primitive, coef: f64, g: &[Vector3<f64>], n: usize, h: 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use num_dual::{hessian, Dual2SVec64};
     use nalgebra::SVector;
+    use num_dual::{hessian, Dual2SVec64};
 
     fn vecs(x: &[f64]) -> Vec<Vector3<f64>> {
         x.chunks(3).map(|c| Vector3::new(c[0], c[1], c[2])).collect()

@@ -29,7 +29,10 @@ impl Elastic {
 
     pub fn validate(&self) -> Result<(), String> {
         if !(self.young.is_finite() && self.young > 0.0) {
-            return Err(format!("Young's modulus must be positive and finite, got {}", self.young));
+            return Err(format!(
+                "Young's modulus must be positive and finite, got {}",
+                self.young
+            ));
         }
         if !(self.poisson.is_finite() && self.poisson > -1.0 && self.poisson < 0.5) {
             return Err(format!(
@@ -39,7 +42,10 @@ impl Elastic {
             ));
         }
         if !(self.density.is_finite() && self.density >= 0.0) {
-            return Err(format!("density must be non-negative and finite, got {}", self.density));
+            return Err(format!(
+                "density must be non-negative and finite, got {}",
+                self.density
+            ));
         }
         Ok(())
     }

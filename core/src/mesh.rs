@@ -25,7 +25,10 @@ impl QuadMesh {
     pub fn element_size(&self, e: usize) -> (f64, f64) {
         let c = self.quads[e].map(|n| self.nodes[n]);
         let d = |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-        (0.5 * (d(c[0], c[1]) + d(c[3], c[2])), 0.5 * (d(c[0], c[3]) + d(c[1], c[2])))
+        (
+            0.5 * (d(c[0], c[1]) + d(c[3], c[2])),
+            0.5 * (d(c[0], c[3]) + d(c[1], c[2])),
+        )
     }
 
     /// The signed area of an element (positive for counter-clockwise corners).
@@ -109,11 +112,15 @@ impl QuadMesh {
     /// `nx/2 × ny/2` elements (`nx`, `ny` even), so that each element has its area's aspect
     /// ratio.
     pub fn four_area(lx: f64, ly: f64, nx: usize, ny: usize, split: [f64; 2]) -> Result<Self, String> {
-        if nx % 2 != 0 || ny % 2 != 0 || nx == 0 || ny == 0 {
-            return Err(format!("the four-area mesh needs even, positive element counts, got {nx} × {ny}"));
+        if !nx.is_multiple_of(2) || !ny.is_multiple_of(2) || nx == 0 || ny == 0 {
+            return Err(format!(
+                "the four-area mesh needs even, positive element counts, got {nx} × {ny}"
+            ));
         }
         if !(split[0] > 0.0 && split[0] < lx && split[1] > 0.0 && split[1] < ly) {
-            return Err(format!("the split point {split:?} must lie strictly inside the plate"));
+            return Err(format!(
+                "the split point {split:?} must lie strictly inside the plate"
+            ));
         }
         let (hx, hy) = (nx / 2, ny / 2);
         let mut xs: Vec<f64> = (0..=hx).map(|i| split[0] * i as f64 / hx as f64).collect();
@@ -135,7 +142,10 @@ impl QuadMesh {
         }
         let n_el = self.quads.len().max(1) as f64;
         let h = ((xmax - xmin) * (ymax - ymin) / n_el).sqrt();
-        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) | 1;
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407)
+            | 1;
         let mut rnd = || {
             state ^= state << 13;
             state ^= state >> 7;
@@ -168,7 +178,11 @@ mod tests {
         assert_eq!(m.quads.len(), 8);
         assert_eq!(m.node_sets["west"].len(), 3);
         assert_eq!(m.nodes[m.points["center"]], [1.0, 0.5]);
-        assert!(m.quads.iter().enumerate().all(|(e, _)| (m.element_area(e) - 0.25).abs() < 1e-15));
+        assert!(m
+            .quads
+            .iter()
+            .enumerate()
+            .all(|(e, _)| (m.element_area(e) - 0.25).abs() < 1e-15));
         assert!(m.is_rectilinear(1e-12));
     }
 

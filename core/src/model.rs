@@ -110,7 +110,9 @@ impl ModelBuilder {
             for d in el.dofs() {
                 let node = nodes[d.node];
                 if node >= n_nodes {
-                    return Err(format!("element {e} refers to node {node}, but the model has {n_nodes} nodes"));
+                    return Err(format!(
+                        "element {e} refers to node {node}, but the model has {n_nodes} nodes"
+                    ));
                 }
                 let f = d.functional;
                 vector_set.insert(
@@ -168,7 +170,9 @@ impl ModelBuilder {
         }
         let find_vector = |node: usize, f: Functional, what: &str| -> Result<usize, String> {
             if node >= n_nodes {
-                return Err(format!("{what}: node {node} does not exist (the model has {n_nodes} nodes)"));
+                return Err(format!(
+                    "{what}: node {node} does not exist (the model has {n_nodes} nodes)"
+                ));
             }
             vector_set
                 .get(&NodalVector {
@@ -203,7 +207,9 @@ impl ModelBuilder {
         for (node, f, comp, value) in &self.prescribed {
             let v = find_vector(*node, *f, "prescribed coordinate")?;
             if *comp > 2 || !value.is_finite() {
-                return Err(format!("prescribed coordinate: component {comp} = {value} is invalid"));
+                return Err(format!(
+                    "prescribed coordinate: component {comp} = {value} is invalid"
+                ));
             }
             fixed[3 * v + comp] = true;
             values[3 * v + comp] = *value;
@@ -237,7 +243,10 @@ impl ModelBuilder {
                 ));
             }
         }
-        for (list, target) in [(&self.element_loads, &mut f_ext), (&self.dead_element_loads, &mut f_dead)] {
+        for (list, target) in [
+            (&self.element_loads, &mut f_ext),
+            (&self.dead_element_loads, &mut f_dead),
+        ] {
             for (e, load) in list {
                 let me = elements
                     .get(*e)
@@ -313,6 +322,9 @@ pub struct Model {
     load_norm: f64,
 }
 
+/// One element's forces, tangent (empty if not asked for) and evaluation seconds.
+type ElementOutput = (Vec<f64>, Vec<f64>, f64);
+
 /// Elements evaluated together before a sequential scatter.
 const BATCH: usize = 256;
 
@@ -382,15 +394,17 @@ impl Model {
         for (e, me) in self.elements.iter().enumerate() {
             let qe = self.element_coordinates(e, q);
             let mut fe = vec![0.0; qe.len()];
-            me.element.internal_force(&qe, &mut fe).map_err(|err| SystemError {
-                message: format!("element {e}: {err}"),
-            })?;
+            me.element
+                .internal_force(&qe, &mut fe)
+                .map_err(|err| SystemError {
+                    message: format!("element {e}: {err}"),
+                })?;
             for (k, c) in me.coords.iter().enumerate() {
                 r[*c] += fe[k];
             }
         }
-        for c in 0..r.len() {
-            r[c] -= lambda * self.f_ext[c] + self.f_dead[c];
+        for ((rc, fe), fd) in r.iter_mut().zip(&self.f_ext).zip(&self.f_dead) {
+            *rc -= lambda * fe + fd;
         }
         Ok(r)
     }
@@ -414,7 +428,7 @@ impl Model {
         for start in (0..self.elements.len()).step_by(BATCH) {
             let end = (start + BATCH).min(self.elements.len());
             let t0 = Instant::now();
-            let results: Vec<Result<(Vec<f64>, Vec<f64>, f64), SystemError>> = (start..end)
+            let results: Vec<Result<ElementOutput, SystemError>> = (start..end)
                 .into_par_iter()
                 .map(|e| {
                     let t = Instant::now();
@@ -452,7 +466,8 @@ impl Model {
                     }
                     r[ua] += fe[a];
                     if let Some(k) = k_values.as_deref_mut() {
-                        let row = &self.pattern.col_idx[self.pattern.row_ptr[ua]..self.pattern.row_ptr[ua + 1]];
+                        let row =
+                            &self.pattern.col_idx[self.pattern.row_ptr[ua]..self.pattern.row_ptr[ua + 1]];
                         let base = self.pattern.row_ptr[ua];
                         for (b, &ub) in us.iter().enumerate() {
                             if ub == usize::MAX {

@@ -36,8 +36,10 @@ where
                         )
                     })
                     .collect();
-                let qv: Vec<Vector3<Dual2Vec<f64, I::Dofs>>> =
-                    x.chunks_exact(3).map(|c| Vector3::new(c[0], c[1], c[2])).collect();
+                let qv: Vec<Vector3<Dual2Vec<f64, I::Dofs>>> = x
+                    .chunks_exact(3)
+                    .map(|c| Vector3::new(c[0], c[1], c[2]))
+                    .collect();
                 let w = el.model().energy_generic(&qv);
                 let g = w.v1.unwrap_generic(U1, I::Dofs::name());
                 let h = w.v2.unwrap_generic(I::Dofs::name(), I::Dofs::name());

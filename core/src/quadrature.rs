@@ -192,11 +192,7 @@ mod tests {
     use super::*;
 
     fn integrate(r: &Rule1d, k: i32) -> f64 {
-        r.points
-            .iter()
-            .zip(&r.weights)
-            .map(|(x, w)| w * x.powi(k))
-            .sum()
+        r.points.iter().zip(&r.weights).map(|(x, w)| w * x.powi(k)).sum()
     }
 
     fn exact(k: i32) -> f64 {

@@ -321,7 +321,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// [`mirror_upper_blocks`] once after all terms. Returns the energy.
     pub fn drive<F>(&self, q: &[f64], f: &mut [f64], mut k: Option<&mut [f64]>, mut kernel: F) -> f64
     where
-        F: FnMut(&TermPoint<Den::Point>, &[Vector3<f64>], &mut [Vector3<f64>], Option<&mut [Matrix3<f64>]>) -> f64,
+        F: FnMut(
+            &TermPoint<Den::Point>,
+            &[Vector3<f64>],
+            &mut [Vector3<f64>],
+            Option<&mut [Matrix3<f64>]>,
+        ) -> f64,
     {
         let n = self.n_vec();
         let ns = I::N_SHAPE;
@@ -351,13 +356,17 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
 
     /// Internal forces `Q = ∂W/∂q` by the fast path, accumulated into `f`. Returns `W`.
     pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
-        self.drive(q, f, None, |p, g, grad, _| self.density_derivatives(p, g, grad, None))
+        self.drive(q, f, None, |p, g, grad, _| {
+            self.density_derivatives(p, g, grad, None)
+        })
     }
 
     /// Forces and the upper block triangle of the tangent `K = ∂²W/∂q²` by the fast path,
     /// accumulated. Returns `W`.
     pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
-        self.drive(q, f, Some(k), |p, g, grad, h| self.density_derivatives(p, g, grad, h))
+        self.drive(q, f, Some(k), |p, g, grad, h| {
+            self.density_derivatives(p, g, grad, h)
+        })
     }
 
     /// Energy of the term on any scalar, shape functions re-evaluated from `I` (the oracle).
@@ -371,7 +380,9 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             for (kv, gc) in self.kinematics.iter().zip(g.iter_mut()) {
                 *gc = match kv.site {
                     Site::Point => gather(at_point.derivative(kv.derivative), q),
-                    Site::Fixed(x) => gather(shape_derivatives::<I, f64>(x, half).derivative(kv.derivative), q),
+                    Site::Fixed(x) => {
+                        gather(shape_derivatives::<I, f64>(x, half).derivative(kv.derivative), q)
+                    }
                 };
             }
             p.prepared.invariants.eval(&g, &mut inv);

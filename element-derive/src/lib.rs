@@ -72,9 +72,7 @@ use syn::{Error, Result};
 #[proc_macro]
 pub fn interpolation(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
     let spec = syn::parse_macro_input!(input as Spec);
-    expand(&spec)
-        .unwrap_or_else(Error::into_compile_error)
-        .into()
+    expand(&spec).unwrap_or_else(Error::into_compile_error).into()
 }
 
 /// Validate the declaration, compute the nodal basis and emit the impl.
@@ -114,9 +112,7 @@ fn expand(spec: &Spec) -> Result<TokenStream> {
     let mut exact = Vec::new();
     for (node, f, row) in &basis {
         for (c, m) in row.iter().zip(&spec.monomials) {
-            let (Some(num), Some(den), Some(v)) =
-                (c.numer().to_i64(), c.denom().to_i64(), to_f64(c))
-            else {
+            let (Some(num), Some(den), Some(v)) = (c.numer().to_i64(), c.denom().to_i64(), to_f64(c)) else {
                 return Err(Error::new(
                     ident.span(),
                     format!(
@@ -200,10 +196,7 @@ fn nodal_basis(spec: &Spec) -> Result<Vec<ShapeRow>> {
         }
     }
     if spec.drop.len() == functionals.len() {
-        return Err(Error::new(
-            ident_span,
-            "`drop` removes every degree of freedom",
-        ));
+        return Err(Error::new(ident_span, "`drop` removes every degree of freedom"));
     }
     let n_func = spec.nodes.len() * functionals.len();
     if n_func != monomials.len() {
@@ -294,10 +287,9 @@ mod tests {
 
     #[test]
     fn bilinear_partition_of_unity() {
-        let rows = basis(
-            "struct Q4 { monomials: tensor(1, 1), nodes: [(-1,-1),(1,-1),(1,1),(-1,1)], dofs: [r] }",
-        )
-        .unwrap();
+        let rows =
+            basis("struct Q4 { monomials: tensor(1, 1), nodes: [(-1,-1),(1,-1),(1,1),(-1,1)], dofs: [r] }")
+                .unwrap();
         // N_i = (1 ± ξ)(1 ± η)/4: constant coefficient 1/4 each.
         for (_, _, row) in &rows {
             assert_eq!(row[0], BigRational::new(1.into(), 4.into()));
@@ -306,10 +298,9 @@ mod tests {
 
     #[test]
     fn drop_keeps_full_basis_rows() {
-        let full = basis(
-            "struct A { monomials: [1, x, x^2, x^3], nodes: [(-1, 0), (1, 0)], dofs: [r, r_x] }",
-        )
-        .unwrap();
+        let full =
+            basis("struct A { monomials: [1, x, x^2, x^3], nodes: [(-1, 0), (1, 0)], dofs: [r, r_x] }")
+                .unwrap();
         let dropped = basis(
             "struct A { monomials: [1, x, x^2, x^3], nodes: [(-1, 0), (1, 0)], dofs: [r, r_x], \
              drop: [r_x] }",
@@ -354,10 +345,7 @@ mod tests {
                 format!("monomials: [1], {q4}, dofs: [r], dofs: [r]"),
                 "duplicate key `dofs`",
             ),
-            (
-                "monomials: [1], nodes: [(0, 0)]".into(),
-                "missing key `dofs`",
-            ),
+            ("monomials: [1], nodes: [(0, 0)]".into(), "missing key `dofs`"),
             (
                 "monomials: [1], dofs: [r], colour: 1".into(),
                 "unknown key `colour`",
@@ -396,9 +384,7 @@ mod tests {
             ),
         ];
         for (body, expected) in cases {
-            let err = basis(&format!("struct A {{ {body} }}"))
-                .unwrap_err()
-                .to_string();
+            let err = basis(&format!("struct A {{ {body} }}")).unwrap_err().to_string();
             assert!(err.contains(expected), "`{body}`: got `{err}`");
         }
     }

@@ -28,11 +28,7 @@ pub fn apply(f: &Functional, m: &Monomial, point: &[BigRational; 3]) -> BigRatio
 
 /// The dual matrix `D[j][m] = functional_j(monomial_m)`, with the functionals ordered
 /// node-major: all `functionals` at node 0, then node 1, and so on.
-pub fn dual_matrix(
-    monomials: &[Monomial],
-    nodes: &[[BigRational; 3]],
-    functionals: &[Functional],
-) -> Matrix {
+pub fn dual_matrix(monomials: &[Monomial], nodes: &[[BigRational; 3]], functionals: &[Functional]) -> Matrix {
     nodes
         .iter()
         .flat_map(|node| functionals.iter().map(move |f| (node, f)))

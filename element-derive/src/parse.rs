@@ -9,9 +9,7 @@ use num_traits::{One, Zero};
 use proc_macro2::Span;
 use syn::parse::{Parse, ParseStream};
 use syn::punctuated::Punctuated;
-use syn::{
-    bracketed, parenthesized, token, Attribute, Error, Ident, LitInt, LitStr, Result, Token,
-};
+use syn::{bracketed, parenthesized, token, Attribute, Error, Ident, LitInt, LitStr, Result, Token};
 
 /// Exponents `(a, b, c)` of the monomial `ξ^a η^b ζ^c`.
 pub type Monomial = [u8; 3];
@@ -29,11 +27,10 @@ pub struct SpannedMonomial {
 impl SpannedMonomial {
     /// An error pointing at the tokens that produced this monomial.
     pub fn error(&self, msg: impl std::fmt::Display) -> Error {
-        let tokens: proc_macro2::TokenStream =
-            [Ident::new("a", self.span.0), Ident::new("b", self.span.1)]
-                .into_iter()
-                .map(proc_macro2::TokenTree::from)
-                .collect();
+        let tokens: proc_macro2::TokenStream = [Ident::new("a", self.span.0), Ident::new("b", self.span.1)]
+            .into_iter()
+            .map(proc_macro2::TokenTree::from)
+            .collect();
         Error::new_spanned(tokens, msg)
     }
 }
@@ -65,13 +62,7 @@ pub fn monomial_name(m: &Monomial) -> String {
         .iter()
         .zip(m)
         .filter(|(_, &k)| k > 0)
-        .map(|(v, &k)| {
-            if k == 1 {
-                v.to_string()
-            } else {
-                format!("{v}^{k}")
-            }
-        })
+        .map(|(v, &k)| if k == 1 { v.to_string() } else { format!("{v}^{k}") })
         .collect();
     if factors.is_empty() {
         "1".into()
@@ -115,9 +106,7 @@ impl Parse for Spec {
             let duplicate = || Error::new(key.span(), format!("duplicate key `{key}`"));
             match key.to_string().as_str() {
                 "name" if name.is_none() => name = Some(body.parse::<LitStr>()?.value()),
-                "monomials" if monomials.is_none() => {
-                    monomials = Some((key.span(), parse_sum(&body)?))
-                }
+                "monomials" if monomials.is_none() => monomials = Some((key.span(), parse_sum(&body)?)),
                 "nodes" if nodes.is_none() => nodes = Some(parse_list(&body, parse_node)?),
                 "dofs" if dofs.is_none() => dofs = Some(parse_list(&body, parse_functional)?),
                 "drop" if drop.is_none() => drop = Some(parse_list(&body, parse_functional)?),
@@ -159,11 +148,9 @@ impl Parse for Spec {
 fn parse_list<T>(input: ParseStream, item: fn(ParseStream) -> Result<T>) -> Result<Vec<T>> {
     let content;
     bracketed!(content in input);
-    Ok(
-        Punctuated::<T, Token![,]>::parse_terminated_with(&content, item)?
-            .into_iter()
-            .collect(),
-    )
+    Ok(Punctuated::<T, Token![,]>::parse_terminated_with(&content, item)?
+        .into_iter()
+        .collect())
 }
 
 /// `sum := product ('+' product)*`: concatenation of groups.
@@ -251,22 +238,16 @@ fn parse_factor(input: ParseStream) -> Result<SpannedMonomial> {
     if input.peek(LitInt) {
         let lit: LitInt = input.parse()?;
         if lit.base10_digits() != "1" {
-            return Err(Error::new(
-                lit.span(),
-                "expected `1` or a power of `x`, `y`, `z`",
-            ));
+            return Err(Error::new(lit.span(), "expected `1` or a power of `x`, `y`, `z`"));
         }
         return Ok(SpannedMonomial {
             exps: [0; 3],
             span: (lit.span(), lit.span()),
         });
     }
-    let var: Ident = input.parse().map_err(|e| {
-        Error::new(
-            e.span(),
-            "expected a monomial: `1`, `x`, `y`, `z`, `x^2`, ...",
-        )
-    })?;
+    let var: Ident = input
+        .parse()
+        .map_err(|e| Error::new(e.span(), "expected a monomial: `1`, `x`, `y`, `z`, `x^2`, ..."))?;
     let axis = match var.to_string().as_str() {
         "x" => 0,
         "y" => 1,
@@ -312,11 +293,7 @@ fn parse_node(input: ParseStream) -> Result<[BigRational; 3]> {
     let content;
     let paren = parenthesized!(content in input);
     let coords = Punctuated::<BigRationalLit, Token![,]>::parse_terminated(&content)?;
-    let mut out = [
-        BigRational::zero(),
-        BigRational::zero(),
-        BigRational::zero(),
-    ];
+    let mut out = [BigRational::zero(), BigRational::zero(), BigRational::zero()];
     if !(2..=3).contains(&coords.len()) {
         return Err(Error::new(
             paren.span.join(),

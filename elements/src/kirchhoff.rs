@@ -131,7 +131,11 @@ impl Kirchhoff {
                 CurvatureMeasure::Thesis => area0_sq.powf(-1.5) * area0_sq,
                 CurvatureMeasure::UnitNormal => area0_sq.powf(-0.5),
             };
-            [g0[2].dot(&n0) * factor, g0[3].dot(&n0) * factor, g0[4].dot(&n0) * factor]
+            [
+                g0[2].dot(&n0) * factor,
+                g0[3].dot(&n0) * factor,
+                g0[4].dot(&n0) * factor,
+            ]
         } else {
             [0.0; 3]
         };

@@ -119,7 +119,12 @@ pub fn thin_plate<I: Interpolation>(
         )?)
     } else {
         KirchhoffModel::Split(
-            Term::new(KirchhoffMembrane { material, thickness }, rule(options.membrane_rule), half, &q0)?,
+            Term::new(
+                KirchhoffMembrane { material, thickness },
+                rule(options.membrane_rule),
+                half,
+                &q0,
+            )?,
             Term::new(
                 kirchhoff(Parts {
                     membrane: false,

@@ -53,8 +53,7 @@ pub use linear::{
     SupernodalMode,
 };
 pub use newton::{
-    convergence_orders, convergence_ratios, solve_static, solve_static_with_solver,
-    ConvergenceCriterion, IterationRecord, LineSearchMethod, LineSearchOptions,
-    LoadSteppingOptions, NewtonOptions, Progress, ProgressEvent, SolveError, SolveErrorKind,
-    SolveReport, StaticSolution, StepRecord, Timings,
+    convergence_orders, convergence_ratios, solve_static, solve_static_with_solver, ConvergenceCriterion,
+    IterationRecord, LineSearchMethod, LineSearchOptions, LoadSteppingOptions, NewtonOptions, Progress,
+    ProgressEvent, SolveError, SolveErrorKind, SolveReport, StaticSolution, StepRecord, Timings,
 };

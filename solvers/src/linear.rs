@@ -332,10 +332,7 @@ impl SparseSymmetricSolver {
     /// Validates the pattern and performs the symbolic analysis (fill-reducing ordering),
     /// once. `LU`'s symbolic analysis is done lazily on the first fallback (or here, for
     /// [`LinearMethod::Lu`]).
-    pub fn new(
-        pattern: &SparsityPattern,
-        options: LinearSolverOptions,
-    ) -> Result<Self, LinearSolverError> {
+    pub fn new(pattern: &SparsityPattern, options: LinearSolverOptions) -> Result<Self, LinearSolverError> {
         let diag_pos = validate_pattern(pattern)?;
         let n = pattern.n;
         let mut this = Self {
@@ -381,12 +378,10 @@ impl SparseSymmetricSolver {
             let factor_req = sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
             let solve_req = sym.solve_in_place_scratch::<f64>(1, par);
             this.ldlt_factor_buffer = Some(
-                MemBuffer::try_new(factor_req)
-                    .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
+                MemBuffer::try_new(factor_req).map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
             );
             this.ldlt_solve_buffer = Some(
-                MemBuffer::try_new(solve_req)
-                    .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
+                MemBuffer::try_new(solve_req).map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
             );
             this.ldlt_values = vec![0.0; sym.len_val()];
             this.ldlt_symbolic = Some(sym);
@@ -536,23 +531,14 @@ impl SparseSymmetricSolver {
     /// `LDLᵀ` numeric factorization and pivot check. Sets `active = Ldlt` when accepted,
     /// `collapsed` when a pivot collapsed.
     fn factorize_ldlt(&mut self) -> Result<(), LinearSolverError> {
-        let (Some(sym), Some(buf)) = (
-            self.ldlt_symbolic.as_ref(),
-            self.ldlt_factor_buffer.as_mut(),
-        ) else {
+        let (Some(sym), Some(buf)) = (self.ldlt_symbolic.as_ref(), self.ldlt_factor_buffer.as_mut()) else {
             return Err(LinearSolverError::Backend(
                 "LDLᵀ symbolic analysis missing".into(),
             ));
         };
         self.stats.numeric_factorizations += 1;
         self.stats.ldlt_factorizations += 1;
-        let a_sym = SymbolicSparseColMatRef::new_checked(
-            self.n,
-            self.n,
-            &self.row_ptr,
-            None,
-            &self.col_idx,
-        );
+        let a_sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_ptr, None, &self.col_idx);
         let a = SparseColMatRef::new(a_sym, &self.values);
         let fwd: Option<Vec<usize>> = sym.perm().map(|p| p.arrays().0.to_vec());
         let unknown_of = |k: usize| -> usize {
@@ -654,19 +640,11 @@ impl SparseSymmetricSolver {
     fn factorize_lu(&mut self) -> Result<(), LinearSolverError> {
         self.ensure_lu_symbolic()?;
         let Some(sym) = self.lu_symbolic.clone() else {
-            return Err(LinearSolverError::Backend(
-                "LU symbolic analysis missing".into(),
-            ));
+            return Err(LinearSolverError::Backend("LU symbolic analysis missing".into()));
         };
         self.stats.numeric_factorizations += 1;
         self.stats.lu_factorizations += 1;
-        let a_sym = SymbolicSparseColMatRef::new_checked(
-            self.n,
-            self.n,
-            &self.row_ptr,
-            None,
-            &self.col_idx,
-        );
+        let a_sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_ptr, None, &self.col_idx);
         // The CSR arrays read as CSC describe Kᵀ; `solve` uses the transposed solve, so
         // the result is exact even for a slightly unsymmetric tangent.
         let a = SparseColMatRef::new(a_sym, &self.values);
@@ -698,8 +676,7 @@ impl SparseSymmetricSolver {
         match self.active {
             Active::None => Err(LinearSolverError::NotFactorized),
             Active::Ldlt => {
-                let (Some(sym), Some(buf)) =
-                    (self.ldlt_symbolic.as_ref(), self.ldlt_solve_buffer.as_mut())
+                let (Some(sym), Some(buf)) = (self.ldlt_symbolic.as_ref(), self.ldlt_solve_buffer.as_mut())
                 else {
                     return Err(LinearSolverError::NotFactorized);
                 };
@@ -745,18 +722,14 @@ impl SparseSymmetricSolver {
         x.copy_from_slice(b);
         self.apply(x)?;
         let is_lu = self.active == Active::Lu;
-        let singular =
-            |detail: &str, collapsed: Option<CollapsedPivot>| LinearSolverError::SingularTangent {
-                unknown: collapsed.and_then(|c| c.unknown),
-                pivot_ratio: collapsed.and_then(|c| c.ratio),
-                detail: detail.into(),
-            };
+        let singular = |detail: &str, collapsed: Option<CollapsedPivot>| LinearSolverError::SingularTangent {
+            unknown: collapsed.and_then(|c| c.unknown),
+            pivot_ratio: collapsed.and_then(|c| c.ratio),
+            detail: detail.into(),
+        };
         if x.iter().any(|v| !v.is_finite()) {
             return Err(if is_lu {
-                singular(
-                    "LU produced a non-finite solution (zero pivot)",
-                    self.collapsed,
-                )
+                singular("LU produced a non-finite solution (zero pivot)", self.collapsed)
             } else {
                 LinearSolverError::IllConditioned {
                     backward_error: f64::INFINITY,
@@ -809,9 +782,7 @@ impl SparseSymmetricSolver {
             }
         }
         if eta.is_nan() || eta > self.options.backward_error_tolerance {
-            return Err(LinearSolverError::IllConditioned {
-                backward_error: eta,
-            });
+            return Err(LinearSolverError::IllConditioned { backward_error: eta });
         }
         Ok(())
     }
@@ -837,10 +808,7 @@ impl SparseSymmetricSolver {
         let start = Instant::now();
         self.stats.solves += 1;
         let mut result = self.solve_checked(b, x);
-        if result.is_err()
-            && self.active == Active::Ldlt
-            && self.options.method == LinearMethod::Auto
-        {
+        if result.is_err() && self.active == Active::Ldlt && self.options.method == LinearMethod::Auto {
             let t = Instant::now();
             self.stats.lu_fallbacks += 1;
             let f = self.factorize_lu();

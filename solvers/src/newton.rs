@@ -8,9 +8,7 @@ use std::time::Instant;
 use ancf_core::system::StaticSystem;
 use serde::{Deserialize, Serialize};
 
-use crate::linear::{
-    LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
-};
+use crate::linear::{LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver};
 
 /// Which convergence tests must pass.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -173,15 +171,9 @@ impl NewtonOptions {
     pub fn validate(&self) -> Result<(), String> {
         let nonneg = [
             ("residual_tolerance", self.residual_tolerance),
-            (
-                "absolute_residual_tolerance",
-                self.absolute_residual_tolerance,
-            ),
+            ("absolute_residual_tolerance", self.absolute_residual_tolerance),
             ("increment_tolerance", self.increment_tolerance),
-            (
-                "absolute_increment_tolerance",
-                self.absolute_increment_tolerance,
-            ),
+            ("absolute_increment_tolerance", self.absolute_increment_tolerance),
             ("line_search.armijo", self.line_search.armijo),
             ("linear.pivot_tolerance", self.linear.pivot_tolerance),
         ];
@@ -207,10 +199,7 @@ impl NewtonOptions {
             ));
         }
         if !(s.min_step > 0.0 && s.min_step <= 1.0) {
-            return Err(format!(
-                "stepping.min_step must be in (0, 1], got {}",
-                s.min_step
-            ));
+            return Err(format!("stepping.min_step must be in (0, 1], got {}", s.min_step));
         }
         if !(s.max_step >= s.min_step && s.max_step.is_finite()) {
             return Err(format!(
@@ -419,10 +408,7 @@ impl fmt::Display for SolveErrorKind {
             Self::Element(m) => write!(f, "element error: {m}"),
             Self::NonFinite(m) => write!(f, "non-finite value: {m}"),
             Self::Diverged { residual_norm } => {
-                write!(
-                    f,
-                    "Newton iteration diverged (residual norm {residual_norm:.3e})"
-                )
+                write!(f, "Newton iteration diverged (residual norm {residual_norm:.3e})")
             }
             Self::MaxIterations {
                 iterations,
@@ -559,8 +545,8 @@ impl Ctx<'_, '_> {
     ) -> Result<StepOutcome, StepFailure> {
         let opt = self.options;
         let system = self.system;
-        let tol_r = (opt.residual_tolerance * lambda.abs() * system.load_norm())
-            .max(opt.absolute_residual_tolerance);
+        let tol_r =
+            (opt.residual_tolerance * lambda.abs() * system.load_norm()).max(opt.absolute_residual_tolerance);
         let mut r0 = f64::NAN;
         let fail = |kind: SolveErrorKind| StepFailure { kind, fatal: false };
         for k in 0..=opt.max_iterations {
@@ -617,9 +603,7 @@ impl Ctx<'_, '_> {
             }
             if k > 0 && rnorm > opt.divergence_factor * r0.max(tol_r) {
                 finish(&mut it, record);
-                return Err(fail(SolveErrorKind::Diverged {
-                    residual_norm: rnorm,
-                }));
+                return Err(fail(SolveErrorKind::Diverged { residual_norm: rnorm }));
             }
 
             // Newton correction: K Δu = −r.
@@ -656,8 +640,7 @@ impl Ctx<'_, '_> {
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum::<f64>()
                 .sqrt();
-            let inc_ok =
-                dnorm <= opt.increment_tolerance * displacement + opt.absolute_increment_tolerance;
+            let inc_ok = dnorm <= opt.increment_tolerance * displacement + opt.absolute_increment_tolerance;
             // A correction at the rounding level of the coordinates themselves means the
             // iteration has reached machine precision: the residual cannot fall further
             // (its floor is set by the internal force magnitudes, not by the load).
@@ -941,11 +924,7 @@ pub fn solve_static_with_solver(
             }
             Err(failure) => {
                 record.failure = Some(failure.kind.to_string());
-                let last_r = record
-                    .records
-                    .last()
-                    .map(|r| r.residual_norm)
-                    .unwrap_or(f64::NAN);
+                let last_r = record.records.last().map(|r| r.residual_norm).unwrap_or(f64::NAN);
                 report.steps.push(record);
                 attempt += 1;
                 if failure.fatal || !st.adaptive {

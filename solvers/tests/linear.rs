@@ -51,15 +51,11 @@ fn grid(nx: usize, ny: usize, dofs: usize, sigma: f64) -> LinearSystem {
 
 fn dense_solve(sys: &LinearSystem, b: &[f64]) -> DVector<f64> {
     let m: DMatrix<f64> = sys.dense();
-    m.lu()
-        .solve(&DVector::from_column_slice(b))
-        .expect("regular")
+    m.lu().solve(&DVector::from_column_slice(b)).expect("regular")
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .fold(0.0, |m, (x, y)| f64::max(m, (x - y).abs()))
+    a.iter().zip(b).fold(0.0, |m, (x, y)| f64::max(m, (x - y).abs()))
 }
 
 fn opts(mode: SupernodalMode) -> LinearSolverOptions {
@@ -122,10 +118,7 @@ fn indefinite_grid(mode: SupernodalMode) {
         let n = sys.pattern.n;
         let eig = sys.dense().symmetric_eigen();
         let negative = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
-        let min_abs = eig
-            .eigenvalues
-            .iter()
-            .fold(f64::INFINITY, |m, l| m.min(l.abs()));
+        let min_abs = eig.eigenvalues.iter().fold(f64::INFINITY, |m, l| m.min(l.abs()));
         assert!(
             negative > 0 && min_abs > 1e-6,
             "test matrix should be indefinite, regular"
@@ -165,8 +158,7 @@ fn zero_diagonal_falls_back_to_lu() {
     }
     let f: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64).sin()).collect();
     let sys = LinearSystem::from_triplets(n, &t, f, vec![0.0; n]);
-    let mut solver =
-        SparseSymmetricSolver::new(&sys.pattern, LinearSolverOptions::default()).unwrap();
+    let mut solver = SparseSymmetricSolver::new(&sys.pattern, LinearSolverOptions::default()).unwrap();
     let mut x = vec![0.0; n];
     for _ in 0..3 {
         solver.factorize(&sys.values).expect("regular");
@@ -227,10 +219,7 @@ fn floating_chain(mode: SupernodalMode) {
         .factorize(&sys.values)
         .and_then(|_| solver.solve(&sys.f, &mut x));
     let e = result.unwrap_err();
-    assert!(
-        matches!(e, LinearSolverError::SingularTangent { .. }),
-        "{e:?}"
-    );
+    assert!(matches!(e, LinearSolverError::SingularTangent { .. }), "{e:?}");
     let msg = e.to_string();
     assert!(
         msg.contains("singular") && msg.contains("check supports"),
@@ -261,10 +250,7 @@ fn disconnected_unknown(mode: SupernodalMode) {
         .and_then(|_| solver.solve(&sys.f, &mut x))
         .unwrap_err();
     let msg = e.to_string();
-    assert!(
-        msg.contains("singular") && msg.contains("unknown 1"),
-        "{msg}"
-    );
+    assert!(msg.contains("singular") && msg.contains("unknown 1"), "{msg}");
     println!("{msg}");
 }
 
@@ -285,8 +271,7 @@ fn bad_inputs_are_errors_not_panics() {
     assert!(SparseSymmetricSolver::new(&unsym, LinearSolverOptions::default()).is_err());
 
     let sys = grid(3, 3, 1, 0.0);
-    let mut solver =
-        SparseSymmetricSolver::new(&sys.pattern, LinearSolverOptions::default()).unwrap();
+    let mut solver = SparseSymmetricSolver::new(&sys.pattern, LinearSolverOptions::default()).unwrap();
     let mut x = vec![0.0; sys.pattern.n];
     assert!(matches!(
         solver.solve(&sys.f, &mut x),

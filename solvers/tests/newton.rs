@@ -118,10 +118,7 @@ fn floating_chain_reports_singular_tangent() {
     let mut sys = SpringChain::new(200, true, 1.0, 1.0);
     sys.grounded = false;
     let err = solve_static(&sys, &NewtonOptions::default(), None).unwrap_err();
-    assert!(
-        matches!(err.kind, SolveErrorKind::SingularTangent(_)),
-        "{err}"
-    );
+    assert!(matches!(err.kind, SolveErrorKind::SingularTangent(_)), "{err}");
     let msg = err.to_string();
     assert!(msg.contains("singular"), "{msg}");
     assert_eq!(err.last_converged_load_factor, 0.0);
@@ -139,10 +136,7 @@ fn element_error_is_cured_by_step_cutting() {
     let mut opt = NewtonOptions::default();
     opt.line_search.enabled = false;
     let sol = solve_static(&sys, &opt, None).expect("recovers");
-    println!(
-        "u_end = {}, residual {:e}",
-        sol.unknowns[99], sol.residual_norm
-    );
+    println!("u_end = {}, residual {:e}", sol.unknowns[99], sol.residual_norm);
     assert!(sol.report.cutbacks >= 1, "{:#?}", sol.report);
     let failed = sol.report.steps.iter().find(|s| !s.converged).unwrap();
     assert!(failed.failure.as_deref().unwrap().contains("elongation"));
@@ -247,10 +241,7 @@ fn options_deserialize_with_defaults_and_reject_unknown_fields() {
     assert_eq!(o.line_search.max_halvings, 8);
     assert_eq!(o.stepping.initial_steps, 5);
     assert_eq!(o.stepping.growth_factor, 1.5);
-    assert_eq!(
-        o.residual_tolerance,
-        NewtonOptions::default().residual_tolerance
-    );
+    assert_eq!(o.residual_tolerance, NewtonOptions::default().residual_tolerance);
     assert!(serde_json::from_str::<NewtonOptions>(r#"{"max_iteration": 3}"#).is_err());
     assert!(serde_json::from_str::<NewtonOptions>(r#"{"stepping": {"bogus": 1}}"#).is_err());
     let d: NewtonOptions = serde_json::from_str("{}").unwrap();

@@ -68,11 +68,7 @@ pub fn line_plot_svg(path: &Path, spec: &PlotSpec, series: &[Series]) -> Result<
 
 /// Renders the plot of [`line_plot_svg`] to an SVG string of `size` pixels
 /// (each side clamped to 200…8000).
-pub fn line_plot_svg_string(
-    spec: &PlotSpec,
-    series: &[Series],
-    size: (u32, u32),
-) -> Result<String, String> {
+pub fn line_plot_svg_string(spec: &PlotSpec, series: &[Series], size: (u32, u32)) -> Result<String, String> {
     let size = (size.0.clamp(200, 8000), size.1.clamp(200, 8000));
     let data: Vec<Vec<(f64, f64)>> = series.iter().map(|s| transform(spec, &s.points)).collect();
     let x_axis = Axis::new(data.iter().flatten().map(|p| p.0), spec.log_x)?;
@@ -84,10 +80,7 @@ pub fn line_plot_svg_string(
     match drawn {
         Ok(Ok(())) => Ok(svg),
         Ok(Err(e)) => Err(format!("plot \"{}\": {e}", spec.title)),
-        Err(_) => Err(format!(
-            "plot \"{}\": the plotting library panicked",
-            spec.title
-        )),
+        Err(_) => Err(format!("plot \"{}\": the plotting library panicked", spec.title)),
     }
 }
 
@@ -426,9 +419,11 @@ fn draw(
                 )
                 .map(|_| ()),
             Marker::Triangle => chart
-                .draw_series(markers.iter().map(|p| {
-                    EmptyElement::at(*p) + Polygon::new(vec![(0, -t), (-t, m), (t, m)], style)
-                }))
+                .draw_series(
+                    markers
+                        .iter()
+                        .map(|p| EmptyElement::at(*p) + Polygon::new(vec![(0, -t), (-t, m), (t, m)], style)),
+                )
                 .map(|_| ()),
         }
         .map_err(err)?;
@@ -490,12 +485,7 @@ fn draw_legend<DB: DrawingBackend>(
     let (x0, y0) = area.get_base_pixel();
     let (aw, ah) = area.dim_in_pixel();
     let (aw, ah) = (aw as i32, ah as i32);
-    let corners = [
-        (aw - w - 6, 6),
-        (6, 6),
-        (aw - w - 6, ah - h - 6),
-        (6, ah - h - 6),
-    ];
+    let corners = [(aw - w - 6, 6), (6, 6), (aw - w - 6, ah - h - 6), (6, ah - h - 6)];
     let mut hits = [0usize; 4];
     for pts in data {
         let pix: Vec<(i32, i32)> = pts
@@ -518,9 +508,7 @@ fn draw_legend<DB: DrawingBackend>(
         for (hit, (bx, by)) in hits.iter_mut().zip(&corners) {
             *hit += samples
                 .iter()
-                .filter(|(px, py)| {
-                    (bx - 6..=bx + w + 6).contains(px) && (by - 6..=by + h + 6).contains(py)
-                })
+                .filter(|(px, py)| (bx - 6..=bx + w + 6).contains(px) && (by - 6..=by + h + 6).contains(py))
                 .count();
         }
     }
@@ -531,10 +519,7 @@ fn draw_legend<DB: DrawingBackend>(
         [(bx, by), (bx + w, by + h)],
         WHITE.mix(0.92).filled(),
     ))?;
-    area.draw(&Rectangle::new(
-        [(bx, by), (bx + w, by + h)],
-        BLACK.mix(0.5),
-    ))?;
+    area.draw(&Rectangle::new([(bx, by), (bx + w, by + h)], BLACK.mix(0.5)))?;
     for (k, label) in labels.iter().enumerate() {
         let color = COLORS[k % COLORS.len()];
         let marker = MARKERS[k % MARKERS.len()];

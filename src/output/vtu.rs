@@ -45,16 +45,9 @@ impl VtuGrid {
 
     /// An empty grid with the named data arrays declared (all empty), so
     /// that [`VtuGrid::append_patch`] fills them in this order.
-    pub fn with_fields(
-        point_vectors: &[&str],
-        point_scalars: &[&str],
-        cell_scalars: &[&str],
-    ) -> Self {
+    pub fn with_fields(point_vectors: &[&str], point_scalars: &[&str], cell_scalars: &[&str]) -> Self {
         fn named<T>(names: &[&str]) -> Vec<(String, Vec<T>)> {
-            names
-                .iter()
-                .map(|n| ((*n).to_string(), Vec::new()))
-                .collect()
+            names.iter().map(|n| ((*n).to_string(), Vec::new())).collect()
         }
         Self {
             points: Vec::new(),
@@ -245,8 +238,7 @@ impl VtuGrid {
         }
         for (k, v) in scalars.iter().enumerate() {
             if k == self.point_scalars.len() {
-                self.point_scalars
-                    .push((format!("scalar{k}"), vec![0.0; np0]));
+                self.point_scalars.push((format!("scalar{k}"), vec![0.0; np0]));
             }
             self.point_scalars[k].1.extend_from_slice(v);
         }
@@ -259,9 +251,7 @@ impl VtuGrid {
                 if k == self.cell_scalars.len() {
                     self.cell_scalars.push((format!("cell{k}"), vec![0.0; nc0]));
                 }
-                self.cell_scalars[k]
-                    .1
-                    .extend(std::iter::repeat(v).take(cells));
+                self.cell_scalars[k].1.extend(std::iter::repeat_n(v, cells));
             }
         }
         // Arrays that this call did not provide are padded so the grid stays
@@ -324,10 +314,7 @@ pub fn vtu_string(grid: &VtuGrid) -> io::Result<String> {
          header_type=\"UInt64\">\n",
     );
     s.push_str("  <UnstructuredGrid>\n");
-    let _ = writeln!(
-        s,
-        "    <Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\">"
-    );
+    let _ = writeln!(s, "    <Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\">");
 
     // PointData
     s.push_str("      <PointData");
@@ -339,13 +326,7 @@ pub fn vtu_string(grid: &VtuGrid) -> io::Result<String> {
     }
     s.push_str(">\n");
     for (name, v) in &grid.point_vectors {
-        float_array(
-            &mut s,
-            Some(name),
-            3,
-            v.iter().flatten().copied(),
-            v.len() * 3,
-        );
+        float_array(&mut s, Some(name), 3, v.iter().flatten().copied(), v.len() * 3);
     }
     for (name, v) in &grid.point_scalars {
         float_array(&mut s, Some(name), 1, v.iter().copied(), v.len());
@@ -365,13 +346,7 @@ pub fn vtu_string(grid: &VtuGrid) -> io::Result<String> {
 
     // Points
     s.push_str("      <Points>\n");
-    float_array(
-        &mut s,
-        None,
-        3,
-        grid.points.iter().flatten().copied(),
-        np * 3,
-    );
+    float_array(&mut s, None, 3, grid.points.iter().flatten().copied(), np * 3);
     s.push_str("      </Points>\n");
 
     // Cells
@@ -385,7 +360,7 @@ pub fn vtu_string(grid: &VtuGrid) -> io::Result<String> {
     int_lines(&mut s, (1..=nc).map(|c| 4 * c));
     s.push_str("        </DataArray>\n");
     s.push_str("        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
-    int_lines(&mut s, std::iter::repeat(usize::from(VTK_QUAD)).take(nc));
+    int_lines(&mut s, std::iter::repeat_n(usize::from(VTK_QUAD), nc));
     s.push_str("        </DataArray>\n");
     s.push_str("      </Cells>\n");
 
@@ -558,17 +533,14 @@ mod tests {
     }
 
     fn numbers(text: &str) -> Vec<f64> {
-        text.split_whitespace()
-            .map(|t| t.parse().unwrap())
-            .collect()
+        text.split_whitespace().map(|t| t.parse().unwrap()).collect()
     }
 
     #[test]
     fn two_by_two_patch_is_consistent_vtu() {
         let (pts, disp, w) = patch(2);
         let mut g = VtuGrid::with_fields(&["displacement"], &["w"], &["element"]);
-        g.try_append_patch(2, &pts, &[&disp], &[&w], &[7.0])
-            .unwrap();
+        g.try_append_patch(2, &pts, &[&disp], &[&w], &[7.0]).unwrap();
         assert_eq!(g.num_points(), 9);
         assert_eq!(g.num_cells(), 4);
         assert_eq!(g.quads[0], [0, 1, 4, 3]);
@@ -594,9 +566,9 @@ mod tests {
             }
         }
         assert!(stack.is_empty());
-        assert!(xml.contains(
-            "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\""
-        ));
+        assert!(
+            xml.contains("<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\"")
+        );
         assert!(xml.contains("<Piece NumberOfPoints=\"9\" NumberOfCells=\"4\">"));
 
         let conn = numbers(array_text(&xml, "Name=\"connectivity\""));
@@ -636,8 +608,7 @@ mod tests {
     fn length_mismatches_are_errors() {
         let (pts, disp, w) = patch(2);
         let mut g = VtuGrid::with_fields(&["displacement"], &["w"], &["element"]);
-        g.try_append_patch(2, &pts, &[&disp], &[&w], &[1.0])
-            .unwrap();
+        g.try_append_patch(2, &pts, &[&disp], &[&w], &[1.0]).unwrap();
 
         let mut bad = g.clone();
         bad.point_scalars[0].1.pop();
@@ -662,8 +633,7 @@ mod tests {
         assert!(e.to_string().contains("quads"), "{e}");
 
         let mut bad = g.clone();
-        bad.point_scalars
-            .push(("displacement".into(), vec![0.0; 9]));
+        bad.point_scalars.push(("displacement".into(), vec![0.0; 9]));
         let e = vtu_string(&bad).unwrap_err();
         assert!(e.to_string().contains("duplicate"), "{e}");
 
@@ -699,10 +669,7 @@ mod tests {
         assert_eq!(g.num_points(), 8);
         assert_eq!(g.quads, vec![[0, 1, 3, 2], [4, 5, 7, 6]]);
         assert_eq!(g.point_vectors[0].0, "vector0");
-        assert_eq!(
-            g.point_scalars[0].1,
-            vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
-        );
+        assert_eq!(g.point_scalars[0].1, vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
         assert_eq!(g.cell_scalars, vec![("cell0".to_string(), vec![0.0, 2.0])]);
         g.validate().unwrap();
 

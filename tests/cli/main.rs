@@ -38,10 +38,18 @@ fn rejects(name: &str, text: &str, expect: &[&str]) {
     ] {
         let out = run(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{name} {args:?}: exit status {:?}, stderr: {stderr}", out.status);
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "{name} {args:?}: exit status {:?}, stderr: {stderr}",
+            out.status
+        );
         assert!(!stderr.contains("panicked"), "{name}: panic: {stderr}");
         for e in expect {
-            assert!(stderr.contains(e), "{name} {args:?}: message should contain {e:?}, got: {stderr}");
+            assert!(
+                stderr.contains(e),
+                "{name} {args:?}: message should contain {e:?}, got: {stderr}"
+            );
         }
     }
 }
@@ -57,7 +65,11 @@ fn syntax_error_names_the_line() {
 fn unknown_field_is_named() {
     let t = scene_text().replace("poisson = 0.3", "poisson = 0.3\nyoungs = 2.0");
     let line = t.lines().position(|l| l.contains("youngs")).unwrap() + 1;
-    rejects("unknown.toml", &t, &["unknown field `youngs`", &format!(":{line}:")]);
+    rejects(
+        "unknown.toml",
+        &t,
+        &["unknown field `youngs`", &format!(":{line}:")],
+    );
 }
 
 #[test]
@@ -70,13 +82,21 @@ fn missing_material_is_named() {
 fn incompressible_poisson_ratio_is_rejected() {
     let t = scene_text().replace("poisson = 0.3", "poisson = 0.5");
     let line = t.lines().position(|l| l.contains("poisson = 0.5")).unwrap() + 1;
-    rejects("nu.toml", &t, &["material.poisson = 0.5", "< 0.5", &format!(":{line}:")]);
+    rejects(
+        "nu.toml",
+        &t,
+        &["material.poisson = 0.5", "< 0.5", &format!(":{line}:")],
+    );
 }
 
 #[test]
 fn support_on_a_missing_edge_is_named() {
     let t = scene_text().replacen("at = \"west\"", "at = \"westt\"", 1);
-    rejects("edge.toml", &t, &["support[0].at = \"westt\"", "no node set or point", "west"]);
+    rejects(
+        "edge.toml",
+        &t,
+        &["support[0].at = \"westt\"", "no node set or point", "west"],
+    );
 }
 
 #[test]
@@ -113,7 +133,10 @@ fn coordinate_kind_the_element_lacks_is_rejected() {
 
 #[test]
 fn unknown_newton_option_is_named() {
-    let t = scene_text().replace("increment_tolerance = 1e-9", "increment_tolerance = 1e-9\nmax_iter = 3");
+    let t = scene_text().replace(
+        "increment_tolerance = 1e-9",
+        "increment_tolerance = 1e-9\nmax_iter = 3",
+    );
     rejects("newton.toml", &t, &["unknown field `max_iter`"]);
 }
 
@@ -124,10 +147,15 @@ fn run_writes_results_and_refuses_to_overwrite() {
     let out_dir = dir.path().join("out");
     let out = run(&["run", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "run failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "run failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("center: displacement"), "summary: {stdout}");
     assert!(stdout.contains("converged in"), "summary: {stdout}");
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out_dir.join("result.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("result.json")).unwrap()).unwrap();
     assert_eq!(json["converged"], serde_json::Value::Bool(true));
     let w = json["points"]["center"]["displacement"][2].as_f64().unwrap();
     assert!(w < 0.0, "the plate deflects downward: {w}");
@@ -142,6 +170,12 @@ fn run_writes_results_and_refuses_to_overwrite() {
     assert_eq!(again.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     assert_eq!(std::fs::read(out_dir.join("result.json")).unwrap(), before);
-    let forced = run(&["run", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--force"]);
+    let forced = run(&[
+        "run",
+        p.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--force",
+    ]);
     assert!(forced.status.success());
 }

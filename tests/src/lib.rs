@@ -124,10 +124,7 @@ pub fn rigid_motion(q: &[f64], is_position: &[bool], rot: &Rotation3<f64>, t: &V
 pub fn rel_max_diff(a: &[f64], b: &[f64], floor: f64) -> f64 {
     assert_eq!(a.len(), b.len());
     let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(floor);
-    a.iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-        / scale
+    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
 }
 
 /// Characteristic scale `L^{1 − order}` of a nodal vector of derivative order `order`:

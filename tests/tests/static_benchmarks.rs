@@ -40,7 +40,10 @@ fn b1_linear_limit_matches_navier_and_converges() {
     for variant in ["thin48-c1", "thin36-c1", "thin36-c0"] {
         let errors: Vec<f64> = [2, 4, 8, 16].iter().map(|&n| b1_linear(variant, n)).collect();
         for w in errors.windows(2) {
-            assert!(w[1] < w[0], "{variant}: error does not fall with refinement: {errors:?}");
+            assert!(
+                w[1] < w[0],
+                "{variant}: error does not fall with refinement: {errors:?}"
+            );
         }
     }
 }
@@ -66,11 +69,19 @@ fn b1_newton_converges_quadratically_in_one_step() {
     // In the last iterations r_{k+1} / r_k² stays bounded (quadratic convergence): the
     // last three ratios are within a factor 10 of each other, at a fixed scale.
     let tail: Vec<f64> = ratios.iter().rev().take(3).copied().collect();
-    let (lo, hi) = tail.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-    assert!(hi.is_finite() && hi < 10.0 * lo.max(1e-300) + 1.0, "ratios {ratios:?} (residuals {residuals:?})");
+    let (lo, hi) = tail
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!(
+        hi.is_finite() && hi < 10.0 * lo.max(1e-300) + 1.0,
+        "ratios {ratios:?} (residuals {residuals:?})"
+    );
     // and the convergence accelerates: each reduction factor is much smaller than the last.
     let n = residuals.len();
-    let (f1, f2) = (residuals[n - 1] / residuals[n - 2], residuals[n - 2] / residuals[n - 3]);
+    let (f1, f2) = (
+        residuals[n - 1] / residuals[n - 2],
+        residuals[n - 2] / residuals[n - 3],
+    );
     assert!(f1 < 0.1 * f2, "not quadratic: {residuals:?}");
 }
 
@@ -82,7 +93,11 @@ fn b2_48c1_converges_at_aspect_ratio_21() {
         let ny = format!("ny = {n}");
         let file = scene_with(
             "cantilever-irregular.toml",
-            &[("aspect_ratio = 3.0", "aspect_ratio = 21.0"), ("nx = 4", &nx), ("ny = 4", &ny)],
+            &[
+                ("aspect_ratio = 3.0", "aspect_ratio = 21.0"),
+                ("nx = 4", &nx),
+                ("ny = 4", &ny),
+            ],
         );
         let r = solve_scene(&file);
         assert!(r.converged, "48 C1, AR 21, {n}×{n}: {:?}", r.error);

@@ -59,7 +59,12 @@ fn reproduces_linear_fields<I: Interpolation>() {
         b: Matrix3::new(0.9, 0.2, 0.0, -0.3, 1.4, 0.0, 0.25, -0.15, 0.0),
     };
     let q = nodal_coordinates::<I, _>(&map, HALF);
-    for &xi in &[[-0.3, 0.7, 0.0], [0.91, -0.55, 0.0], [0.0, 0.0, 0.0], [-1.0, 0.2, 0.0]] {
+    for &xi in &[
+        [-0.3, 0.7, 0.0],
+        [0.91, -0.55, 0.0],
+        [0.0, 0.0, 0.0],
+        [-1.0, 0.2, 0.0],
+    ] {
         let sd = shape_derivatives::<I, f64>(xi, HALF);
         let mut r = Vector3::zeros();
         let mut rx = Vector3::zeros();
@@ -71,7 +76,11 @@ fn reproduces_linear_fields<I: Interpolation>() {
             rxx += qi * sd.n_xx[i];
         }
         let exact = map.point(xi);
-        assert!((r - exact).norm() < 1e-14 * (1.0 + exact.norm()), "{} at {xi:?}", I::NAME);
+        assert!(
+            (r - exact).norm() < 1e-14 * (1.0 + exact.norm()),
+            "{} at {xi:?}",
+            I::NAME
+        );
         let exact_rx = map.b.column(0) / HALF[0];
         assert!((rx - exact_rx).norm() < 1e-13, "{} slope at {xi:?}", I::NAME);
         assert!(rxx.norm() < 1e-12, "{} curvature of a linear field", I::NAME);
@@ -98,7 +107,11 @@ fn thin36_c1_is_thin48_c1_with_zero_twist() {
                 continue;
             }
             for d in [[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0], [0, 2, 0], [1, 1, 0]] {
-                assert_eq!(a.derivative(d)[k], b.derivative(d)[i], "shape {i} derivative {d:?}");
+                assert_eq!(
+                    a.derivative(d)[k],
+                    b.derivative(d)[i],
+                    "shape {i} derivative {d:?}"
+                );
             }
             k += 1;
         }
@@ -108,7 +121,9 @@ fn thin36_c1_is_thin48_c1_with_zero_twist() {
 
 /// Shape functions (and derivative `d`) of `I` along the south edge `η = −1`.
 fn along_south<I: Interpolation>(t: f64, d: [u8; 3]) -> Vec<f64> {
-    shape_derivatives::<I, f64>([t, -1.0, 0.0], HALF).derivative(d).to_vec()
+    shape_derivatives::<I, f64>([t, -1.0, 0.0], HALF)
+        .derivative(d)
+        .to_vec()
 }
 
 #[test]
@@ -118,7 +133,12 @@ fn c0_edge_displacement_is_cubic_and_determined_by_the_edge_nodes() {
         let n = along_south::<Thin36C0>(t, [0, 0, 0]);
         for (i, dof) in Thin36C0::DOFS.iter().enumerate() {
             if dof.node >= 2 {
-                assert!(n[i].abs() < 1e-15, "shape {i} of node {} is {} on the edge", dof.node, n[i]);
+                assert!(
+                    n[i].abs() < 1e-15,
+                    "shape {i} of node {} is {} on the edge",
+                    dof.node,
+                    n[i]
+                );
             }
         }
     }
@@ -126,8 +146,12 @@ fn c0_edge_displacement_is_cubic_and_determined_by_the_edge_nodes() {
     for i in 0..Thin36C0::N_SHAPE {
         let f = |t: f64| along_south::<Thin36C0>(t, [0, 0, 0])[i];
         let h = 0.3;
-        let d4 = f(-0.6) - 4.0 * f(-0.6 + h) + 6.0 * f(-0.6 + 2.0 * h) - 4.0 * f(-0.6 + 3.0 * h) + f(-0.6 + 4.0 * h);
-        assert!(d4.abs() < 1e-14, "shape {i} is not cubic along the edge: Δ⁴ = {d4}");
+        let d4 = f(-0.6) - 4.0 * f(-0.6 + h) + 6.0 * f(-0.6 + 2.0 * h) - 4.0 * f(-0.6 + 3.0 * h)
+            + f(-0.6 + 4.0 * h);
+        assert!(
+            d4.abs() < 1e-14,
+            "shape {i} is not cubic along the edge: Δ⁴ = {d4}"
+        );
     }
     // The normal slope along the edge is not determined by the edge nodes: C0, not C1.
     let ny = along_south::<Thin36C0>(0.3, [0, 1, 0]);
@@ -137,7 +161,10 @@ fn c0_edge_displacement_is_cubic_and_determined_by_the_edge_nodes() {
         .filter(|(_, d)| d.node >= 2)
         .map(|(i, _)| ny[i].abs())
         .fold(0.0, f64::max);
-    assert!(off_edge > 1e-3, "the C0 element's normal slope should depend on off-edge nodes");
+    assert!(
+        off_edge > 1e-3,
+        "the C0 element's normal slope should depend on off-edge nodes"
+    );
 }
 
 /// Two elements side by side share the east/west edge; for random shared nodal values the
@@ -174,7 +201,11 @@ fn c1_continuity<I: Interpolation>() {
             };
             let ra = field(sa.derivative(d), &qa);
             let rb = field(sb.derivative(d), &qb);
-            assert!((ra - rb).norm() < 1e-13, "{}: derivative {d:?} jumps across the edge at t = {t}", I::NAME);
+            assert!(
+                (ra - rb).norm() < 1e-13,
+                "{}: derivative {d:?} jumps across the edge at t = {t}",
+                I::NAME
+            );
         }
     }
 }

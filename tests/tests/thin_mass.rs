@@ -1,16 +1,19 @@
 //! Mass matrix and generalized gravity forces of the thin elements (thesis eq. 6.13).
 
 use ancf_core::element::{Element, ElementLoad};
+use ancf_core::geometry::BilinearQuad;
 use ancf_core::interpolation::Interpolation;
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::Vector3;
 use ancf_elements::{thin_plate, Thin36C0, Thin36C1, Thin48C1, ThinPlateOptions};
 use ancf_tests::{AnnularSector, Reference};
-use ancf_core::geometry::BilinearQuad;
 
 fn references() -> Vec<Reference> {
     vec![
-        Reference::Rectangle { length: 0.7, width: 1.3 },
+        Reference::Rectangle {
+            length: 0.7,
+            width: 1.3,
+        },
         Reference::Quad(BilinearQuad {
             corners: [
                 Vector3::new(0.0, 0.0, 0.0),
@@ -51,18 +54,40 @@ fn check<I: Interpolation>() {
     let material = Elastic::new(2.1e11, 0.3, rho).unwrap();
     for r in references() {
         let (l, w) = r.size();
-        let el = thin_plate::<I>(material, h, l, w, r.nodal_coordinates::<I>(h), ThinPlateOptions::default()).unwrap();
+        let el = thin_plate::<I>(
+            material,
+            h,
+            l,
+            w,
+            r.nodal_coordinates::<I>(h),
+            ThinPlateOptions::default(),
+        )
+        .unwrap();
         let m = el.scalar_mass_matrix(rho);
         let ns = I::N_SHAPE;
         let area = exact_area(&r);
         // Σ over the position dofs of the translational mass: ρ h A.
-        let pos: Vec<usize> = (0..ns).filter(|&i| I::DOFS[i].functional.dx + I::DOFS[i].functional.dy == 0).collect();
-        let total: f64 = pos.iter().flat_map(|&i| pos.iter().map(move |&j| (i, j))).map(|(i, j)| m[i * ns + j]).sum();
+        let pos: Vec<usize> = (0..ns)
+            .filter(|&i| I::DOFS[i].functional.dx + I::DOFS[i].functional.dy == 0)
+            .collect();
+        let total: f64 = pos
+            .iter()
+            .flat_map(|&i| pos.iter().map(move |&j| (i, j)))
+            .map(|(i, j)| m[i * ns + j])
+            .sum();
         // Exact for straight-sided elements; a curved sector's interpolated geometry only
         // approximates the annulus (thesis Section 11), hence its looser check.
         let target = rho * h * area;
-        let tol = if matches!(r, Reference::Sector(_)) { 1e-4 } else { 1e-12 };
-        assert!((total - target).abs() <= tol * target, "{}: Σm = {total}, ρhA = {target}", I::NAME);
+        let tol = if matches!(r, Reference::Sector(_)) {
+            1e-4
+        } else {
+            1e-12
+        };
+        assert!(
+            (total - target).abs() <= tol * target,
+            "{}: Σm = {total}, ρhA = {target}",
+            I::NAME
+        );
         // Symmetric and positive definite on a random vector.
         for i in 0..ns {
             for j in 0..ns {
@@ -76,7 +101,12 @@ fn check<I: Interpolation>() {
             density: rho,
         });
         let fz: f64 = pos.iter().map(|&i| f[3 * i + 2]).sum();
-        assert!((fz - total * g.z).abs() <= 1e-12 * (total * g.z).abs(), "{}: gravity {fz} vs {}", I::NAME, total * g.z);
+        assert!(
+            (fz - total * g.z).abs() <= 1e-12 * (total * g.z).abs(),
+            "{}: gravity {fz} vs {}",
+            I::NAME,
+            total * g.z
+        );
         // A uniform surface load sums to load × area the same way.
         let fs = el.generalized_force(&ElementLoad::Surface {
             force_per_area: Vector3::new(0.0, 0.0, 2.0),

@@ -15,11 +15,11 @@ use ancf_core::nalgebra::allocator::Allocator;
 use ancf_core::nalgebra::{DefaultAllocator, Matrix3, Rotation3, Unit, Vector3, U1};
 use ancf_core::num_dual::Dual2Vec;
 use ancf_core::oracle::oracle;
+use ancf_core::quadrature::RuleKind;
 use ancf_core::scalar::Scalar;
 use ancf_elements::kirchhoff::CurvatureMeasure;
 use ancf_elements::plate::KirchhoffModel;
 use ancf_elements::{thin_plate, Thin36C0, Thin36C1, Thin48C1, ThinPlateOptions};
-use ancf_core::quadrature::RuleKind;
 use ancf_tests::*;
 use proptest::prelude::*;
 
@@ -30,28 +30,35 @@ fn reference() -> impl Strategy<Value = Reference> {
         let a = angle.to_radians();
         let e2 = Vector3::new(a.cos(), a.sin(), 0.0) * w;
         Reference::Quad(BilinearQuad {
-            corners: [Vector3::zeros(), Vector3::new(l, 0.0, 0.0), Vector3::new(l, 0.0, 0.0) + e2, e2],
+            corners: [
+                Vector3::zeros(),
+                Vector3::new(l, 0.0, 0.0),
+                Vector3::new(l, 0.0, 0.0) + e2,
+                e2,
+            ],
             half_thickness: 0.0,
         })
     });
-    let distorted = (0.3f64..2.0, 0.3f64..2.0, prop::array::uniform8(-0.15f64..0.15)).prop_map(|(l, w, d)| {
-        let base = [[0.0, 0.0], [l, 0.0], [l, w], [0.0, w]];
-        let corners = std::array::from_fn(|k| {
-            Vector3::new(base[k][0] + d[2 * k] * l, base[k][1] + d[2 * k + 1] * w, 0.0)
+    let distorted =
+        (0.3f64..2.0, 0.3f64..2.0, prop::array::uniform8(-0.15f64..0.15)).prop_map(|(l, w, d)| {
+            let base = [[0.0, 0.0], [l, 0.0], [l, w], [0.0, w]];
+            let corners = std::array::from_fn(|k| {
+                Vector3::new(base[k][0] + d[2 * k] * l, base[k][1] + d[2 * k + 1] * w, 0.0)
+            });
+            Reference::Quad(BilinearQuad {
+                corners,
+                half_thickness: 0.0,
+            })
         });
-        Reference::Quad(BilinearQuad {
-            corners,
-            half_thickness: 0.0,
-        })
-    });
-    let sector = (1.0f64..3.0, 0.3f64..1.0, -1.0f64..1.0, 0.2f64..0.8).prop_map(|(r_in, width, theta0, span)| {
-        Reference::Sector(AnnularSector {
-            r_in,
-            width,
-            theta0,
-            span,
-        })
-    });
+    let sector =
+        (1.0f64..3.0, 0.3f64..1.0, -1.0f64..1.0, 0.2f64..0.8).prop_map(|(r_in, width, theta0, span)| {
+            Reference::Sector(AnnularSector {
+                r_in,
+                width,
+                theta0,
+                span,
+            })
+        });
     let cylinder = (0.3f64..1.5, 0.3f64..1.5, 1.5f64..5.0).prop_map(|(length, width, r)| {
         Reference::Cylinder(CylindricalPanel {
             length,
@@ -80,27 +87,36 @@ fn case(ndof: usize) -> impl Strategy<Value = Case> {
         reference(),
         (1e6f64..1e11, 0.0f64..0.45),
         0.005f64..0.05,
-        (prop_oneof![Just(2usize), Just(3), Just(4), Just(5)], prop_oneof![Just(2usize), Just(3), Just(5)]),
+        (
+            prop_oneof![Just(2usize), Just(3), Just(4), Just(5)],
+            prop_oneof![Just(2usize), Just(3), Just(5)],
+        ),
         any::<bool>(),
         prop::collection::vec(-1.0f64..1.0, ndof),
         0.0f64..0.08,
         (prop::array::uniform3(-1.0f64..1.0), -3.1f64..3.1),
         prop::array::uniform3(-10.0f64..10.0),
     )
-        .prop_map(|(reference, (e, nu), ratio, (nm, nb), unit, perturbation, amplitude, (axis, angle), t)| Case {
-            reference,
-            material: Elastic::new(e, nu, 1000.0).unwrap(),
-            thickness_ratio: ratio,
-            options: ThinPlateOptions {
-                membrane_rule: RuleKind::Gauss(nm),
-                bending_rule: RuleKind::Gauss(nb),
-                curvature: if unit { CurvatureMeasure::UnitNormal } else { CurvatureMeasure::Thesis },
+        .prop_map(
+            |(reference, (e, nu), ratio, (nm, nb), unit, perturbation, amplitude, (axis, angle), t)| Case {
+                reference,
+                material: Elastic::new(e, nu, 1000.0).unwrap(),
+                thickness_ratio: ratio,
+                options: ThinPlateOptions {
+                    membrane_rule: RuleKind::Gauss(nm),
+                    bending_rule: RuleKind::Gauss(nb),
+                    curvature: if unit {
+                        CurvatureMeasure::UnitNormal
+                    } else {
+                        CurvatureMeasure::Thesis
+                    },
+                },
+                perturbation,
+                amplitude,
+                rotation: (Vector3::from(axis) + Vector3::new(1e-3, 0.0, 0.0), angle),
+                translation: Vector3::from(t),
             },
-            perturbation,
-            amplitude,
-            rotation: (Vector3::from(axis) + Vector3::new(1e-3, 0.0, 0.0), angle),
-            translation: Vector3::from(t),
-        })
+        )
 }
 
 struct Built<I: Interpolation> {
@@ -161,11 +177,17 @@ fn rigid_body<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
     for (i, fi) in f.iter().enumerate() {
         // A generalized force conjugate to a coordinate of scale s has scale E h L² / s.
         let scale = force_scale * b.length / b.scales[i];
-        prop_assert!(fi.abs() <= 1e-9 * scale, "rigid motion force Q[{i}] = {fi:e} (scale {scale:e})");
+        prop_assert!(
+            fi.abs() <= 1e-9 * scale,
+            "rigid motion force Q[{i}] = {fi:e} (scale {scale:e})"
+        );
     }
     // The reference configuration itself.
     let w0 = el.energy(el.reference_coordinates()).unwrap();
-    prop_assert!(w0.abs() <= 1e-24 * e * b.thickness * c.reference.area(), "reference energy {w0:e}");
+    prop_assert!(
+        w0.abs() <= 1e-24 * e * b.thickness * c.reference.area(),
+        "reference energy {w0:e}"
+    );
     el.internal_force(el.reference_coordinates(), &mut f).unwrap();
     for (i, fi) in f.iter().enumerate() {
         let scale = force_scale * b.length / b.scales[i];
@@ -188,7 +210,10 @@ where
     let mut k = vec![0.0; n * n];
     let w = el.force_and_tangent(&q, &mut f, &mut k).unwrap();
     let w_scale = c.material.young * b.thickness * c.reference.area();
-    prop_assert!((w - w_or).abs() <= 1e-10 * w_or.abs().max(1e-30 * w_scale), "W {w:e} vs oracle {w_or:e}");
+    prop_assert!(
+        (w - w_or).abs() <= 1e-10 * w_or.abs().max(1e-30 * w_scale),
+        "W {w:e} vs oracle {w_or:e}"
+    );
     let e_f = rel_max_diff(&f, &q_or, 1e-300);
     prop_assert!(e_f <= 1e-10, "Q differs from the oracle by {e_f:e}");
     let e_k = rel_max_diff(&k, &k_or, 1e-300);
@@ -224,7 +249,10 @@ fn kinematic_hessian_symmetric<I: Interpolation>(c: &Case) -> Result<(), TestCas
         for cc in 0..nv {
             for d in 0..nv {
                 let asym = (h[cc * nv + d] - h[d * nv + cc].transpose()).amax();
-                prop_assert!(asym <= 1e-12 * scale, "kinematic Hessian asymmetry {asym:e} (scale {scale:e})");
+                prop_assert!(
+                    asym <= 1e-12 * scale,
+                    "kinematic Hessian asymmetry {asym:e} (scale {scale:e})"
+                );
             }
         }
     }

@@ -126,7 +126,10 @@ fn main() {
     assert!((sum - 1.0).abs() < 1e-15, "sum = {sum}");
 
     // Dropping keeps the full basis's rows for the remaining dofs.
-    let kept = Thin48C1::DOFS.iter().enumerate().filter(|(_, d)| d.functional.dx + d.functional.dy < 2);
+    let kept = Thin48C1::DOFS
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.functional.dx + d.functional.dy < 2);
     for (row, (i, dof)) in kept.enumerate() {
         assert_eq!(Thin36C1::DOFS[row], *dof);
         assert_eq!(

@@ -5,10 +5,7 @@ use ancf_core::system::{AssemblyTimings, SparsityPattern, StaticSystem, SystemEr
 
 /// A symmetric CSR pattern with the given off-diagonal entries (symmetrized) and the full
 /// diagonal.
-pub fn pattern_from_entries(
-    n: usize,
-    entries: impl IntoIterator<Item = (usize, usize)>,
-) -> SparsityPattern {
+pub fn pattern_from_entries(n: usize, entries: impl IntoIterator<Item = (usize, usize)>) -> SparsityPattern {
     let mut rows: Vec<Vec<usize>> = (0..n).map(|i| vec![i]).collect();
     for (i, j) in entries {
         rows[i].push(j);
@@ -22,11 +19,7 @@ pub fn pattern_from_entries(
         col_idx.extend(r);
         row_ptr.push(col_idx.len());
     }
-    SparsityPattern {
-        n,
-        row_ptr,
-        col_idx,
-    }
+    SparsityPattern { n, row_ptr, col_idx }
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -45,12 +38,7 @@ pub struct LinearSystem {
 impl LinearSystem {
     /// From entries `(i, j, v)`; an off-diagonal entry is added to both `(i, j)` and
     /// `(j, i)`; duplicates are summed.
-    pub fn from_triplets(
-        n: usize,
-        triplets: &[(usize, usize, f64)],
-        f: Vec<f64>,
-        u0: Vec<f64>,
-    ) -> Self {
+    pub fn from_triplets(n: usize, triplets: &[(usize, usize, f64)], f: Vec<f64>, u0: Vec<f64>) -> Self {
         let pattern = pattern_from_entries(n, triplets.iter().map(|&(i, j, _)| (i, j)));
         let mut values = vec![0.0; pattern.nnz()];
         for &(i, j, v) in triplets {
@@ -149,13 +137,7 @@ impl SpringChain {
     /// `n` nodes, `kᵢ = 1 + 0.5 sin(i)` (or uniform `k`), end load `f_end`.
     pub fn new(n: usize, varied: bool, c: f64, f_end: f64) -> Self {
         let k = (0..n)
-            .map(|i| {
-                if varied {
-                    1.0 + 0.5 * (i as f64).sin()
-                } else {
-                    1.0
-                }
-            })
+            .map(|i| if varied { 1.0 + 0.5 * (i as f64).sin() } else { 1.0 })
             .collect();
         let mut load = vec![0.0; n];
         load[n - 1] = f_end;
