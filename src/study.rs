@@ -97,6 +97,10 @@ pub struct Study {
     /// Axes whose values label the plot lines (default: the first axis).
     #[serde(default)]
     pub series: Option<Vec<String>>,
+    /// Abscissa of the second plot: `"unknowns"` (default, a convergence plot on log axes)
+    /// or the name of a numeric axis (plotted on a linear axis, e.g. `aspect_ratio`).
+    #[serde(default)]
+    pub x: Option<String>,
     /// Divide the quantity by its value at the first entry of this axis (others equal).
     #[serde(default)]
     pub normalize: Option<String>,
@@ -491,6 +495,20 @@ fn write_outputs(
         }
         parts.join(", ")
     };
+    let x_axis = match study.x.as_deref() {
+        None | Some("unknowns") => None,
+        Some(name) => Some(
+            study
+                .axes
+                .iter()
+                .position(|a| a.name == name)
+                .ok_or_else(|| format!("x = \"{name}\" is neither \"unknowns\" nor an axis"))?,
+        ),
+    };
+    let abscissa = |r: &CaseResult| match x_axis {
+        None => r.unknowns as f64,
+        Some(i) => as_f64(&r.values[i]).unwrap_or(f64::NAN),
+    };
     let mut wp: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     let mut conv: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     let any_reference = results.iter().any(|r| reference(r).is_some());
@@ -508,7 +526,7 @@ fn write_outputs(
             }
             None if !any_reference => {
                 let y = nv.unwrap_or(r.quantity.abs());
-                conv.entry(key(r, true)).or_default().push((r.unknowns as f64, y));
+                conv.entry(key(r, true)).or_default().push((abscissa(r), y));
             }
             None => {}
         }
@@ -523,7 +541,7 @@ fn write_outputs(
     };
     let wp_file = format!("{stem}-work-precision.svg");
     let conv_file = format!("{stem}-convergence.svg");
-    let mut plots = Vec::new();
+    let mut plots: Vec<(String, String)> = Vec::new();
     if any_reference {
         line_plot_svg(
             &out_dir.join(&wp_file),
@@ -538,7 +556,7 @@ fn write_outputs(
         )?;
         plots.push((
             wp_file.clone(),
-            "Work-precision: relative error against wall time (one core per case).",
+            "Work-precision: relative error against wall time (one core per case).".to_string(),
         ));
     }
     let conv_y = if any_reference {
@@ -548,18 +566,27 @@ fn write_outputs(
     } else {
         format!("|{qlabel}|")
     };
+    let x_label = match x_axis {
+        None => "unknowns".to_string(),
+        Some(i) => study.axes[i].name.clone(),
+    };
     line_plot_svg(
         &out_dir.join(&conv_file),
         &PlotSpec {
-            title: &format!("{}: convergence", study.title),
-            x_label: "unknowns",
+            title: &format!("{}: {} against {}", study.title, conv_y, x_label),
+            x_label: &x_label,
             y_label: &conv_y,
-            log_x: true,
+            log_x: x_axis.is_none(),
             log_y: any_reference,
         },
         &to_series(conv),
     )?;
-    plots.push((conv_file.clone(), "Convergence against the number of unknowns."));
+    let caption = if x_axis.is_none() {
+        "Convergence against the number of unknowns.".to_string()
+    } else {
+        format!("{conv_y} against {x_label}.")
+    };
+    plots.push((conv_file.clone(), caption));
     let mut md = format!("# {}\n\n", study.title);
     if let Some(d) = &study.description {
         md += d.trim();
