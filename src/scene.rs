@@ -15,6 +15,7 @@ use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
 use ancf_core::quadrature::RuleKind;
 use ancf_elements::kirchhoff::CurvatureMeasure;
+use ancf_elements::shell::Remedy;
 use ancf_solvers::NewtonOptions;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -76,6 +77,10 @@ pub struct ElementSpec {
     /// Curvature measure of the thin elements: `thesis` (eq. 6.21) or `unit-normal`.
     #[serde(default)]
     pub curvature: Option<CurvatureMeasure>,
+    /// Locking remedy of the shear deformable shells (thesis Table 3): `unmodified`,
+    /// `ri-membrane`, `ri-membrane-shear` or `ans-shear`.
+    #[serde(default)]
+    pub remedy: Option<Remedy>,
 }
 
 impl ElementSpec {
@@ -84,6 +89,7 @@ impl ElementSpec {
             membrane_rule: self.membrane_rule,
             bending_rule: self.bending_rule,
             curvature: self.curvature,
+            remedy: self.remedy,
         }
     }
 }
@@ -357,6 +363,35 @@ impl SceneFile {
         Ok((mesh, h))
     }
 
+    /// The mesh for a variant: quadratic elements (8 or 9 nodes) get the midside (and
+    /// centre) nodes of [`QuadMesh::rectangle_quadratic`].
+    pub fn mesh_for(&self, variant: Variant) -> Result<(QuadMesh, f64), SceneError> {
+        let (mesh, h) = self.mesh()?;
+        let n = variant.nodes_per_element();
+        if n == 4 {
+            return Ok((mesh, h));
+        }
+        let g = &self.scene.geometry;
+        if g.kind.get_ref() != "rectangle" {
+            return self.err(
+                g.kind.span(),
+                format!(
+                    "geometry.kind = \"{}\": the {n}-node variant {} needs kind = \"rectangle\"",
+                    g.kind.get_ref(),
+                    variant.name()
+                ),
+            );
+        }
+        let mesh = QuadMesh::rectangle_quadratic(
+            *g.lx.get_ref(),
+            *g.ly.get_ref(),
+            *self.scene.mesh.nx.get_ref(),
+            *self.scene.mesh.ny.get_ref(),
+            n == 9,
+        );
+        Ok((mesh, h))
+    }
+
     /// The element variant.
     pub fn variant(&self) -> Result<Variant, SceneError> {
         let v = &self.scene.element.variant;
@@ -366,8 +401,8 @@ impl SceneFile {
     /// Build the model (validating everything).
     pub fn build(&self) -> Result<BuiltScene, SceneError> {
         let material = self.material()?;
-        let (mesh, h) = self.mesh()?;
         let variant = self.variant()?;
+        let (mesh, h) = self.mesh_for(variant)?;
         let options = &self.scene.element.options();
         variant
             .check_options(options)
@@ -406,7 +441,7 @@ impl SceneFile {
             let element = variant
                 .build(material, h, l, w, &geometry, options)
                 .or_else(|m| self.err(self.scene.element.variant.span(), format!("element {e}: {m}")))?;
-            b.add_element(element, quad.to_vec());
+            b.add_element(element, mesh.nodes_of(e));
         }
         // Supports.
         for (i, s) in self.scene.supports.iter().enumerate() {

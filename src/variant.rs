@@ -6,7 +6,10 @@ use ancf_core::interpolation::{Functional, Interpolation};
 use ancf_core::material::Elastic;
 use ancf_core::quadrature::RuleKind;
 use ancf_elements::kirchhoff::CurvatureMeasure;
-use ancf_elements::{thin_plate, Thin36C0, Thin36C1, Thin48C1, ThinPlateOptions};
+use ancf_elements::shell::{shell, Remedy, ShellOptions};
+use ancf_elements::{
+    thin_plate, Shell4, Shell8, Shell8Q, Shell9, Thin36C0, Thin36C1, Thin48C1, ThinPlateOptions,
+};
 use serde::{Deserialize, Serialize};
 
 /// The element families a scene can use.
@@ -15,6 +18,11 @@ pub enum Variant {
     Thin48C1,
     Thin36C1,
     Thin36C0,
+    /// Shear and thickness deformable shells (thesis Part III, eq. 16.44–17.55).
+    Shell4,
+    Shell8,
+    Shell9,
+    Shell8Q,
 }
 
 /// Options of a variant (each family uses the ones that apply to it).
@@ -23,16 +31,47 @@ pub struct ElementOptions {
     pub membrane_rule: Option<RuleKind>,
     pub bending_rule: Option<RuleKind>,
     pub curvature: Option<CurvatureMeasure>,
+    /// Locking remedy of the shear deformable shells (thesis Table 3).
+    pub remedy: Option<Remedy>,
 }
 
 impl Variant {
-    pub const ALL: [Variant; 3] = [Variant::Thin48C1, Variant::Thin36C1, Variant::Thin36C0];
+    pub const ALL: [Variant; 7] = [
+        Variant::Thin48C1,
+        Variant::Thin36C1,
+        Variant::Thin36C0,
+        Variant::Shell4,
+        Variant::Shell8,
+        Variant::Shell9,
+        Variant::Shell8Q,
+    ];
 
     pub fn name(&self) -> &'static str {
         match self {
             Variant::Thin48C1 => Thin48C1::NAME,
             Variant::Thin36C1 => Thin36C1::NAME,
             Variant::Thin36C0 => Thin36C0::NAME,
+            Variant::Shell4 => Shell4::NAME,
+            Variant::Shell8 => Shell8::NAME,
+            Variant::Shell9 => Shell9::NAME,
+            Variant::Shell8Q => Shell8Q::NAME,
+        }
+    }
+
+    /// Whether the variant is a shear deformable shell (nodal `r, r_z`).
+    pub fn is_shell(&self) -> bool {
+        matches!(
+            self,
+            Variant::Shell4 | Variant::Shell8 | Variant::Shell9 | Variant::Shell8Q
+        )
+    }
+
+    /// Nodes per element (4 corner nodes, 8 with midsides, 9 with the centre).
+    pub fn nodes_per_element(&self) -> usize {
+        match self {
+            Variant::Shell8 | Variant::Shell8Q => 8,
+            Variant::Shell9 => 9,
+            _ => 4,
         }
     }
 
@@ -51,6 +90,10 @@ impl Variant {
             Variant::Thin48C1 => Thin48C1::DOFS,
             Variant::Thin36C1 => Thin36C1::DOFS,
             Variant::Thin36C0 => Thin36C0::DOFS,
+            Variant::Shell4 => Shell4::DOFS,
+            Variant::Shell8 => Shell8::DOFS,
+            Variant::Shell9 => Shell9::DOFS,
+            Variant::Shell8Q => Shell8Q::DOFS,
         };
         let mut v: Vec<Functional> = Vec::new();
         for d in dofs {
@@ -70,6 +113,22 @@ impl Variant {
     pub fn check_options(&self, o: &ElementOptions) -> Result<(), String> {
         for r in [o.membrane_rule, o.bending_rule].into_iter().flatten() {
             r.validate()?;
+        }
+        if self.is_shell() {
+            if o.membrane_rule.is_some() || o.bending_rule.is_some() || o.curvature.is_some() {
+                return Err(format!(
+                    "membrane_rule, bending_rule and curvature apply to the thin elements; {} takes remedy",
+                    self.name()
+                ));
+            }
+            if o.remedy == Some(Remedy::AnsShear) && *self != Variant::Shell8 {
+                return Err(format!(
+                    "remedy \"ans-shear\" (MITC8, thesis eq. 18.56) applies to shell8 only, not {}",
+                    self.name()
+                ));
+            }
+        } else if o.remedy.is_some() {
+            return Err(format!("remedy applies to the shell variants, not {}", self.name()));
         }
         Ok(())
     }
@@ -95,7 +154,26 @@ impl Variant {
     ) -> Result<Box<dyn Element>, String> {
         let half = [0.5 * length, 0.5 * width, 0.5 * thickness];
         let o = Self::thin_options(options);
+        let so = ShellOptions {
+            remedy: options.remedy.unwrap_or_default(),
+        };
+        macro_rules! shell_variant {
+            ($i:ty) => {
+                Box::new(shell::<$i>(
+                    material,
+                    thickness,
+                    length,
+                    width,
+                    nodal_coordinates::<$i, _>(geometry, half),
+                    so,
+                )?)
+            };
+        }
         Ok(match self {
+            Variant::Shell4 => shell_variant!(Shell4),
+            Variant::Shell8 => shell_variant!(Shell8),
+            Variant::Shell9 => shell_variant!(Shell9),
+            Variant::Shell8Q => shell_variant!(Shell8Q),
             Variant::Thin48C1 => Box::new(thin_plate::<Thin48C1>(
                 material,
                 thickness,

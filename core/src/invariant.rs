@@ -150,6 +150,61 @@ pub fn add_hessian(prim: Primitive, coef: f64, g: &[Vector3<f64>], n: usize, h: 
     }
 }
 
+/// Add `block` at `(x, y)` and `blockᵀ` at `(y, x)`, writing only the upper block
+/// triangle (`column ≥ row`) of a row-major `n × n` block array.
+#[inline(always)]
+fn add_pair_upper(h: &mut [Matrix3<f64>], n: usize, x: usize, y: usize, block: Matrix3<f64>) {
+    match x.cmp(&y) {
+        std::cmp::Ordering::Less => h[x * n + y] += block,
+        std::cmp::Ordering::Greater => h[y * n + x] += block.transpose(),
+        std::cmp::Ordering::Equal => h[x * n + x] += block + block.transpose(),
+    }
+}
+
+/// [`add_hessian`] restricted to the upper block triangle (blocks `(c, d)`, `d ≥ c`): the
+/// lower blocks are left untouched, for a caller that mirrors once at the end.
+#[inline]
+pub fn add_hessian_upper(prim: Primitive, coef: f64, g: &[Vector3<f64>], n: usize, h: &mut [Matrix3<f64>]) {
+    match prim {
+        Primitive::Dot(a, b) => {
+            let (x, y) = (a.min(b), a.max(b));
+            let s = if a == b { 2.0 * coef } else { coef };
+            let blk = &mut h[x * n + y];
+            blk[(0, 0)] += s;
+            blk[(1, 1)] += s;
+            blk[(2, 2)] += s;
+        }
+        Primitive::Triple(a, b, c) => {
+            add_pair_upper(h, n, a, b, -skew(&g[c]) * coef);
+            add_pair_upper(h, n, a, c, skew(&g[b]) * coef);
+            add_pair_upper(h, n, b, c, -skew(&g[a]) * coef);
+        }
+    }
+}
+
+/// Scatter `coef · ∂p/∂g` of a primitive into compact slots: `slots[i]` is the slot of the
+/// primitive's `i`-th argument (see [`crate::term::InvariantSupport`]).
+#[inline]
+pub fn add_gradient_slots(
+    prim: Primitive,
+    coef: f64,
+    g: &[Vector3<f64>],
+    slots: [usize; 3],
+    out: &mut [Vector3<f64>],
+) {
+    match prim {
+        Primitive::Dot(a, b) => {
+            out[slots[0]] += g[b] * coef;
+            out[slots[1]] += g[a] * coef;
+        }
+        Primitive::Triple(a, b, c) => {
+            out[slots[0]] += g[b].cross(&g[c]) * coef;
+            out[slots[1]] += g[c].cross(&g[a]) * coef;
+            out[slots[2]] += g[a].cross(&g[b]) * coef;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,6 +238,14 @@ mod tests {
             add_gradient(prim, 1.0, &g, &mut grad);
             let mut h = vec![Matrix3::zeros(); 9];
             add_hessian(prim, 1.0, &g, 3, &mut h);
+            let mut hu = vec![Matrix3::zeros(); 9];
+            add_hessian_upper(prim, 1.0, &g, 3, &mut hu);
+            for c in 0..3 {
+                for d in 0..3 {
+                    let want = if d >= c { h[c * 3 + d] } else { Matrix3::zeros() };
+                    assert!((hu[c * 3 + d] - want).norm() < 1e-15, "{prim:?} upper ({c}, {d})");
+                }
+            }
             for c in 0..3 {
                 for i in 0..3 {
                     assert!((grad[c][i] - grad_ad[3 * c + i]).abs() < 1e-14);

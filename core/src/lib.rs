@@ -17,6 +17,7 @@ pub mod model;
 pub mod oracle;
 pub mod quadrature;
 pub mod scalar;
+pub mod smalldual;
 pub mod system;
 pub mod term;
 

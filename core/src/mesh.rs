@@ -18,6 +18,10 @@ pub struct QuadMesh {
     pub node_sets: BTreeMap<String, Vec<usize>>,
     /// Named points (single nodes).
     pub points: BTreeMap<String, usize>,
+    /// All nodes of each element when they are more than the corners (8- and 9-node
+    /// quadratic elements: corners, then midsides south, east, north, west, then the
+    /// centre, as in thesis eq. 16.48); empty for corner-node meshes.
+    pub element_nodes: Vec<Vec<usize>>,
 }
 
 impl QuadMesh {
@@ -97,6 +101,89 @@ impl QuadMesh {
             quads,
             node_sets,
             points,
+            element_nodes: Vec::new(),
+        }
+    }
+
+    /// The nodes of element `e`: [`QuadMesh::element_nodes`] if present, else its corners.
+    pub fn nodes_of(&self, e: usize) -> Vec<usize> {
+        match self.element_nodes.get(e) {
+            Some(n) => n.clone(),
+            None => self.quads[e].to_vec(),
+        }
+    }
+
+    /// A uniform `nx × ny` mesh of the rectangle `[0, lx] × [0, ly]` with quadratic
+    /// elements: corner and midside nodes (8-node serendipity), and with `with_centre` the
+    /// centre nodes too (9-node Lagrange). [`QuadMesh::quads`] lists the corners,
+    /// [`QuadMesh::element_nodes`] all nodes in the order corners, midsides south, east,
+    /// north, west, centre (thesis eq. 16.48).
+    pub fn rectangle_quadratic(lx: f64, ly: f64, nx: usize, ny: usize, with_centre: bool) -> Self {
+        let (gx, gy) = (2 * nx, 2 * ny);
+        let used = |i: usize, j: usize| with_centre || i % 2 == 0 || j % 2 == 0;
+        let mut index = vec![usize::MAX; (gx + 1) * (gy + 1)];
+        let mut nodes = Vec::new();
+        for j in 0..=gy {
+            for i in 0..=gx {
+                if used(i, j) {
+                    index[j * (gx + 1) + i] = nodes.len();
+                    nodes.push([lx * i as f64 / gx as f64, ly * j as f64 / gy as f64]);
+                }
+            }
+        }
+        let id = |i: usize, j: usize| index[j * (gx + 1) + i];
+        let mut quads = Vec::with_capacity(nx * ny);
+        let mut element_nodes = Vec::with_capacity(nx * ny);
+        for ej in 0..ny {
+            for ei in 0..nx {
+                let (i, j) = (2 * ei, 2 * ej);
+                let corners = [id(i, j), id(i + 2, j), id(i + 2, j + 2), id(i, j + 2)];
+                let mut all = corners.to_vec();
+                all.extend([id(i + 1, j), id(i + 2, j + 1), id(i + 1, j + 2), id(i, j + 1)]);
+                if with_centre {
+                    all.push(id(i + 1, j + 1));
+                }
+                quads.push(corners);
+                element_nodes.push(all);
+            }
+        }
+        let line = |f: &dyn Fn(usize, usize) -> bool| -> Vec<usize> {
+            let mut v = Vec::new();
+            for j in 0..=gy {
+                for i in 0..=gx {
+                    if used(i, j) && f(i, j) {
+                        v.push(id(i, j));
+                    }
+                }
+            }
+            v
+        };
+        let mut node_sets = BTreeMap::new();
+        node_sets.insert("south".to_string(), line(&|_, j| j == 0));
+        node_sets.insert("north".to_string(), line(&|_, j| j == gy));
+        node_sets.insert("west".to_string(), line(&|i, _| i == 0));
+        node_sets.insert("east".to_string(), line(&|i, _| i == gx));
+        node_sets.insert("all".to_string(), (0..nodes.len()).collect());
+        let mut points = BTreeMap::new();
+        points.insert("sw".to_string(), id(0, 0));
+        points.insert("se".to_string(), id(gx, 0));
+        points.insert("ne".to_string(), id(gx, gy));
+        points.insert("nw".to_string(), id(0, gy));
+        let (cx, cy) = (0.5 * lx, 0.5 * ly);
+        let center = (0..nodes.len())
+            .min_by(|&a, &b| {
+                let da = (nodes[a][0] - cx).powi(2) + (nodes[a][1] - cy).powi(2);
+                let db = (nodes[b][0] - cx).powi(2) + (nodes[b][1] - cy).powi(2);
+                da.total_cmp(&db)
+            })
+            .unwrap_or(0);
+        points.insert("center".to_string(), center);
+        Self {
+            nodes,
+            quads,
+            node_sets,
+            points,
+            element_nodes,
         }
     }
 
@@ -184,6 +271,25 @@ mod tests {
             .enumerate()
             .all(|(e, _)| (m.element_area(e) - 0.25).abs() < 1e-15));
         assert!(m.is_rectilinear(1e-12));
+    }
+
+    #[test]
+    fn quadratic_rectangle_numbering() {
+        let m = QuadMesh::rectangle_quadratic(2.0, 1.0, 2, 1, false);
+        // 5 × 3 grid without the 2 element centres.
+        assert_eq!(m.nodes.len(), 13);
+        assert_eq!(m.element_nodes[0].len(), 8);
+        let n = &m.element_nodes[1];
+        let p = |k: usize| m.nodes[n[k]];
+        assert_eq!([p(0), p(1), p(2), p(3)], [[1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0]]);
+        assert_eq!([p(4), p(5), p(6), p(7)], [[1.5, 0.0], [2.0, 0.5], [1.5, 1.0], [1.0, 0.5]]);
+        assert_eq!(m.node_sets["west"].len(), 3);
+        assert_eq!(m.nodes[m.points["ne"]], [2.0, 1.0]);
+        let m9 = QuadMesh::rectangle_quadratic(2.0, 1.0, 2, 1, true);
+        assert_eq!(m9.nodes.len(), 15);
+        assert_eq!(m9.nodes[m9.element_nodes[0][8]], [0.5, 0.5]);
+        assert_eq!(m9.nodes_of(0), m9.element_nodes[0]);
+        assert!((m9.element_area(1) - 1.0).abs() < 1e-15);
     }
 
     #[test]

@@ -24,11 +24,11 @@
 
 use crate::density::{Density, KinematicVector, Measure, Prepared, Site};
 use crate::interpolation::{shape_derivatives, Interpolation, ShapeDerivatives};
-use crate::invariant::{add_gradient, add_hessian};
+use crate::invariant::{add_gradient, add_gradient_slots, add_hessian_upper, Invariants, Primitive};
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
-use num_dual::{Derivative, Dual2SVec64, DualSVec64};
+use crate::smalldual::{Grad, Hyper};
+use nalgebra::{Matrix3, Vector3};
 use std::marker::PhantomData;
 
 /// Reference data of a term at one integration point.
@@ -42,7 +42,81 @@ pub struct TermPoint<P> {
     pub b: Vec<f64>,
     /// The density's reference data and invariants.
     pub prepared: Prepared<P>,
+    /// Which kinematic vectors each invariant touches (from `prepared.invariants`).
+    pub support: InvariantSupport,
 }
+
+/// The sparsity of the invariants' gradients at a point, computed once in [`Term::new`]:
+/// invariant `k` depends on the kinematic vectors `vector[offsets[k]..offsets[k + 1]]`
+/// only. Its gradient `∂I_k/∂g` is stored compactly, one 3-vector per such *slot*, and the
+/// chain rule of the fast path visits only these blocks.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InvariantSupport {
+    /// Slot range of each invariant (`N + 1` entries).
+    pub offsets: Vec<usize>,
+    /// Kinematic vector of each slot.
+    pub vector: Vec<usize>,
+    /// Position of each slot's vector in `union`.
+    pub upos: Vec<usize>,
+    /// For every invariant term (flattened over invariants, in order), the slots of its
+    /// primitive's arguments.
+    pub term_slots: Vec<[usize; 3]>,
+    /// The kinematic vectors touched by any invariant, ascending.
+    pub union: Vec<usize>,
+}
+
+impl InvariantSupport {
+    /// The support of a set of invariants.
+    pub fn new(inv: &Invariants) -> Self {
+        let args = |p: &Primitive| -> Vec<usize> {
+            match *p {
+                Primitive::Dot(a, b) => vec![a, b],
+                Primitive::Triple(a, b, c) => vec![a, b, c],
+            }
+        };
+        let mut offsets = vec![0];
+        let mut vector = Vec::new();
+        let mut term_slots = Vec::new();
+        for terms in &inv.terms {
+            let start = vector.len();
+            let mut touched: Vec<usize> = terms.iter().flat_map(|t| args(&t.prim)).collect();
+            touched.sort_unstable();
+            touched.dedup();
+            vector.extend_from_slice(&touched);
+            for t in terms {
+                let mut ts = [0; 3];
+                for (slot, a) in ts.iter_mut().zip(args(&t.prim)) {
+                    *slot = start + touched.binary_search(&a).expect("touched vector");
+                }
+                term_slots.push(ts);
+            }
+            offsets.push(vector.len());
+        }
+        let mut union = vector.clone();
+        union.sort_unstable();
+        union.dedup();
+        let upos = vector
+            .iter()
+            .map(|v| union.binary_search(v).expect("vector in union"))
+            .collect();
+        Self {
+            offsets,
+            vector,
+            upos,
+            term_slots,
+            union,
+        }
+    }
+
+    /// Number of slots.
+    pub fn n_slots(&self) -> usize {
+        self.vector.len()
+    }
+}
+
+/// Stack capacity (3-vectors) of the chain-rule scratch; larger supports use the heap.
+const STACK_SLOTS: usize = 48;
+const STACK_E: usize = 96;
 
 /// A density `Den` with `N` invariants integrated over an element of interpolation `I`.
 #[derive(Clone, Debug)]
@@ -152,11 +226,22 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                     prepared.invariants.len()
                 ));
             }
+            let support = InvariantSupport::new(&prepared.invariants);
+            if let Some(&v) = support.union.last() {
+                if v >= kinematics.len() {
+                    return Err(format!(
+                        "{}: an invariant uses kinematic vector {v}, the density declares {}",
+                        density.name(),
+                        kinematics.len()
+                    ));
+                }
+            }
             points.push(TermPoint {
                 xi,
                 weight: w * measure,
                 b,
                 prepared,
+                support,
             });
         }
         Ok(Self {
@@ -223,6 +308,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     ///
     /// Returns `ψ`; writes `∂ψ/∂g` into `grad` and, if asked, `∂²ψ/∂g∂g` into the
     /// row-major block array `hess` (`n_vec × n_vec` blocks of 3×3).
+    ///
+    /// `ψ` is evaluated on the compact duals of [`crate::smalldual`] seeded with the `N`
+    /// invariants ([`Grad`] without, [`Hyper`] with the Hessian); the chain rule through the
+    /// invariants' primitive rules visits only the blocks in the point's [`InvariantSupport`].
     pub fn density_derivatives(
         &self,
         p: &TermPoint<Den::Point>,
@@ -230,89 +319,90 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         grad: &mut [Vector3<f64>],
         hess: Option<&mut [Matrix3<f64>]>,
     ) -> f64 {
-        let n = self.n_vec();
         let inv = Self::invariant_values(p, g);
         let terms = &p.prepared.invariants.terms;
-        // ∂I_k/∂g_c
-        let mut dinv = vec![Vector3::zeros(); N * n];
-        for (k, tk) in terms.iter().enumerate() {
-            for t in tk {
-                add_gradient(t.prim, t.coef, g, &mut dinv[k * n..(k + 1) * n]);
-            }
-        }
         for gr in grad.iter_mut() {
             *gr = Vector3::zeros();
         }
-        match hess {
-            None => {
-                let x: [DualSVec64<N>; N] = std::array::from_fn(|k| {
-                    let mut e = SMatrix::<f64, N, 1>::zeros();
-                    e[k] = 1.0;
-                    DualSVec64::new(inv[k], Derivative::some(e))
-                });
-                let psi = self.density.density(&x, &p.prepared.point);
-                let d1: SVector<f64, N> = psi.eps.unwrap_generic(nalgebra::Const::<N>, nalgebra::U1);
-                for k in 0..N {
-                    if d1[k] != 0.0 {
-                        for c in 0..n {
-                            grad[c] += dinv[k * n + c] * d1[k];
-                        }
-                    }
+        let Some(h) = hess else {
+            let psi = self.density.density(&Grad::seed(inv), &p.prepared.point);
+            // ∂ψ/∂g = Σ_k ψ_k ∂I_k/∂g
+            for (k, tk) in terms.iter().enumerate() {
+                let d1 = psi.eps[k];
+                for t in tk {
+                    add_gradient(t.prim, t.coef * d1, g, grad);
                 }
-                psi.re
             }
-            Some(h) => {
-                let x: [Dual2SVec64<N>; N] = std::array::from_fn(|k| {
-                    let mut e = SMatrix::<f64, 1, N>::zeros();
-                    e[k] = 1.0;
-                    Dual2SVec64::new(inv[k], Derivative::some(e), Derivative::none())
-                });
-                let psi = self.density.density(&x, &p.prepared.point);
-                let d1: SMatrix<f64, 1, N> = psi.v1.unwrap_generic(nalgebra::U1, nalgebra::Const::<N>);
-                let d2: SMatrix<f64, N, N> =
-                    psi.v2.unwrap_generic(nalgebra::Const::<N>, nalgebra::Const::<N>);
-                for hb in h.iter_mut() {
-                    *hb = Matrix3::zeros();
-                }
-                for k in 0..N {
-                    if d1[k] != 0.0 {
-                        for c in 0..n {
-                            grad[c] += dinv[k * n + c] * d1[k];
-                        }
-                        for t in &terms[k] {
-                            add_hessian(t.prim, t.coef * d1[k], g, n, h);
-                        }
-                    }
-                }
-                // Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ = Σ_l E_l[c] (∂I_l/∂g_d)ᵀ
-                let mut e = vec![Vector3::zeros(); N * n];
-                for l in 0..N {
-                    for k in 0..N {
-                        let s = d2[(k, l)];
-                        if s != 0.0 {
-                            for c in 0..n {
-                                e[l * n + c] += dinv[k * n + c] * s;
-                            }
-                        }
-                    }
-                }
-                for l in 0..N {
-                    for c in 0..n {
-                        let ec = e[l * n + c];
-                        if ec == Vector3::zeros() {
-                            continue;
-                        }
-                        for d in 0..n {
-                            let dd = dinv[l * n + d];
-                            if dd != Vector3::zeros() {
-                                h[c * n + d] += ec * dd.transpose();
-                            }
-                        }
-                    }
-                }
-                psi.re
+            return psi.re;
+        };
+        let psi = self.density.density(&Hyper::seed(inv), &p.prepared.point);
+        let d1 = psi.grad;
+        let d2 = psi.hessian();
+        let sup = &p.support;
+        let n_slots = sup.n_slots();
+        let nu = sup.union.len();
+        let mut j_stack = [Vector3::zeros(); STACK_SLOTS];
+        let mut e_stack = [Vector3::zeros(); STACK_E];
+        let (mut j_heap, mut e_heap);
+        let jac: &mut [Vector3<f64>] = if n_slots <= STACK_SLOTS {
+            &mut j_stack[..n_slots]
+        } else {
+            j_heap = vec![Vector3::zeros(); n_slots];
+            &mut j_heap
+        };
+        let e: &mut [Vector3<f64>] = if N * nu <= STACK_E {
+            &mut e_stack[..N * nu]
+        } else {
+            e_heap = vec![Vector3::zeros(); N * nu];
+            &mut e_heap
+        };
+        // ∂I_k/∂g in slots.
+        let mut ti = 0;
+        for tk in terms {
+            for t in tk {
+                add_gradient_slots(t.prim, t.coef, g, sup.term_slots[ti], jac);
+                ti += 1;
             }
         }
+        for hb in h.iter_mut() {
+            *hb = Matrix3::zeros();
+        }
+        let n = grad.len();
+        let off = &sup.offsets;
+        // Σ_k ψ_k ∂I_k/∂g and Σ_k ψ_k ∂²I_k/∂g² (upper blocks); E_l = Σ_k ψ_kl ∂I_k/∂g.
+        ti = 0;
+        for (k, tk) in terms.iter().enumerate() {
+            for t in tk {
+                add_hessian_upper(t.prim, t.coef * d1[k], g, n, h);
+                ti += 1;
+            }
+            for s in off[k]..off[k + 1] {
+                let js = jac[s];
+                grad[sup.vector[s]] += js * d1[k];
+                let u = sup.upos[s];
+                for (l, el) in e.chunks_exact_mut(nu).enumerate() {
+                    el[u] += js * d2[k][l];
+                }
+            }
+        }
+        debug_assert_eq!(ti, sup.term_slots.len());
+        // Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ = Σ_l E_l[c] (∂I_l/∂g_d)ᵀ, blocks c ≤ d.
+        for (l, el) in e.chunks_exact(nu).enumerate() {
+            for s in off[l]..off[l + 1] {
+                let d = sup.vector[s];
+                let jt = jac[s].transpose();
+                for (u, eu) in el[..=sup.upos[s]].iter().enumerate() {
+                    h[sup.union[u] * n + d] += eu * jt;
+                }
+            }
+        }
+        // Mirror the upper blocks (only the touched vectors have nonzero blocks).
+        for (u, &c) in sup.union.iter().enumerate() {
+            for &d in &sup.union[u + 1..] {
+                h[d * n + c] = h[c * n + d].transpose();
+            }
+        }
+        psi.re
     }
 
     /// Kronecker accumulation of forces (and tangent, if `k` is given) from any kernel that

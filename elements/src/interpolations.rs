@@ -38,3 +38,50 @@ interpolation! {
         name: "thin36-c0",
     }
 }
+
+interpolation! {
+    /// Bilinear 4-node shear and thickness deformable element: position and transverse
+    /// slope interpolated with the same bilinear basis (thesis eq. 16.44), nodal `r, r_z`
+    /// (24 dof).
+    pub struct Shell4 {
+        monomials: [1, x, y, x*y] * [1, z],
+        nodes: [(-1, -1), (1, -1), (1, 1), (-1, 1)],
+        dofs: [r, r_z],
+        name: "shell4",
+    }
+}
+
+interpolation! {
+    /// Quadratic 8-node serendipity shear and thickness deformable element (thesis
+    /// eq. 16.44–16.48): the serendipity polynomial of eq. 16.46 for the midplane and the
+    /// transverse slope, nodes corners then midsides as in eq. 16.48, nodal `r, r_z` (48 dof).
+    pub struct Shell8 {
+        monomials: [1, x, y, x^2, x*y, y^2, x^2*y, x*y^2] * [1, z],
+        nodes: [(-1, -1), (1, -1), (1, 1), (-1, 1), (0, -1), (1, 0), (0, 1), (-1, 0)],
+        dofs: [r, r_z],
+        name: "shell8",
+    }
+}
+
+interpolation! {
+    /// Quadratic 9-node Lagrange shear and thickness deformable element (thesis Fig. 26):
+    /// the biquadratic space, the nodes of [`Shell8`] plus the centre, nodal `r, r_z` (54 dof).
+    pub struct Shell9 {
+        monomials: tensor(2, 2) * [1, z],
+        nodes: [(-1, -1), (1, -1), (1, 1), (-1, 1), (0, -1), (1, 0), (0, 1), (-1, 0), (0, 0)],
+        dofs: [r, r_z],
+        name: "shell9",
+    }
+}
+
+interpolation! {
+    /// The 8-node serendipity element with a quadratic through-thickness field, nodal
+    /// `r, r_z, r_zz` (72 dof; the `r_zz` extension discussed for thickness locking, thesis
+    /// Section 19.3).
+    pub struct Shell8Q {
+        monomials: [1, x, y, x^2, x*y, y^2, x^2*y, x*y^2] * [1, z, z^2],
+        nodes: [(-1, -1), (1, -1), (1, 1), (-1, 1), (0, -1), (1, 0), (0, 1), (-1, 0)],
+        dofs: [r, r_z, r_zz],
+        name: "shell8q",
+    }
+}

@@ -52,6 +52,25 @@ impl Geometry for CylindricalPanel {
     }
 }
 
+/// A cylindrical shell panel: the midsurface of [`CylindricalPanel`] with `ζ` along its
+/// unit normal times `h/2`, so that the transverse slope `r_z` of the reference is the unit
+/// normal (the reference of the shear deformable shells).
+#[derive(Clone, Copy, Debug)]
+pub struct CylindricalShell {
+    pub panel: CylindricalPanel,
+    pub half_thickness: f64,
+}
+
+impl Geometry for CylindricalShell {
+    fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
+        let p = &self.panel;
+        let phi = xi[0] * (0.5 * p.length / p.radius);
+        let mid = p.point([xi[0], xi[1], D::zero()]);
+        let normal = Vector3::new(-phi.sin(), D::zero(), phi.cos());
+        mid + normal * (xi[2] * self.half_thickness)
+    }
+}
+
 /// The kinds of reference geometry drawn by the property tests.
 #[derive(Clone, Copy, Debug)]
 pub enum Reference {

@@ -1,0 +1,614 @@
+//! Shear and thickness deformable ANCF shell elements: the elastic midplane energy of
+//! thesis Section 17 with the locking remedies of Section 18.
+//!
+//! ```text
+//! W = h/2 ∫ ε_mᵀ D_m ε_m dA + h/2 ∫ γ_tᵀ D_γ γ_t dA + h/2 ∫ E ε_zz² dA + 1/2 ∫ κᵀ D_κ κ dA   (17.49)
+//! ```
+//!
+//! All strains are evaluated on the midplane `z = 0` from the kinematic vectors
+//! `r_x, r_y, r_z, r_zx = ∂r_z/∂x, r_zy = ∂r_z/∂y`, *relative to the reference
+//! configuration* and in the local orthonormal frame of the reference midsurface (see
+//! [`ancf_core::frame`]), so that skew, distorted and curved reference elements are
+//! strain-free:
+//!
+//! * membrane `ε_m = [E₁₁, E₂₂, 2E₁₂]` of `E_αβ = ½ (r_α·r_β − R_α·R_β)` (eq. 17.51), a
+//!   covariant surface tensor mapped with [`SurfaceFrame::cartesian`];
+//! * transverse shear `γ_α = r_α·r_z − R_α·R_z` (eq. 17.52), a covariant surface vector:
+//!   Cartesian `γ = P γ_cov / |R_z|` with `P = J⁻¹`, `J_αβ = R_α·e_β` ([`ShellFrame`]);
+//! * thickness `ε_zz = ½ (r_z·r_z − R_z·R_z) / (R_z·R_z)` (eq. 17.53; the thesis's
+//!   `½ (r_z·r_z − 1)` when `R_z` is a unit vector, as for references built with
+//!   [`ancf_core::geometry::BilinearQuad`]);
+//! * curvature `K_αβ = −½ (r_zα·r_β + r_zβ·r_α) − (same of the reference)` (eq. 17.54),
+//!   a covariant surface tensor, Voigt `κ = [K₁₁, K₂₂, 2K₁₂]`. Eq. 17.54 prints
+//!   `κ_xy = −r_zx·r_y − r_zy·r_x` next to the Voigt entry `2κ_xy`; the factor ½ here
+//!   makes `2K₁₂ = 2w_xy` for a small deflection `w`, as for the thin plate (eq. 6.21).
+//!
+//! Constitutive matrices of eq. 17.55: plane stress `D_m`, `D_γ = G diag(5/6, 5/6)`,
+//! `E` for `ε_zz`, `D_κ = h³/12 D_m`.
+//!
+//! The invariants (see [`ancf_core::invariant`]) are nine dot products: `r_x·r_x, r_y·r_y,
+//! r_x·r_y, r_x·r_z, r_y·r_z, r_z·r_z, r_zx·r_x, r_zy·r_y, r_zx·r_y + r_zy·r_x`.
+//!
+//! Locking remedies (thesis Table 3) split the energy into terms with their own rules
+//! ([`Remedy`]); the assumed natural strain of Section 18.2 (MITC8, eq. 18.56–18.57) is
+//! the density [`AnsShear`] with kinematic vectors at fixed tying points.
+
+use crate::kirchhoff::plane_stress_energy;
+use ancf_core::density::{Density, KinematicVector, Prepared, Site};
+use ancf_core::element::{AncfElement, EnergyModel};
+use ancf_core::frame::SurfaceFrame;
+use ancf_core::interpolation::Interpolation;
+use ancf_core::invariant::{InvariantTerm, Invariants, Primitive};
+use ancf_core::material::Elastic;
+use ancf_core::nalgebra::{Matrix2, Vector3};
+use ancf_core::quadrature::{gauss_legendre, CellRule};
+use ancf_core::scalar::Scalar;
+use ancf_core::term::Term;
+use serde::{Deserialize, Serialize};
+
+/// Shear correction factor `c_xz = c_yz = 5/6` of eq. 17.55.
+pub const SHEAR_CORRECTION: f64 = 5.0 / 6.0;
+
+/// The reference surface frame with the map of covariant surface *vectors* to Cartesian
+/// components: `v_cart = P v_cov`, `P = J⁻¹`, `J_αβ = R_α · e_β`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShellFrame {
+    pub surface: SurfaceFrame,
+    /// `P = J⁻¹`, row-major.
+    pub p: [[f64; 2]; 2],
+}
+
+impl ShellFrame {
+    /// The frame of the reference tangents `a1 = R_x`, `a2 = R_y`.
+    pub fn new(a1: &Vector3<f64>, a2: &Vector3<f64>) -> Result<Self, String> {
+        let surface = SurfaceFrame::new(a1, a2)?;
+        let j = Matrix2::new(
+            a1.dot(&surface.e1),
+            a1.dot(&surface.e2),
+            a2.dot(&surface.e1),
+            a2.dot(&surface.e2),
+        );
+        let p = j.try_inverse().ok_or("singular reference surface Jacobian")?;
+        Ok(Self {
+            surface,
+            p: [[p[(0, 0)], p[(0, 1)]], [p[(1, 0)], p[(1, 1)]]],
+        })
+    }
+
+    /// Cartesian components of a covariant surface vector `[v₁, v₂]`.
+    #[inline]
+    pub fn vector<D: Scalar>(&self, v: [D; 2]) -> [D; 2] {
+        let p = &self.p;
+        [
+            v[0] * p[0][0] + v[1] * p[0][1],
+            v[0] * p[1][0] + v[1] * p[1][1],
+        ]
+    }
+}
+
+/// Which parts of eq. 17.49 a density integrates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShellParts {
+    pub membrane: bool,
+    pub shear: bool,
+    pub thickness: bool,
+    pub bending: bool,
+}
+
+impl ShellParts {
+    pub const ALL: Self = Self {
+        membrane: true,
+        shear: true,
+        thickness: true,
+        bending: true,
+    };
+    pub const NONE: Self = Self {
+        membrane: false,
+        shear: false,
+        thickness: false,
+        bending: false,
+    };
+}
+
+/// Reference data of the midplane density at an integration point.
+#[derive(Clone, Debug)]
+pub struct ShellPoint {
+    pub frame: ShellFrame,
+    /// The nine invariants in the reference configuration.
+    pub inv0: [f64; 9],
+    /// `|R_z|`.
+    pub rz0: f64,
+}
+
+/// The elastic midplane density of eq. 17.49 (any subset of its parts).
+#[derive(Clone, Debug)]
+pub struct ShellMidplane {
+    pub material: Elastic,
+    pub thickness: f64,
+    pub parts: ShellParts,
+}
+
+/// Kinematic vectors `r_x, r_y, r_z, r_zx, r_zy` at the point.
+const KINEMATICS: [KinematicVector; 5] = [
+    KinematicVector::at_point([1, 0, 0]),
+    KinematicVector::at_point([0, 1, 0]),
+    KinematicVector::at_point([0, 0, 1]),
+    KinematicVector::at_point([1, 0, 1]),
+    KinematicVector::at_point([0, 1, 1]),
+];
+
+/// The nine invariants of the midplane density.
+fn midplane_invariants() -> Invariants {
+    let mut inv = Invariants::simple(&[
+        Primitive::Dot(0, 0),
+        Primitive::Dot(1, 1),
+        Primitive::Dot(0, 1),
+        Primitive::Dot(0, 2),
+        Primitive::Dot(1, 2),
+        Primitive::Dot(2, 2),
+        Primitive::Dot(3, 0),
+        Primitive::Dot(4, 1),
+        Primitive::Dot(3, 1),
+    ]);
+    inv.terms[8].push(InvariantTerm {
+        coef: 1.0,
+        prim: Primitive::Dot(4, 0),
+    });
+    inv
+}
+
+/// `½ G c (γ₁² + γ₂²)`, the transverse shear energy per unit volume (eq. 17.49, 17.55).
+#[inline]
+fn shear_energy<D: Scalar>(gamma: [D; 2], m: &Elastic) -> D {
+    (gamma[0] * gamma[0] + gamma[1] * gamma[1]) * (0.5 * SHEAR_CORRECTION * m.shear_modulus())
+}
+
+impl Density<9> for ShellMidplane {
+    type Point = ShellPoint;
+
+    fn name(&self) -> &'static str {
+        let p = self.parts;
+        match (p.membrane, p.shear, p.thickness, p.bending) {
+            (true, true, true, true) => "shell-midplane",
+            (true, false, false, false) => "shell-membrane",
+            (true, true, false, false) => "shell-membrane-shear",
+            (false, true, true, true) => "shell-shear-thickness-bending",
+            (false, false, true, true) => "shell-thickness-bending",
+            _ => "shell-midplane-part",
+        }
+    }
+
+    fn kinematics(&self) -> Vec<KinematicVector> {
+        KINEMATICS.to_vec()
+    }
+
+    fn prepare(&self, _xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<ShellPoint>, String> {
+        let frame = ShellFrame::new(&g0[0], &g0[1])?;
+        let rz0 = g0[2].norm();
+        if !(rz0.is_finite() && rz0 > 0.0) {
+            return Err("vanishing reference transverse slope r_z".into());
+        }
+        let invariants = midplane_invariants();
+        let mut inv0 = [0.0; 9];
+        invariants.eval(g0, &mut inv0);
+        Ok(Prepared {
+            point: ShellPoint { frame, inv0, rz0 },
+            invariants,
+        })
+    }
+
+    fn density<D: Scalar>(&self, inv: &[D; 9], p: &ShellPoint) -> D {
+        let d = |k: usize| inv[k] - p.inv0[k];
+        let h = self.thickness;
+        let m = &self.material;
+        let mut psi = D::zero();
+        if self.parts.membrane {
+            let e = p.frame.surface.cartesian([d(0) * 0.5, d(1) * 0.5, d(2) * 0.5]);
+            psi += plane_stress_energy([e[0], e[1], e[2] * 2.0], m) * h;
+        }
+        if self.parts.shear {
+            let g = p.frame.vector([d(3), d(4)]);
+            let s = 1.0 / p.rz0;
+            psi += shear_energy([g[0] * s, g[1] * s], m) * h;
+        }
+        if self.parts.thickness {
+            let ezz = d(5) * (0.5 / (p.rz0 * p.rz0));
+            psi += ezz * ezz * (0.5 * m.young * h);
+        }
+        if self.parts.bending {
+            let k = p.frame.surface.cartesian([-d(6), -d(7), d(8) * -0.5]);
+            psi += plane_stress_energy([k[0], k[1], k[2] * 2.0], m) * (h * h * h / 12.0);
+        }
+        psi
+    }
+}
+
+/// The MITC8 tying distance `a = 1/√3` (thesis Fig. 28a).
+pub fn tying_distance() -> f64 {
+    1.0 / 3f64.sqrt()
+}
+
+/// The six tying points of `γ_xz` (thesis Fig. 28a), in the order of `h¹ … h⁴, 5a, 5b`:
+/// `(−a, −1), (a, −1), (a, 1), (−a, 1), (−a, 0), (a, 0)`. Those of `γ_yz` follow by
+/// swapping `ξ` and `η`.
+pub fn tying_points_xz() -> [[f64; 2]; 6] {
+    let a = tying_distance();
+    [[-a, -1.0], [a, -1.0], [a, 1.0], [-a, 1.0], [-a, 0.0], [a, 0.0]]
+}
+
+/// The interpolation functions `h¹ … h⁵` of `γ_xz` at `(ξ, η)` (eq. 18.57); those of
+/// `γ_yz` are `ans_functions_xz(η, ξ)`.
+pub fn ans_functions_xz(xi: f64, eta: f64) -> [f64; 5] {
+    let a = tying_distance();
+    let s = xi / a;
+    let h5 = (1.0 - s * s) * (1.0 - eta * eta);
+    [
+        0.25 * (1.0 - s) * (1.0 - eta) - 0.25 * h5,
+        0.25 * (1.0 + s) * (1.0 - eta) - 0.25 * h5,
+        0.25 * (1.0 + s) * (1.0 + eta) - 0.25 * h5,
+        0.25 * (1.0 - s) * (1.0 + eta) - 0.25 * h5,
+        h5,
+    ]
+}
+
+/// Weights of the six sampled strains `γ¹ … γ⁴, γ^5a, γ^5b` in eq. 18.56.
+fn ans_weights(h: [f64; 5]) -> [f64; 6] {
+    [h[0], h[1], h[2], h[3], 0.5 * h[4], 0.5 * h[4]]
+}
+
+/// Reference data of the ANS shear density at an integration point.
+#[derive(Clone, Debug)]
+pub struct AnsPoint {
+    pub frame: ShellFrame,
+    /// The assumed covariant shear strains of the reference configuration.
+    pub gamma0: [f64; 2],
+    pub rz0: f64,
+}
+
+/// Transverse shear energy with the assumed natural strains of the six-point MITC8 scheme
+/// (thesis Section 18.2, eq. 18.56–18.57).
+///
+/// Each assumed strain is one invariant, `γ_xz^ANS = Σ_i w_i(ξ, η) (r_x·r_z)(P_i)`, with
+/// the kinematic vectors sampled at the tying points (`Site::Fixed`) and the weights
+/// `w = [h¹, h², h³, h⁴, ½h⁵, ½h⁵]` of the integration point as coefficients; the same
+/// combination of reference values is subtracted, and the covariant result is mapped to
+/// the local frame at the integration point as in [`ShellMidplane`].
+#[derive(Clone, Debug)]
+pub struct AnsShear {
+    pub material: Elastic,
+    pub thickness: f64,
+}
+
+impl Density<2> for AnsShear {
+    type Point = AnsPoint;
+
+    fn name(&self) -> &'static str {
+        "shell-ans-shear"
+    }
+
+    /// `r_x, r_z` at the six `γ_xz` points (vectors `0..12`, pairs), `r_y, r_z` at the six
+    /// `γ_yz` points (`12..24`), then `r_x, r_y, r_z` at the integration point (`24..27`, for
+    /// the reference frame only).
+    fn kinematics(&self) -> Vec<KinematicVector> {
+        let mut v = Vec::with_capacity(27);
+        for p in tying_points_xz() {
+            let site = Site::Fixed([p[0], p[1], 0.0]);
+            v.push(KinematicVector {
+                derivative: [1, 0, 0],
+                site,
+            });
+            v.push(KinematicVector {
+                derivative: [0, 0, 1],
+                site,
+            });
+        }
+        for p in tying_points_xz() {
+            let site = Site::Fixed([p[1], p[0], 0.0]);
+            v.push(KinematicVector {
+                derivative: [0, 1, 0],
+                site,
+            });
+            v.push(KinematicVector {
+                derivative: [0, 0, 1],
+                site,
+            });
+        }
+        v.extend_from_slice(&KINEMATICS[..3]);
+        v
+    }
+
+    fn prepare(&self, xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<AnsPoint>, String> {
+        let frame = ShellFrame::new(&g0[24], &g0[25])?;
+        let rz0 = g0[26].norm();
+        if !(rz0.is_finite() && rz0 > 0.0) {
+            return Err("vanishing reference transverse slope r_z".into());
+        }
+        let wxz = ans_weights(ans_functions_xz(xi[0], xi[1]));
+        let wyz = ans_weights(ans_functions_xz(xi[1], xi[0]));
+        let terms = |w: [f64; 6], offset: usize| -> Vec<InvariantTerm> {
+            (0..6)
+                .map(|i| InvariantTerm {
+                    coef: w[i],
+                    prim: Primitive::Dot(offset + 2 * i, offset + 2 * i + 1),
+                })
+                .collect()
+        };
+        let invariants = Invariants {
+            terms: vec![terms(wxz, 0), terms(wyz, 12)],
+        };
+        let mut gamma0 = [0.0; 2];
+        invariants.eval(g0, &mut gamma0);
+        Ok(Prepared {
+            point: AnsPoint { frame, gamma0, rz0 },
+            invariants,
+        })
+    }
+
+    fn density<D: Scalar>(&self, inv: &[D; 2], p: &AnsPoint) -> D {
+        let g = p
+            .frame
+            .vector([inv[0] - p.gamma0[0], inv[1] - p.gamma0[1]]);
+        let s = 1.0 / p.rz0;
+        shear_energy([g[0] * s, g[1] * s], &self.material) * self.thickness
+    }
+}
+
+/// Locking remedies of thesis Table 3. "Reduced" is one Gauss point per direction fewer
+/// than the full rule (2×2 for the quadratic elements, 1×1 for the bilinear one).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Remedy {
+    /// All of eq. 17.50 with the full rule ("ANCF Unmodified").
+    #[default]
+    Unmodified,
+    /// Membrane term with the reduced rule ("ANCF RI ε_m").
+    RiMembrane,
+    /// Membrane and transverse shear terms with the reduced rule ("ANCF RI ε_m + γ_t").
+    RiMembraneShear,
+    /// Membrane with the reduced rule, transverse shear by the MITC8 assumed natural
+    /// strains of eq. 18.56 ("ANCF RI ε_m + ANS γ_t"; 8-node element only).
+    AnsShear,
+}
+
+impl Remedy {
+    pub const ALL: [Remedy; 4] = [
+        Remedy::Unmodified,
+        Remedy::RiMembrane,
+        Remedy::RiMembraneShear,
+        Remedy::AnsShear,
+    ];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Remedy::Unmodified => "unmodified",
+            Remedy::RiMembrane => "ri-membrane",
+            Remedy::RiMembraneShear => "ri-membrane-shear",
+            Remedy::AnsShear => "ans-shear",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Self::ALL.iter().copied().find(|r| r.name() == s).ok_or_else(|| {
+            format!(
+                "unknown remedy \"{s}\" (available: {})",
+                Self::ALL.iter().map(|r| r.name()).collect::<Vec<_>>().join(", ")
+            )
+        })
+    }
+}
+
+/// Options of a shear deformable shell element.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShellOptions {
+    pub remedy: Remedy,
+}
+
+/// The energy of a shell element: one term, or the terms a remedy splits it into.
+#[derive(Clone, Debug)]
+pub enum ShellModel<I: Interpolation> {
+    /// Everything with one rule.
+    One(Term<I, ShellMidplane, 9>),
+    /// Reduced-rule part, full-rule part.
+    Two(Term<I, ShellMidplane, 9>, Term<I, ShellMidplane, 9>),
+    /// Reduced membrane, full thickness and bending, ANS transverse shear.
+    Ans(Term<I, ShellMidplane, 9>, Term<I, ShellMidplane, 9>, Term<I, AnsShear, 2>),
+}
+
+impl<I: Interpolation> ShellModel<I> {
+    /// The midplane terms (for inspection in tests).
+    pub fn midplane_terms(&self) -> Vec<&Term<I, ShellMidplane, 9>> {
+        match self {
+            Self::One(a) => vec![a],
+            Self::Two(a, b) | Self::Ans(a, b, _) => vec![a, b],
+        }
+    }
+
+    /// The ANS shear term, if any.
+    pub fn ans_term(&self) -> Option<&Term<I, AnsShear, 2>> {
+        match self {
+            Self::Ans(_, _, c) => Some(c),
+            _ => None,
+        }
+    }
+}
+
+impl<I: Interpolation> EnergyModel<I> for ShellModel<I> {
+    fn energy(&self, q: &[f64]) -> f64 {
+        match self {
+            Self::One(a) => a.energy(q),
+            Self::Two(a, b) => a.energy(q) + b.energy(q),
+            Self::Ans(a, b, c) => a.energy(q) + b.energy(q) + c.energy(q),
+        }
+    }
+    fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        match self {
+            Self::One(a) => a.add_force(q, f),
+            Self::Two(a, b) => a.add_force(q, f) + b.add_force(q, f),
+            Self::Ans(a, b, c) => a.add_force(q, f) + b.add_force(q, f) + c.add_force(q, f),
+        }
+    }
+    fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        match self {
+            Self::One(a) => a.add_force_tangent_upper(q, f, k),
+            Self::Two(a, b) => a.add_force_tangent_upper(q, f, k) + b.add_force_tangent_upper(q, f, k),
+            Self::Ans(a, b, c) => {
+                a.add_force_tangent_upper(q, f, k)
+                    + b.add_force_tangent_upper(q, f, k)
+                    + c.add_force_tangent_upper(q, f, k)
+            }
+        }
+    }
+    fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
+        match self {
+            Self::One(a) => a.energy_generic(q),
+            Self::Two(a, b) => a.energy_generic(q) + b.energy_generic(q),
+            Self::Ans(a, b, c) => a.energy_generic(q) + b.energy_generic(q) + c.energy_generic(q),
+        }
+    }
+}
+
+/// A shear and thickness deformable shell element.
+pub type Shell<I> = AncfElement<I, ShellModel<I>>;
+
+/// Gauss points per direction of the full rule: exact for the element's stiffness on an
+/// affine reference (`max in-plane degree + 1`: 2 for the bilinear, 3 for the quadratic
+/// elements, thesis Section 19).
+pub fn full_rule_points<I: Interpolation>() -> usize {
+    let deg = I::MONOMIALS.iter().map(|m| m[0].max(m[1]) as usize).max().unwrap_or(1);
+    deg + 1
+}
+
+/// Build a shell element of interpolation `I` (position and transverse slope fields, e.g.
+/// [`crate::Shell8`]) with nominal length `L`, width `W` (the parametric scaling of the
+/// slopes), thickness `h` and reference coordinates `q0`.
+pub fn shell<I: Interpolation>(
+    material: Elastic,
+    thickness: f64,
+    length: f64,
+    width: f64,
+    q0: Vec<f64>,
+    options: ShellOptions,
+) -> Result<Shell<I>, String> {
+    material.validate()?;
+    if !(thickness.is_finite() && thickness > 0.0) {
+        return Err(format!("thickness must be positive and finite, got {thickness}"));
+    }
+    if !I::DOFS.iter().any(|d| d.functional.dz == 1) {
+        return Err(format!(
+            "{}: a shear deformable shell needs transverse slopes r_z",
+            I::NAME
+        ));
+    }
+    let half = [0.5 * length, 0.5 * width, 0.5 * thickness];
+    let full = full_rule_points::<I>();
+    let reduced = full - 1;
+    let rule = |n: usize| {
+        let r = gauss_legendre(n);
+        CellRule::surface(&r, &r)
+    };
+    let midplane = |parts| ShellMidplane {
+        material,
+        thickness,
+        parts,
+    };
+    let split = |reduced_parts: ShellParts| -> Result<_, String> {
+        let full_parts = ShellParts {
+            membrane: !reduced_parts.membrane,
+            shear: !reduced_parts.shear,
+            thickness: true,
+            bending: true,
+        };
+        Ok((
+            Term::new(midplane(reduced_parts), rule(reduced), half, &q0)?,
+            Term::new(midplane(full_parts), rule(full), half, &q0)?,
+        ))
+    };
+    let model = match options.remedy {
+        Remedy::Unmodified => ShellModel::One(Term::new(midplane(ShellParts::ALL), rule(full), half, &q0)?),
+        Remedy::RiMembrane => {
+            let (a, b) = split(ShellParts {
+                membrane: true,
+                ..ShellParts::NONE
+            })?;
+            ShellModel::Two(a, b)
+        }
+        Remedy::RiMembraneShear => {
+            let (a, b) = split(ShellParts {
+                membrane: true,
+                shear: true,
+                ..ShellParts::NONE
+            })?;
+            ShellModel::Two(a, b)
+        }
+        Remedy::AnsShear => {
+            if I::N_NODES != 8 || full != 3 {
+                return Err(format!(
+                    "{}: remedy \"ans-shear\" is the MITC8 scheme of the 8-node element (thesis eq. 18.56)",
+                    I::NAME
+                ));
+            }
+            let a = Term::new(
+                midplane(ShellParts {
+                    membrane: true,
+                    ..ShellParts::NONE
+                }),
+                rule(reduced),
+                half,
+                &q0,
+            )?;
+            let b = Term::new(
+                midplane(ShellParts {
+                    thickness: true,
+                    bending: true,
+                    ..ShellParts::NONE
+                }),
+                rule(full),
+                half,
+                &q0,
+            )?;
+            let c = Term::new(AnsShear { material, thickness }, rule(full), half, &q0)?;
+            ShellModel::Ans(a, b, c)
+        }
+    };
+    let name = format!("{} midplane {}", I::NAME, options.remedy.name());
+    Ok(AncfElement::new(name, model, half, q0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ans_functions_interpolate_the_tying_points() {
+        let pts = tying_points_xz();
+        // h¹ … h⁴ are one at their point and zero at the others and at the centre.
+        for (i, p) in pts[..4].iter().enumerate() {
+            let h = ans_functions_xz(p[0], p[1]);
+            for (j, hj) in h.iter().enumerate() {
+                let expect = if i == j { 1.0 } else { 0.0 };
+                assert!((hj - expect).abs() < 1e-14, "h{} at point {}: {hj}", j + 1, i + 1);
+            }
+        }
+        let h = ans_functions_xz(0.0, 0.0);
+        assert!(h[..4].iter().all(|x| x.abs() < 1e-15) && (h[4] - 1.0).abs() < 1e-15);
+        // Partition of unity: a constant strain is reproduced everywhere.
+        for (xi, eta) in [(0.3, -0.7), (-0.9, 0.2), (0.77, 0.77)] {
+            let w = ans_weights(ans_functions_xz(xi, eta));
+            assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn shell_frame_maps_covariant_vectors() {
+        // A skew frame: the covariant components of a Cartesian vector v are J v.
+        let a1 = Vector3::new(2.0, 0.0, 0.0);
+        let a2 = Vector3::new(0.5, 1.5, 0.0);
+        let f = ShellFrame::new(&a1, &a2).unwrap();
+        let v = Vector3::new(0.3, -0.8, 0.0);
+        let cov = [a1.dot(&v), a2.dot(&v)];
+        let cart = f.vector(cov);
+        assert!((cart[0] - v.dot(&f.surface.e1)).abs() < 1e-14);
+        assert!((cart[1] - v.dot(&f.surface.e2)).abs() < 1e-14);
+    }
+}
