@@ -506,8 +506,22 @@ impl SceneFile {
             };
             match kind {
                 "point" => {
-                    let node = self.point(&mesh, at()?, &field("at"))?;
-                    b.add_nodal_force(node, vector(&l.force, "force")?);
+                    let a = at()?;
+                    let node = self.point(&mesh, a, &field("at"))?;
+                    let f = vector(&l.force, "force")?;
+                    let position = Functional::new(0, 0, 0);
+                    if f.norm() > 0.0 && (0..3).all(|c| f[c] == 0.0 || b.is_fixed(node, position, c)) {
+                        return self.err(
+                            a.span(),
+                            format!(
+                                "{} = \"{}\": the force acts only on coordinates fixed by the supports, so it \
+                                 would do no work and only appear as a reaction",
+                                field("at"),
+                                a.get_ref()
+                            ),
+                        );
+                    }
+                    b.add_nodal_force(node, f);
                 }
                 "line" => {
                     let a = at()?;

@@ -128,7 +128,10 @@ impl Variant {
                 ));
             }
         } else if o.remedy.is_some() {
-            return Err(format!("remedy applies to the shell variants, not {}", self.name()));
+            return Err(format!(
+                "remedy applies to the shell variants, not {}",
+                self.name()
+            ));
         }
         Ok(())
     }

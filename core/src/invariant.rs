@@ -103,7 +103,7 @@ impl Invariants {
 }
 
 /// The cross-product matrix `[c]×` with `[c]× v = c × v`.
-#[inline]
+#[inline(always)]
 fn skew(c: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -c[2], c[1], c[2], 0.0, -c[0], -c[1], c[0], 0.0)
 }
@@ -163,7 +163,7 @@ fn add_pair_upper(h: &mut [Matrix3<f64>], n: usize, x: usize, y: usize, block: M
 
 /// [`add_hessian`] restricted to the upper block triangle (blocks `(c, d)`, `d ≥ c`): the
 /// lower blocks are left untouched, for a caller that mirrors once at the end.
-#[inline]
+#[inline(always)]
 pub fn add_hessian_upper(prim: Primitive, coef: f64, g: &[Vector3<f64>], n: usize, h: &mut [Matrix3<f64>]) {
     match prim {
         Primitive::Dot(a, b) => {
@@ -184,7 +184,7 @@ pub fn add_hessian_upper(prim: Primitive, coef: f64, g: &[Vector3<f64>], n: usiz
 
 /// Scatter `coef · ∂p/∂g` of a primitive into compact slots: `slots[i]` is the slot of the
 /// primitive's `i`-th argument (see [`crate::term::InvariantSupport`]).
-#[inline]
+#[inline(always)]
 pub fn add_gradient_slots(
     prim: Primitive,
     coef: f64,

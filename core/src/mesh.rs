@@ -120,7 +120,7 @@ impl QuadMesh {
     /// north, west, centre (thesis eq. 16.48).
     pub fn rectangle_quadratic(lx: f64, ly: f64, nx: usize, ny: usize, with_centre: bool) -> Self {
         let (gx, gy) = (2 * nx, 2 * ny);
-        let used = |i: usize, j: usize| with_centre || i % 2 == 0 || j % 2 == 0;
+        let used = |i: usize, j: usize| with_centre || i.is_multiple_of(2) || j.is_multiple_of(2);
         let mut index = vec![usize::MAX; (gx + 1) * (gy + 1)];
         let mut nodes = Vec::new();
         for j in 0..=gy {
@@ -281,8 +281,14 @@ mod tests {
         assert_eq!(m.element_nodes[0].len(), 8);
         let n = &m.element_nodes[1];
         let p = |k: usize| m.nodes[n[k]];
-        assert_eq!([p(0), p(1), p(2), p(3)], [[1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0]]);
-        assert_eq!([p(4), p(5), p(6), p(7)], [[1.5, 0.0], [2.0, 0.5], [1.5, 1.0], [1.0, 0.5]]);
+        assert_eq!(
+            [p(0), p(1), p(2), p(3)],
+            [[1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0]]
+        );
+        assert_eq!(
+            [p(4), p(5), p(6), p(7)],
+            [[1.5, 0.0], [2.0, 0.5], [1.5, 1.0], [1.0, 0.5]]
+        );
         assert_eq!(m.node_sets["west"].len(), 3);
         assert_eq!(m.nodes[m.points["ne"]], [2.0, 1.0]);
         let m9 = QuadMesh::rectangle_quadratic(2.0, 1.0, 2, 1, true);

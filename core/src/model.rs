@@ -78,6 +78,12 @@ impl ModelBuilder {
         self.prescribed.push((node, functional, component, value));
     }
 
+    /// Whether a support added so far fixes component `component` of a nodal vector.
+    pub fn is_fixed(&self, node: usize, functional: Functional, component: usize) -> bool {
+        self.fixed.iter().any(|(n, f, c)| *n == node && *f == functional && c[component])
+            || self.prescribed.iter().any(|(n, f, c, _)| *n == node && *f == functional && *c == component)
+    }
+
     /// A force on the position of a node, scaled by the load factor.
     pub fn add_nodal_force(&mut self, node: usize, force: Vector3<f64>) {
         self.nodal_forces.push((node, force));

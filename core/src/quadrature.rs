@@ -210,9 +210,13 @@ mod tests {
             for k in 0..(2 * n as i32) {
                 assert!((integrate(&r, k) - exact(k)).abs() < 1e-14, "n={n} k={k}");
             }
-            // and not exact one degree above (for even degree 2n)
+            // and one degree above it has exactly the classical error
+            // ∫x^{2n} − Q x^{2n} = 2^{2n+1} (n!)⁴ / ((2n + 1) ((2n)!)²).
             let k = 2 * n as i32;
-            assert!((integrate(&r, k) - exact(k)).abs() > 1e-6, "n={n}");
+            let fact = |m: usize| (1..=m).map(|i| i as f64).product::<f64>();
+            let expected = 2f64.powi(k + 1) * fact(n).powi(4) / ((k as f64 + 1.0) * fact(2 * n).powi(2));
+            let err = exact(k) - integrate(&r, k);
+            assert!((err - expected).abs() <= 1e-14 + 1e-10 * expected, "n={n}: error {err:e} vs {expected:e}");
         }
     }
 
@@ -231,7 +235,7 @@ mod tests {
     #[test]
     fn known_values() {
         let r = gauss_legendre(2);
-        assert!((r.points[1] - 1.0 / 3f64.sqrt()).abs() < 1e-16);
+        assert!((r.points[1] - 1.0 / 3f64.sqrt()).abs() <= 2.0 * f64::EPSILON);
         let l = gauss_lobatto(3);
         assert_eq!(l.points[1], 0.0);
         assert!((l.weights[1] - 4.0 / 3.0).abs() < 1e-15);

@@ -72,11 +72,12 @@ impl<const N: usize> Grad<N> {
     /// The `N` independent variables with the given values.
     #[inline(always)]
     pub fn seed(values: [f64; N]) -> [Self; N] {
-        std::array::from_fn(|k| {
-            let mut x = Self::constant(values[k]);
-            x.eps[k] = 1.0;
-            x
-        })
+        let mut x = [Self::constant(0.0); N];
+        for k in 0..N {
+            x[k].re = values[k];
+            x[k].eps[k] = 1.0;
+        }
+        x
     }
 
     /// Value.
@@ -178,11 +179,12 @@ impl<const N: usize> Hyper<N> {
     /// The `N` independent variables with the given values.
     #[inline(always)]
     pub fn seed(values: [f64; N]) -> [Self; N] {
-        std::array::from_fn(|k| {
-            let mut x = Self::constant(values[k]);
-            x.grad[k] = 1.0;
-            x
-        })
+        let mut x = [Self::constant(0.0); N];
+        for k in 0..N {
+            x[k].re = values[k];
+            x[k].grad[k] = 1.0;
+        }
+        x
     }
 
     /// Value.

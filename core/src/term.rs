@@ -63,6 +63,11 @@ pub struct InvariantSupport {
     pub term_slots: Vec<[usize; 3]>,
     /// The kinematic vectors touched by any invariant, ascending.
     pub union: Vec<usize>,
+    /// Invariant of each slot.
+    pub invariant: Vec<usize>,
+    /// The slots of union vector `u`: `by_union[by_union_offsets[u]..by_union_offsets[u + 1]]`.
+    pub by_union: Vec<usize>,
+    pub by_union_offsets: Vec<usize>,
 }
 
 impl InvariantSupport {
@@ -95,16 +100,28 @@ impl InvariantSupport {
         let mut union = vector.clone();
         union.sort_unstable();
         union.dedup();
-        let upos = vector
+        let upos: Vec<usize> = vector
             .iter()
             .map(|v| union.binary_search(v).expect("vector in union"))
             .collect();
+        let invariant = (0..inv.terms.len())
+            .flat_map(|k| std::iter::repeat_n(k, offsets[k + 1] - offsets[k]))
+            .collect();
+        let mut by_union = Vec::with_capacity(vector.len());
+        let mut by_union_offsets = vec![0];
+        for u in 0..union.len() {
+            by_union.extend((0..vector.len()).filter(|&s| upos[s] == u));
+            by_union_offsets.push(by_union.len());
+        }
         Self {
             offsets,
             vector,
             upos,
             term_slots,
             union,
+            invariant,
+            by_union,
+            by_union_offsets,
         }
     }
 
@@ -115,8 +132,24 @@ impl InvariantSupport {
 }
 
 /// Stack capacity (3-vectors) of the chain-rule scratch; larger supports use the heap.
-const STACK_SLOTS: usize = 48;
-const STACK_E: usize = 96;
+const STACK_SLOTS: usize = 32;
+const STACK_UNION: usize = 16;
+
+/// `a bᵀ`.
+#[inline(always)]
+fn outer(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(
+        a[0] * b[0],
+        a[0] * b[1],
+        a[0] * b[2],
+        a[1] * b[0],
+        a[1] * b[1],
+        a[1] * b[2],
+        a[2] * b[0],
+        a[2] * b[1],
+        a[2] * b[2],
+    )
+}
 
 /// A density `Den` with `N` invariants integrated over an element of interpolation `I`.
 #[derive(Clone, Debug)]
@@ -342,7 +375,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let n_slots = sup.n_slots();
         let nu = sup.union.len();
         let mut j_stack = [Vector3::zeros(); STACK_SLOTS];
-        let mut e_stack = [Vector3::zeros(); STACK_E];
+        let mut e_stack = [Vector3::zeros(); STACK_UNION];
         let (mut j_heap, mut e_heap);
         let jac: &mut [Vector3<f64>] = if n_slots <= STACK_SLOTS {
             &mut j_stack[..n_slots]
@@ -350,10 +383,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             j_heap = vec![Vector3::zeros(); n_slots];
             &mut j_heap
         };
-        let e: &mut [Vector3<f64>] = if N * nu <= STACK_E {
-            &mut e_stack[..N * nu]
+        let el: &mut [Vector3<f64>] = if nu <= STACK_UNION {
+            &mut e_stack[..nu]
         } else {
-            e_heap = vec![Vector3::zeros(); N * nu];
+            e_heap = vec![Vector3::zeros(); nu];
             &mut e_heap
         };
         // ∂I_k/∂g in slots.
@@ -369,30 +402,31 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         }
         let n = grad.len();
         let off = &sup.offsets;
-        // Σ_k ψ_k ∂I_k/∂g and Σ_k ψ_k ∂²I_k/∂g² (upper blocks); E_l = Σ_k ψ_kl ∂I_k/∂g.
-        ti = 0;
+        // Σ_k ψ_k ∂I_k/∂g and Σ_k ψ_k ∂²I_k/∂g² (upper blocks).
         for (k, tk) in terms.iter().enumerate() {
             for t in tk {
                 add_hessian_upper(t.prim, t.coef * d1[k], g, n, h);
-                ti += 1;
             }
             for s in off[k]..off[k + 1] {
-                let js = jac[s];
-                grad[sup.vector[s]] += js * d1[k];
-                let u = sup.upos[s];
-                for (l, el) in e.chunks_exact_mut(nu).enumerate() {
-                    el[u] += js * d2[k][l];
-                }
+                grad[sup.vector[s]] += jac[s] * d1[k];
             }
         }
-        debug_assert_eq!(ti, sup.term_slots.len());
-        // Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ = Σ_l E_l[c] (∂I_l/∂g_d)ᵀ, blocks c ≤ d.
-        for (l, el) in e.chunks_exact(nu).enumerate() {
+        // Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ = Σ_l E_l[c] (∂I_l/∂g_d)ᵀ with
+        // E_l = Σ_k ψ_kl ∂I_k/∂g, blocks c ≤ d only.
+        let bo = &sup.by_union_offsets;
+        for (l, d2l) in d2.iter().enumerate() {
+            for (u, eu) in el.iter_mut().enumerate() {
+                let mut acc = Vector3::zeros();
+                for &s in &sup.by_union[bo[u]..bo[u + 1]] {
+                    acc += jac[s] * d2l[sup.invariant[s]];
+                }
+                *eu = acc;
+            }
             for s in off[l]..off[l + 1] {
                 let d = sup.vector[s];
-                let jt = jac[s].transpose();
-                for (u, eu) in el[..=sup.upos[s]].iter().enumerate() {
-                    h[sup.union[u] * n + d] += eu * jt;
+                let js = jac[s];
+                for (&c, eu) in sup.union.iter().zip(&el[..=sup.upos[s]]) {
+                    h[c * n + d] += outer(eu, &js);
                 }
             }
         }

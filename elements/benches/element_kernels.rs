@@ -501,6 +501,77 @@ where
 // Benchmarks.
 // ---------------------------------------------------------------------------------------
 
+/// Seconds per call of `f`: the minimum over `rounds` of the mean over a batch of `iters`.
+fn batch_time(f: &mut dyn FnMut(), iters: usize) -> f64 {
+    let t = std::time::Instant::now();
+    for _ in 0..iters {
+        f();
+    }
+    t.elapsed().as_secs_f64() / iters as f64
+}
+
+/// An interleaved, load-robust summary printed before the criterion groups: each path is
+/// timed in short batches, the paths alternating round by round, and the *minimum* batch
+/// mean per path is reported (on a loaded machine, sequential criterion groups see
+/// different load; the alternating minimum compares the paths under the same conditions).
+fn interleaved_summary<I: Interpolation>(prefix: &str, el: &ThinPlate<I>, q: &[f64])
+where
+    Dual2Vec<f64, I::Dofs>: Scalar,
+    DualVec<f64, I::Dofs>: Scalar,
+    DefaultAllocator: Allocator<U1, I::Dofs> + Allocator<I::Dofs, I::Dofs> + Allocator<I::Dofs>,
+{
+    let term = combined_term(el);
+    let n = el.n_dof();
+    let mut f = vec![0.0; n];
+    let mut k = vec![0.0; n * n];
+    let mut best = [f64::INFINITY; 4];
+    let target = 2e-3;
+    let mut iters = [0usize; 4];
+    for round in 0..40 {
+        for (path, b) in best.iter_mut().enumerate() {
+            let mut run = || match path {
+                0 => {
+                    black_box(el.internal_force(black_box(q), &mut f).unwrap());
+                }
+                1 => {
+                    black_box(hand_force(term, black_box(q), &mut f));
+                }
+                2 => {
+                    black_box(el.force_and_tangent(black_box(q), &mut f, &mut k).unwrap());
+                }
+                _ => {
+                    black_box(hand_force_tangent(term, black_box(q), &mut f, &mut k));
+                }
+            };
+            if round == 0 {
+                let t1 = batch_time(&mut run, 20);
+                iters[path] = ((target / t1) as usize).clamp(10, 100_000);
+            }
+            *b = b.min(batch_time(&mut run, iters[path]));
+        }
+    }
+    let mut or = [f64::INFINITY; 2];
+    for _ in 0..5 {
+        or[0] = or[0].min(batch_time(&mut || drop(black_box(oracle_gradient(el, black_box(q)))), 1));
+        or[1] = or[1].min(batch_time(&mut || drop(black_box(oracle(el, black_box(q)))), 1));
+    }
+    let us = |t: f64| t * 1e6;
+    eprintln!(
+        "summary {prefix} (µs, interleaved min): Q fast {:.2} hand {:.2} oracle {:.1} fast/hand {:.2} oracle/fast {:.0} | \
+         Q+K fast {:.2} hand {:.2} oracle {:.1} fast/hand {:.2} oracle/fast {:.0}",
+        us(best[0]),
+        us(best[1]),
+        us(or[0]),
+        best[0] / best[1],
+        or[0] / best[0],
+        us(best[2]),
+        us(best[3]),
+        us(or[1]),
+        best[2] / best[3],
+        or[1] / best[2],
+    );
+}
+
 fn bench_element<I: Interpolation>(c: &mut Criterion, gauss: usize)
 where
     Dual2Vec<f64, I::Dofs>: Scalar,
@@ -514,6 +585,7 @@ where
     verify(&format!("{prefix} (h = {THICK_CHECK})"), &thick, &q_thick);
     let (el, q) = fixture::<I>(gauss, THICKNESS);
     verify(&prefix, &el, &q);
+    interleaved_summary(&prefix, &el, &q);
     let term = combined_term(&el);
     let n = el.n_dof();
     let nv = term.kinematics().len();
@@ -647,7 +719,52 @@ where
     group.finish();
 }
 
+/// `ANCF_BENCH_PROFILE=<path>` (`kernel`, `kernel-grad`, `qk`, `q`, `hand-qk`): run only
+/// that path of Thin36C1 with 3×3 Gauss in a loop for ~5 s, for a profiler.
+fn profile(path: &str) {
+    let (el, q) = fixture::<Thin36C1>(3, THICKNESS);
+    let term = combined_term(&el);
+    let n = el.n_dof();
+    let nv = term.kinematics().len();
+    let (mut f, mut k) = (vec![0.0; n], vec![0.0; n * n]);
+    let qv = as_vectors(&q);
+    let gs: Vec<Vec<Vector3<f64>>> = term
+        .points()
+        .iter()
+        .map(|p| {
+            let mut g = vec![Vector3::zeros(); nv];
+            term.kinematic_vectors(p, &qv, &mut g);
+            g
+        })
+        .collect();
+    let mut grad = vec![Vector3::zeros(); nv];
+    let mut hess = vec![Matrix3::zeros(); nv * nv];
+    let t = std::time::Instant::now();
+    let mut calls = 0u64;
+    while t.elapsed().as_secs_f64() < 5.0 {
+        for _ in 0..100 {
+            match path {
+                "kernel" | "kernel-grad" => {
+                    for (p, g) in term.points().iter().zip(&gs) {
+                        let h = (path == "kernel").then_some(&mut hess[..]);
+                        black_box(term.density_derivatives(p, black_box(g), &mut grad, h));
+                    }
+                }
+                "q" => drop(black_box(el.internal_force(black_box(&q), &mut f))),
+                "hand-qk" => drop(black_box(hand_force_tangent(term, black_box(&q), &mut f, &mut k))),
+                _ => drop(black_box(el.force_and_tangent(black_box(&q), &mut f, &mut k))),
+            }
+            calls += 1;
+        }
+    }
+    eprintln!("profile {path}: {:.3} µs per call", t.elapsed().as_secs_f64() * 1e6 / calls as f64);
+}
+
 fn benches(c: &mut Criterion) {
+    if let Ok(path) = std::env::var("ANCF_BENCH_PROFILE") {
+        profile(&path);
+        return;
+    }
     for gauss in [3, 5] {
         bench_element::<Thin48C1>(c, gauss);
         bench_element::<Thin36C1>(c, gauss);

@@ -79,10 +79,7 @@ impl ShellFrame {
     #[inline]
     pub fn vector<D: Scalar>(&self, v: [D; 2]) -> [D; 2] {
         let p = &self.p;
-        [
-            v[0] * p[0][0] + v[1] * p[0][1],
-            v[0] * p[1][0] + v[1] * p[1][1],
-        ]
+        [v[0] * p[0][0] + v[1] * p[0][1], v[0] * p[1][0] + v[1] * p[1][1]]
     }
 }
 
@@ -345,9 +342,7 @@ impl Density<2> for AnsShear {
     }
 
     fn density<D: Scalar>(&self, inv: &[D; 2], p: &AnsPoint) -> D {
-        let g = p
-            .frame
-            .vector([inv[0] - p.gamma0[0], inv[1] - p.gamma0[1]]);
+        let g = p.frame.vector([inv[0] - p.gamma0[0], inv[1] - p.gamma0[1]]);
         let s = 1.0 / p.rz0;
         shear_energy([g[0] * s, g[1] * s], &self.material) * self.thickness
     }
@@ -412,7 +407,11 @@ pub enum ShellModel<I: Interpolation> {
     /// Reduced-rule part, full-rule part.
     Two(Term<I, ShellMidplane, 9>, Term<I, ShellMidplane, 9>),
     /// Reduced membrane, full thickness and bending, ANS transverse shear.
-    Ans(Term<I, ShellMidplane, 9>, Term<I, ShellMidplane, 9>, Term<I, AnsShear, 2>),
+    Ans(
+        Term<I, ShellMidplane, 9>,
+        Term<I, ShellMidplane, 9>,
+        Term<I, AnsShear, 2>,
+    ),
 }
 
 impl<I: Interpolation> ShellModel<I> {
@@ -475,7 +474,11 @@ pub type Shell<I> = AncfElement<I, ShellModel<I>>;
 /// affine reference (`max in-plane degree + 1`: 2 for the bilinear, 3 for the quadratic
 /// elements, thesis Section 19).
 pub fn full_rule_points<I: Interpolation>() -> usize {
-    let deg = I::MONOMIALS.iter().map(|m| m[0].max(m[1]) as usize).max().unwrap_or(1);
+    let deg = I::MONOMIALS
+        .iter()
+        .map(|m| m[0].max(m[1]) as usize)
+        .max()
+        .unwrap_or(1);
     deg + 1
 }
 

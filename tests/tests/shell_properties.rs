@@ -172,15 +172,8 @@ fn build<I: Interpolation>(c: &Case) -> Built<I> {
         let n = Vector3::new(q0[3 * k], q0[3 * k + 1], q0[3 * k + 2]).norm();
         assert!((n - 1.0).abs() < 1e-12, "reference r_z of length {n}");
     }
-    let element = shell::<I>(
-        c.material,
-        thickness,
-        l,
-        w,
-        q0,
-        ShellOptions { remedy: c.remedy },
-    )
-    .expect("valid element");
+    let element = shell::<I>(c.material, thickness, l, w, q0, ShellOptions { remedy: c.remedy })
+        .expect("valid element");
     let mut scales = Vec::new();
     let mut is_position = Vec::new();
     for d in I::DOFS {
