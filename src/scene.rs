@@ -81,6 +81,10 @@ pub struct ElementSpec {
     /// `ri-membrane`, `ri-membrane-shear` or `ans-shear`.
     #[serde(default)]
     pub remedy: Option<Remedy>,
+    /// Assumed natural thickness strain of the shear deformable shells (thesis Section
+    /// 19.3): `thickness_ans = true` samples `r_z·r_z` at the nodes.
+    #[serde(default)]
+    pub thickness_ans: Option<bool>,
 }
 
 impl ElementSpec {
@@ -90,6 +94,7 @@ impl ElementSpec {
             bending_rule: self.bending_rule,
             curvature: self.curvature,
             remedy: self.remedy,
+            thickness_ans: self.thickness_ans,
         }
     }
 }

@@ -33,6 +33,8 @@ pub struct ElementOptions {
     pub curvature: Option<CurvatureMeasure>,
     /// Locking remedy of the shear deformable shells (thesis Table 3).
     pub remedy: Option<Remedy>,
+    /// Assumed natural thickness strain of the shear deformable shells (thesis Section 19.3).
+    pub thickness_ans: Option<bool>,
 }
 
 impl Variant {
@@ -127,9 +129,9 @@ impl Variant {
                     self.name()
                 ));
             }
-        } else if o.remedy.is_some() {
+        } else if o.remedy.is_some() || o.thickness_ans.is_some() {
             return Err(format!(
-                "remedy applies to the shell variants, not {}",
+                "remedy and thickness_ans apply to the shell variants, not {}",
                 self.name()
             ));
         }
@@ -159,6 +161,7 @@ impl Variant {
         let o = Self::thin_options(options);
         let so = ShellOptions {
             remedy: options.remedy.unwrap_or_default(),
+            thickness_ans: options.thickness_ans.unwrap_or(false),
         };
         macro_rules! shell_variant {
             ($i:ty) => {

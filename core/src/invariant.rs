@@ -110,7 +110,7 @@ fn skew(c: &Vector3<f64>) -> Matrix3<f64> {
 
 /// Scatter `coef · ∂p/∂g` of a primitive into the gradient rows `grad[c]` (one 3-vector
 /// per kinematic vector).
-#[inline]
+#[inline(always)]
 pub fn add_gradient(prim: Primitive, coef: f64, g: &[Vector3<f64>], grad: &mut [Vector3<f64>]) {
     match prim {
         Primitive::Dot(a, b) => {

@@ -2,7 +2,8 @@
 //!
 //! Node sets are named by the side of the plate they lie on (`west` is `x = 0`, `east`
 //! `x = Lx`, `south` `y = 0`, `north` `y = Ly`); points are `center` and the corners
-//! `sw`, `se`, `ne`, `nw`. Elements are listed with their four corner nodes counter-clockwise
+//! `sw`, `se`, `ne`, `nw` (quadratic meshes also `east-mid`, the east edge node nearest
+//! `(Lx, Ly/2)`). Elements are listed with their four corner nodes counter-clockwise
 //! from the south-west corner, matching the node order of the thin interpolations.
 
 use std::collections::BTreeMap;
@@ -178,6 +179,14 @@ impl QuadMesh {
             })
             .unwrap_or(0);
         points.insert("center".to_string(), center);
+        // The east edge node nearest its midpoint `(lx, ly/2)`: the tip midpoint of a strip
+        // with one row of quadratic elements (its midside node).
+        let east_mid = (0..=gy)
+            .filter(|&j| used(gx, j))
+            .min_by(|&a, &b| (a as f64 - 0.5 * gy as f64).abs().total_cmp(&(b as f64 - 0.5 * gy as f64).abs()))
+            .map(|j| id(gx, j))
+            .unwrap_or(0);
+        points.insert("east-mid".to_string(), east_mid);
         Self {
             nodes,
             quads,
@@ -296,6 +305,9 @@ mod tests {
         assert_eq!(m9.nodes[m9.element_nodes[0][8]], [0.5, 0.5]);
         assert_eq!(m9.nodes_of(0), m9.element_nodes[0]);
         assert!((m9.element_area(1) - 1.0).abs() < 1e-15);
+        // One row of elements: the east midside node is the tip midpoint.
+        let strip = QuadMesh::rectangle_quadratic(2.0, 0.5, 4, 1, false);
+        assert_eq!(strip.nodes[strip.points["east-mid"]], [2.0, 0.25]);
     }
 
     #[test]

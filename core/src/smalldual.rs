@@ -18,6 +18,9 @@
 //!
 //! Products and quotients have their own (branch-free) rules.
 
+// Index loops over `0..N` are deliberate: with `N` a constant they unroll completely.
+#![allow(clippy::needless_range_loop)]
+
 use num_dual::{DualNum, DualStruct, Mappable};
 use num_traits::{FromPrimitive, Inv, Num, One, Signed, Zero};
 use std::fmt;
@@ -351,6 +354,7 @@ macro_rules! impl_common {
         impl<const N: usize> Rem for $T<N> {
             type Output = Self;
             #[inline(always)]
+            #[allow(clippy::suspicious_arithmetic_impl)]
             fn rem(self, o: Self) -> Self {
                 self.sub_(o.scale_((self.re / o.re).trunc()))
             }
@@ -461,6 +465,7 @@ macro_rules! impl_common {
         impl<const N: usize> Sub<$T<N>> for f64 {
             type Output = $T<N>;
             #[inline(always)]
+            #[allow(clippy::suspicious_arithmetic_impl)]
             fn sub(self, o: $T<N>) -> $T<N> {
                 o.neg_() + self
             }
@@ -915,11 +920,29 @@ mod tests {
             let s1 = d1.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let s2 = d2.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let hh = h.hessian();
-            assert!(close(h.value(), r.re, s0), "{}: value {} vs {}", $name, h.value(), r.re);
+            assert!(
+                close(h.value(), r.re, s0),
+                "{}: value {} vs {}",
+                $name,
+                h.value(),
+                r.re
+            );
             assert!(close(g.value(), rg.re, s0), "{}: Grad value", $name);
             for i in 0..$n {
-                assert!(close(h.grad[i], d1[i], s1), "{}: grad[{i}] {} vs {}", $name, h.grad[i], d1[i]);
-                assert!(close(g.eps[i], e1[i], s1), "{}: Grad grad[{i}] {} vs {}", $name, g.eps[i], e1[i]);
+                assert!(
+                    close(h.grad[i], d1[i], s1),
+                    "{}: grad[{i}] {} vs {}",
+                    $name,
+                    h.grad[i],
+                    d1[i]
+                );
+                assert!(
+                    close(g.eps[i], e1[i], s1),
+                    "{}: Grad grad[{i}] {} vs {}",
+                    $name,
+                    g.eps[i],
+                    e1[i]
+                );
                 for j in 0..$n {
                     assert!(
                         close(hh[i][j], d2[(i, j)], s2),
@@ -948,20 +971,31 @@ mod tests {
                 + v[0].atan2(v[4])
                 + v[3].powi(3) * v[1].powi(-2)
         });
-        compare!("kirchhoff-like", 6, [1.05, 0.97, 0.02, 0.013, -0.021, 0.007], |v| {
-            let n_sq = v[0] * v[1] - v[2] * v[2];
-            let f = n_sq.powf(-1.5) * 1.1;
-            let e = [(v[0] - 1.0) * 0.5, (v[1] - 1.0) * 0.5, v[2]];
-            let k = [v[3] * f - 0.01, v[4] * f + 0.02, v[5] * f];
-            let q = |a: [D; 3]| a[0] * a[0] + a[1] * a[1] + a[0] * a[1] * 0.6 + a[2] * a[2] * 0.35;
-            q(e) * 2.0 + q(k) * 1e-3
-        });
+        compare!(
+            "kirchhoff-like",
+            6,
+            [1.05, 0.97, 0.02, 0.013, -0.021, 0.007],
+            |v| {
+                let n_sq = v[0] * v[1] - v[2] * v[2];
+                let f = n_sq.powf(-1.5) * 1.1;
+                let e = [(v[0] - 1.0) * 0.5, (v[1] - 1.0) * 0.5, v[2]];
+                let k = [v[3] * f - 0.01, v[4] * f + 0.02, v[5] * f];
+                let q = |a: [D; 3]| a[0] * a[0] + a[1] * a[1] + a[0] * a[1] * 0.6 + a[2] * a[2] * 0.35;
+                q(e) * 2.0 + q(k) * 1e-3
+            }
+        );
         compare!("misc", 3, [0.4, 0.25, 1.7], |v| {
-            v[0].asin() + v[1].acos() * v[2].cbrt() + v[2].asinh() * v[0].atanh() + v[2].acosh()
+            v[0].asin()
+                + v[1].acos() * v[2].cbrt()
+                + v[2].asinh() * v[0].atanh()
+                + v[2].acosh()
                 + v[0].tan() * v[1].sinh() / v[2].cosh()
-                + v[2].exp2() * v[1].log2() + v[2].log10() + v[0].ln_1p() * v[1].exp_m1()
+                + v[2].exp2() * v[1].log2()
+                + v[2].log10()
+                + v[0].ln_1p() * v[1].exp_m1()
                 + v[2].log(3.0)
-                + v[1].sph_j1() * v[2].sph_j2() + v[2].sph_j0()
+                + v[1].sph_j1() * v[2].sph_j2()
+                + v[2].sph_j0()
                 + (v[0] - v[1]).abs() * v[2]
                 + v[0].mul_add(v[1], v[2]) * v[0].powd(v[1])
         });

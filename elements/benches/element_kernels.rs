@@ -27,6 +27,11 @@
 //!   without the Hessian) and `drive/null` (the accumulation alone: [`Term::drive`] with a
 //!   kernel that copies precomputed derivatives).
 //!
+//! Before the criterion groups of each element and rule, a `summary` line gives the same
+//! paths timed *interleaved* (short alternating batches, minimum per path), which keeps the
+//! fast/hand ratios meaningful on a loaded machine; `ANCF_BENCH_PROFILE=kernel|kernel-grad|
+//! q|qk|hand-qk` runs one path of Thin36C1 (3×3 Gauss) in a loop for a profiler instead.
+//!
 //! # Why the hand kernel is here
 //!
 //! It is the reference the fast path is judged against (target: `fast/Q+K` within 1.5× of
@@ -134,13 +139,7 @@ fn hand_kernel(
     let eb = den.material.plane_stress_modulus();
     let gs = 0.5 * (1.0 - nu);
     // D v for the plane-stress matrix D = eb [[1, ν, 0], [ν, 1, 0], [0, 0, (1 − ν)/2]].
-    let dmul = |v: [f64; 3]| {
-        [
-            eb * (v[0] + nu * v[1]),
-            eb * (nu * v[0] + v[1]),
-            eb * gs * v[2],
-        ]
-    };
+    let dmul = |v: [f64; 3]| [eb * (v[0] + nu * v[1]), eb * (nu * v[0] + v[1]), eb * gs * v[2]];
     let t = &p.frame.to_cartesian;
     let a = [t[0], t[1], [2.0 * t[2][0], 2.0 * t[2][1], 2.0 * t[2][2]]];
     // A v and Aᵀ v.
@@ -229,8 +228,7 @@ fn hand_kernel(
     let ww = outer(&w, &w);
     let sym_uw = uw + wu;
     let mut h_uu = uu * (4.0 * cm(0, 0)) + sym_uw * (2.0 * cm(0, 2)) + ww * cm(2, 2);
-    let mut h_uw =
-        uu * (2.0 * cm(0, 2)) + uw * (4.0 * cm(0, 1)) + wu * cm(2, 2) + ww * (2.0 * cm(1, 2));
+    let mut h_uw = uu * (2.0 * cm(0, 2)) + uw * (4.0 * cm(0, 1)) + wu * cm(2, 2) + ww * (2.0 * cm(1, 2));
     let mut h_ww = ww * (4.0 * cm(1, 1)) + sym_uw * (2.0 * cm(1, 2)) + uu * cm(2, 2);
     for i in 0..3 {
         h_uu[(i, i)] += 2.0 * s[0];
@@ -396,10 +394,7 @@ impl Geometry for Deformed {
 fn rel_max_diff(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
     let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    a.iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-        / scale
+    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
 }
 
 fn fixture<I: Interpolation>(gauss: usize, thickness: f64) -> (ThinPlate<I>, Vec<f64>) {
@@ -470,23 +465,14 @@ where
         ("fast W vs oracle", (w_fast - w_or).abs() / w_or.abs()),
         ("fast Q vs oracle", rel_max_diff(&f_fast, &f_or)),
         ("fast K vs oracle", rel_max_diff(&k_fast, &k_or)),
-        (
-            "fast Q (force only) vs oracle",
-            rel_max_diff(&f_fast_only, &f_or),
-        ),
-        (
-            "oracle gradient-only Q vs oracle",
-            rel_max_diff(&f_org, &f_or),
-        ),
+        ("fast Q (force only) vs oracle", rel_max_diff(&f_fast_only, &f_or)),
+        ("oracle gradient-only Q vs oracle", rel_max_diff(&f_org, &f_or)),
         (
             "oracle gradient-only W vs oracle",
             (w_org - w_or).abs() / w_or.abs(),
         ),
     ];
-    let summary: Vec<String> = checks
-        .iter()
-        .map(|(what, e)| format!("{what} {e:.1e}"))
-        .collect();
+    let summary: Vec<String> = checks.iter().map(|(what, e)| format!("{what} {e:.1e}")).collect();
     eprintln!("verify {label}: W = {w_fast:.6e}; {}", summary.join(", "));
     for (what, e) in checks {
         assert!(
@@ -552,7 +538,10 @@ where
     }
     let mut or = [f64::INFINITY; 2];
     for _ in 0..5 {
-        or[0] = or[0].min(batch_time(&mut || drop(black_box(oracle_gradient(el, black_box(q)))), 1));
+        or[0] = or[0].min(batch_time(
+            &mut || drop(black_box(oracle_gradient(el, black_box(q)))),
+            1,
+        ));
         or[1] = or[1].min(batch_time(&mut || drop(black_box(oracle(el, black_box(q)))), 1));
     }
     let us = |t: f64| t * 1e6;
@@ -644,13 +633,7 @@ where
         b.iter(|| {
             let mut e = 0.0;
             for (p, g) in term.points().iter().zip(&gs) {
-                e += hand_kernel(
-                    den,
-                    &p.prepared.point,
-                    black_box(g),
-                    &mut grad,
-                    Some(&mut hess),
-                );
+                e += hand_kernel(den, &p.prepared.point, black_box(g), &mut grad, Some(&mut hess));
                 black_box((&mut grad, &mut hess));
             }
             e
@@ -757,7 +740,10 @@ fn profile(path: &str) {
             calls += 1;
         }
     }
-    eprintln!("profile {path}: {:.3} µs per call", t.elapsed().as_secs_f64() * 1e6 / calls as f64);
+    eprintln!(
+        "profile {path}: {:.3} µs per call",
+        t.elapsed().as_secs_f64() * 1e6 / calls as f64
+    );
 }
 
 fn benches(c: &mut Criterion) {

@@ -31,13 +31,16 @@
 //!
 //! Locking remedies (thesis Table 3) split the energy into terms with their own rules
 //! ([`Remedy`]); the assumed natural strain of Section 18.2 (MITC8, eq. 18.56–18.57) is
-//! the density [`AnsShear`] with kinematic vectors at fixed tying points.
+//! the density [`AnsShear`] with kinematic vectors at fixed tying points. The assumed
+//! thickness strain proposed in thesis Section 19.3 against curvature thickness locking
+//! ([`ShellOptions::thickness_ans`]) is the density [`AnsThickness`], `r_z·r_z` sampled at
+//! the nodes and interpolated with the element's shape functions.
 
 use crate::kirchhoff::plane_stress_energy;
 use ancf_core::density::{Density, KinematicVector, Prepared, Site};
 use ancf_core::element::{AncfElement, EnergyModel};
 use ancf_core::frame::SurfaceFrame;
-use ancf_core::interpolation::Interpolation;
+use ancf_core::interpolation::{shape_derivatives, Interpolation, ShapeDerivatives};
 use ancf_core::invariant::{InvariantTerm, Invariants, Primitive};
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::{Matrix2, Vector3};
@@ -397,73 +400,222 @@ impl Remedy {
 #[serde(deny_unknown_fields)]
 pub struct ShellOptions {
     pub remedy: Remedy,
+    /// Assumed natural strain for the thickness strain (the remedy for curvature thickness
+    /// locking proposed in thesis Section 19.3, see [`AnsThickness`]): `r_z·r_z` is sampled
+    /// at the nodes and interpolated with the element's own shape functions. Combines with
+    /// every [`Remedy`]; the thickness term keeps the full rule.
+    #[serde(default)]
+    pub thickness_ans: bool,
 }
 
-/// The energy of a shell element: one term, or the terms a remedy splits it into.
+impl From<Remedy> for ShellOptions {
+    /// The options of a remedy, without the thickness ANS.
+    fn from(remedy: Remedy) -> Self {
+        Self {
+            remedy,
+            thickness_ans: false,
+        }
+    }
+}
+
+impl ShellOptions {
+    /// The suffix of the element name: the remedy, `+ ans-thickness` if set.
+    pub fn name(&self) -> String {
+        if self.thickness_ans {
+            format!("{} + ans-thickness", self.remedy.name())
+        } else {
+            self.remedy.name().to_string()
+        }
+    }
+}
+
+/// Reference data of the thickness ANS density at an integration point.
 #[derive(Clone, Debug)]
-pub enum ShellModel<I: Interpolation> {
-    /// Everything with one rule.
-    One(Term<I, ShellMidplane, 9>),
-    /// Reduced-rule part, full-rule part.
-    Two(Term<I, ShellMidplane, 9>, Term<I, ShellMidplane, 9>),
-    /// Reduced membrane, full thickness and bending, ANS transverse shear.
-    Ans(
-        Term<I, ShellMidplane, 9>,
-        Term<I, ShellMidplane, 9>,
-        Term<I, AnsShear, 2>,
-    ),
+pub struct AnsThicknessPoint {
+    /// `Σ_n N_n(ξ, η) (R_z·R_z)(node n)`, the assumed reference value.
+    pub rzz0: f64,
+}
+
+/// Thickness energy `h/2 E ε_zz²` (eq. 17.49) with an assumed natural thickness strain
+/// (thesis Section 19.3): `r_z·r_z` sampled at the nodes and redistributed with the
+/// shape functions of the kinematic description,
+///
+/// ```text
+/// (r_z·r_z)^ANS(ξ, η) = Σ_n N_n(ξ, η) (r_z·r_z)(ξ_n, η_n),
+/// ε_zz^ANS = ½ ((r_z·r_z)^ANS − (R_z·R_z)^ANS) / (R_z·R_z)^ANS
+/// ```
+///
+/// with `N_n` the shape functions of the nodal positions at `ζ = 0`: the serendipity
+/// functions of eq. 16.48 for the 8-node element, the biquadratic Lagrange functions for
+/// the 9-node element and the bilinear ones (Bathe–Dvorkin style sampling at the corners)
+/// for the 4-node element. The invariant is one linear combination of the dot products of
+/// the nodal transverse slopes (`Site::Fixed` at the nodes), the shape-function values of
+/// the integration point its coefficients. When the nodal slopes are unit vectors, as in a
+/// curved configuration with radial slopes (Fig. 33–35), `ε_zz^ANS` vanishes identically,
+/// where the interpolated `r_z` of eq. 17.53 shortens between the nodes.
+#[derive(Clone, Debug)]
+pub struct AnsThickness {
+    pub material: Elastic,
+    pub thickness: f64,
+    /// The nodes `(ξ_n, η_n)` of the interpolation.
+    pub nodes: Vec<[f64; 2]>,
+    /// For each node, the shape function of its position value (`r`, order 0).
+    pub value_dofs: Vec<usize>,
+    /// The shape functions of the interpolation (`shape_derivatives::<I, f64>`).
+    pub shape_values: fn([f64; 3], [f64; 3]) -> ShapeDerivatives<f64>,
+}
+
+impl AnsThickness {
+    /// The density for interpolation `I`.
+    pub fn new<I: Interpolation>(material: Elastic, thickness: f64) -> Result<Self, String> {
+        let mut nodes = Vec::with_capacity(I::N_NODES);
+        let mut value_dofs = Vec::with_capacity(I::N_NODES);
+        for (node, xi) in I::NODES.iter().enumerate() {
+            let k = I::DOFS
+                .iter()
+                .position(|d| d.node == node && d.functional.dx + d.functional.dy + d.functional.dz == 0)
+                .ok_or_else(|| format!("{}: node {node} has no position coordinates", I::NAME))?;
+            nodes.push([xi[0], xi[1]]);
+            value_dofs.push(k);
+        }
+        Ok(Self {
+            material,
+            thickness,
+            nodes,
+            value_dofs,
+            shape_values: shape_derivatives::<I, f64>,
+        })
+    }
+}
+
+impl Density<1> for AnsThickness {
+    type Point = AnsThicknessPoint;
+
+    fn name(&self) -> &'static str {
+        "shell-ans-thickness"
+    }
+
+    /// `r_z` at the nodes, in node order.
+    fn kinematics(&self) -> Vec<KinematicVector> {
+        self.nodes
+            .iter()
+            .map(|p| KinematicVector {
+                derivative: [0, 0, 1],
+                site: Site::Fixed([p[0], p[1], 0.0]),
+            })
+            .collect()
+    }
+
+    fn prepare(&self, xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<AnsThicknessPoint>, String> {
+        // The values of the position shape functions do not depend on the half extents.
+        let n = (self.shape_values)([xi[0], xi[1], 0.0], [1.0; 3]).n;
+        let invariants = Invariants {
+            terms: vec![self
+                .value_dofs
+                .iter()
+                .enumerate()
+                .map(|(node, &k)| InvariantTerm {
+                    coef: n[k],
+                    prim: Primitive::Dot(node, node),
+                })
+                .collect()],
+        };
+        let mut rzz0 = [0.0];
+        invariants.eval(g0, &mut rzz0);
+        if !(rzz0[0].is_finite() && rzz0[0] > 0.0) {
+            return Err(format!(
+                "assumed reference r_z·r_z = {:.3e} is not positive (nodal transverse slopes vanish)",
+                rzz0[0]
+            ));
+        }
+        Ok(Prepared {
+            point: AnsThicknessPoint { rzz0: rzz0[0] },
+            invariants,
+        })
+    }
+
+    fn density<D: Scalar>(&self, inv: &[D; 1], p: &AnsThicknessPoint) -> D {
+        let ezz = (inv[0] - p.rzz0) * (0.5 / p.rzz0);
+        ezz * ezz * (0.5 * self.material.young * self.thickness)
+    }
+}
+
+/// The energy of a shell element: the midplane terms a remedy splits eq. 17.49 into (one
+/// with everything, or a reduced-rule and a full-rule part), the MITC8 shear term of
+/// [`Remedy::AnsShear`] and the thickness ANS term of [`ShellOptions::thickness_ans`].
+#[derive(Clone, Debug)]
+pub struct ShellModel<I: Interpolation> {
+    midplane: Vec<Term<I, ShellMidplane, 9>>,
+    ans_shear: Option<Term<I, AnsShear, 2>>,
+    ans_thickness: Option<Term<I, AnsThickness, 1>>,
 }
 
 impl<I: Interpolation> ShellModel<I> {
     /// The midplane terms (for inspection in tests).
     pub fn midplane_terms(&self) -> Vec<&Term<I, ShellMidplane, 9>> {
-        match self {
-            Self::One(a) => vec![a],
-            Self::Two(a, b) | Self::Ans(a, b, _) => vec![a, b],
-        }
+        self.midplane.iter().collect()
     }
 
     /// The ANS shear term, if any.
     pub fn ans_term(&self) -> Option<&Term<I, AnsShear, 2>> {
-        match self {
-            Self::Ans(_, _, c) => Some(c),
-            _ => None,
-        }
+        self.ans_shear.as_ref()
+    }
+
+    /// The thickness ANS term, if any.
+    pub fn ans_thickness_term(&self) -> Option<&Term<I, AnsThickness, 1>> {
+        self.ans_thickness.as_ref()
     }
 }
 
 impl<I: Interpolation> EnergyModel<I> for ShellModel<I> {
     fn energy(&self, q: &[f64]) -> f64 {
-        match self {
-            Self::One(a) => a.energy(q),
-            Self::Two(a, b) => a.energy(q) + b.energy(q),
-            Self::Ans(a, b, c) => a.energy(q) + b.energy(q) + c.energy(q),
+        let mut w: f64 = self.midplane.iter().map(|t| t.energy(q)).sum();
+        if let Some(t) = &self.ans_shear {
+            w += t.energy(q);
         }
+        if let Some(t) = &self.ans_thickness {
+            w += t.energy(q);
+        }
+        w
     }
     fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
-        match self {
-            Self::One(a) => a.add_force(q, f),
-            Self::Two(a, b) => a.add_force(q, f) + b.add_force(q, f),
-            Self::Ans(a, b, c) => a.add_force(q, f) + b.add_force(q, f) + c.add_force(q, f),
+        let mut w = 0.0;
+        for t in &self.midplane {
+            w += t.add_force(q, f);
         }
+        if let Some(t) = &self.ans_shear {
+            w += t.add_force(q, f);
+        }
+        if let Some(t) = &self.ans_thickness {
+            w += t.add_force(q, f);
+        }
+        w
     }
     fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
-        match self {
-            Self::One(a) => a.add_force_tangent_upper(q, f, k),
-            Self::Two(a, b) => a.add_force_tangent_upper(q, f, k) + b.add_force_tangent_upper(q, f, k),
-            Self::Ans(a, b, c) => {
-                a.add_force_tangent_upper(q, f, k)
-                    + b.add_force_tangent_upper(q, f, k)
-                    + c.add_force_tangent_upper(q, f, k)
-            }
+        let mut w = 0.0;
+        for t in &self.midplane {
+            w += t.add_force_tangent_upper(q, f, k);
         }
+        if let Some(t) = &self.ans_shear {
+            w += t.add_force_tangent_upper(q, f, k);
+        }
+        if let Some(t) = &self.ans_thickness {
+            w += t.add_force_tangent_upper(q, f, k);
+        }
+        w
     }
     fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
-        match self {
-            Self::One(a) => a.energy_generic(q),
-            Self::Two(a, b) => a.energy_generic(q) + b.energy_generic(q),
-            Self::Ans(a, b, c) => a.energy_generic(q) + b.energy_generic(q) + c.energy_generic(q),
+        let mut w = D::zero();
+        for t in &self.midplane {
+            w += t.energy_generic(q);
         }
+        if let Some(t) = &self.ans_shear {
+            w += t.energy_generic(q);
+        }
+        if let Some(t) = &self.ans_thickness {
+            w += t.energy_generic(q);
+        }
+        w
     }
 }
 
@@ -515,35 +667,40 @@ pub fn shell<I: Interpolation>(
         thickness,
         parts,
     };
+    // With the thickness ANS, the thickness part leaves the midplane terms.
+    let full_thickness = !options.thickness_ans;
     let split = |reduced_parts: ShellParts| -> Result<_, String> {
         let full_parts = ShellParts {
             membrane: !reduced_parts.membrane,
             shear: !reduced_parts.shear,
-            thickness: true,
+            thickness: full_thickness,
             bending: true,
         };
-        Ok((
+        Ok(vec![
             Term::new(midplane(reduced_parts), rule(reduced), half, &q0)?,
             Term::new(midplane(full_parts), rule(full), half, &q0)?,
-        ))
+        ])
     };
-    let model = match options.remedy {
-        Remedy::Unmodified => ShellModel::One(Term::new(midplane(ShellParts::ALL), rule(full), half, &q0)?),
-        Remedy::RiMembrane => {
-            let (a, b) = split(ShellParts {
-                membrane: true,
-                ..ShellParts::NONE
-            })?;
-            ShellModel::Two(a, b)
-        }
-        Remedy::RiMembraneShear => {
-            let (a, b) = split(ShellParts {
-                membrane: true,
-                shear: true,
-                ..ShellParts::NONE
-            })?;
-            ShellModel::Two(a, b)
-        }
+    let mut ans_shear = None;
+    let midplane_terms = match options.remedy {
+        Remedy::Unmodified => vec![Term::new(
+            midplane(ShellParts {
+                thickness: full_thickness,
+                ..ShellParts::ALL
+            }),
+            rule(full),
+            half,
+            &q0,
+        )?],
+        Remedy::RiMembrane => split(ShellParts {
+            membrane: true,
+            ..ShellParts::NONE
+        })?,
+        Remedy::RiMembraneShear => split(ShellParts {
+            membrane: true,
+            shear: true,
+            ..ShellParts::NONE
+        })?,
         Remedy::AnsShear => {
             if I::N_NODES != 8 || full != 3 {
                 return Err(format!(
@@ -562,7 +719,7 @@ pub fn shell<I: Interpolation>(
             )?;
             let b = Term::new(
                 midplane(ShellParts {
-                    thickness: true,
+                    thickness: full_thickness,
                     bending: true,
                     ..ShellParts::NONE
                 }),
@@ -570,11 +727,26 @@ pub fn shell<I: Interpolation>(
                 half,
                 &q0,
             )?;
-            let c = Term::new(AnsShear { material, thickness }, rule(full), half, &q0)?;
-            ShellModel::Ans(a, b, c)
+            ans_shear = Some(Term::new(AnsShear { material, thickness }, rule(full), half, &q0)?);
+            vec![a, b]
         }
     };
-    let name = format!("{} midplane {}", I::NAME, options.remedy.name());
+    let ans_thickness = if options.thickness_ans {
+        Some(Term::new(
+            AnsThickness::new::<I>(material, thickness)?,
+            rule(full),
+            half,
+            &q0,
+        )?)
+    } else {
+        None
+    };
+    let model = ShellModel {
+        midplane: midplane_terms,
+        ans_shear,
+        ans_thickness,
+    };
+    let name = format!("{} midplane {}", I::NAME, options.name());
     Ok(AncfElement::new(name, model, half, q0))
 }
 

@@ -32,7 +32,7 @@ fn element<I: Interpolation>(x0: f64, y0: f64, l: f64, w: f64, remedy: Remedy) -
         half_thickness: 0.5 * H,
     };
     let q0 = nodal_coordinates::<I, _>(&g, [0.5 * l, 0.5 * w, 0.5 * H]);
-    Box::new(shell::<I>(material(), H, l, w, q0, ShellOptions { remedy }).unwrap())
+    Box::new(shell::<I>(material(), H, l, w, q0, ShellOptions::from(remedy)).unwrap())
 }
 
 fn zero_modes(k: DMatrix<f64>) -> usize {

@@ -1,7 +1,8 @@
 //! Property tests of the shear and thickness deformable shell elements (thesis Part III,
 //! eq. 16.44–18.57) on random flat rectangular, skew and distorted references and on
 //! cylindrical panels, with the transverse slope `r_z` of the reference the unit normal
-//! of the geometry (proptest, 64 cases each, every applicable locking remedy):
+//! of the geometry (proptest, 64 cases each, every applicable locking remedy, each with and
+//! without the assumed natural thickness strain of thesis Section 19.3):
 //!
 //! * a rigid motion gives `|W| ≤ 1e-12 E h A` and `|Q| ≤ 1e-9` of the force scale;
 //! * the reference configuration is strain-free;
@@ -112,6 +113,8 @@ struct Case {
     material: Elastic,
     thickness_ratio: f64,
     remedy: Remedy,
+    /// The assumed natural thickness strain of thesis Section 19.3.
+    thickness_ans: bool,
     /// Random perturbation in [-1, 1] per coordinate.
     perturbation: Vec<f64>,
     amplitude: f64,
@@ -124,18 +127,19 @@ fn case(ndof: usize, remedies: &'static [Remedy]) -> impl Strategy<Value = Case>
         reference(),
         (1e6f64..1e11, 0.0f64..0.45),
         0.005f64..0.2,
-        prop::sample::select(remedies),
+        (prop::sample::select(remedies), any::<bool>()),
         prop::collection::vec(-1.0f64..1.0, ndof),
         0.0f64..0.08,
         (prop::array::uniform3(-1.0f64..1.0), -3.1f64..3.1),
         prop::array::uniform3(-10.0f64..10.0),
     )
         .prop_map(
-            |(reference, (e, nu), ratio, remedy, perturbation, amplitude, (axis, angle), t)| Case {
+            |(reference, (e, nu), ratio, (remedy, thickness_ans), perturbation, amplitude, (axis, angle), t)| Case {
                 reference,
                 material: Elastic::new(e, nu, 1000.0).unwrap(),
                 thickness_ratio: ratio,
                 remedy,
+                thickness_ans,
                 perturbation,
                 amplitude,
                 rotation: (Vector3::from(axis) + Vector3::new(1e-3, 0.0, 0.0), angle),
@@ -172,8 +176,11 @@ fn build<I: Interpolation>(c: &Case) -> Built<I> {
         let n = Vector3::new(q0[3 * k], q0[3 * k + 1], q0[3 * k + 2]).norm();
         assert!((n - 1.0).abs() < 1e-12, "reference r_z of length {n}");
     }
-    let element = shell::<I>(c.material, thickness, l, w, q0, ShellOptions { remedy: c.remedy })
-        .expect("valid element");
+    let options = ShellOptions {
+        remedy: c.remedy,
+        thickness_ans: c.thickness_ans,
+    };
+    let element = shell::<I>(c.material, thickness, l, w, q0, options).expect("valid element");
     let mut scales = Vec::new();
     let mut is_position = Vec::new();
     for d in I::DOFS {
@@ -304,6 +311,9 @@ fn kinematic_hessian_symmetric<I: Interpolation>(c: &Case) -> Result<(), TestCas
         term_hessians_symmetric(term, &q)?;
     }
     if let Some(term) = b.element.model().ans_term() {
+        term_hessians_symmetric(term, &q)?;
+    }
+    if let Some(term) = b.element.model().ans_thickness_term() {
         term_hessians_symmetric(term, &q)?;
     }
     Ok(())
