@@ -66,16 +66,20 @@ fn b1_newton_converges_quadratically_in_one_step() {
     let step = r.newton.steps.iter().find(|s| s.converged).unwrap();
     let residuals: Vec<f64> = step.records.iter().map(|it| it.residual_norm).collect();
     let ratios = convergence_ratios(step);
-    // In the last iterations r_{k+1} / r_k² stays bounded (quadratic convergence): the
-    // last three ratios are within a factor 10 of each other, at a fixed scale.
-    let tail: Vec<f64> = ratios.iter().rev().take(3).copied().collect();
-    let (lo, hi) = tail
+    // In the last iterations before round-off (residuals above 1e-8 of the initial one),
+    // r_{k+1} / r_k² stays bounded (quadratic convergence): the last three such ratios lie
+    // within a factor 10 of each other.
+    let r0 = residuals[0];
+    let pre_round_off: Vec<f64> = ratios
         .iter()
-        .fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-    assert!(
-        hi.is_finite() && hi < 10.0 * lo.max(1e-300) + 1.0,
-        "ratios {ratios:?} (residuals {residuals:?})"
-    );
+        .zip(residuals.windows(2))
+        .filter(|(_, w)| w[1] > 1e-8 * r0)
+        .map(|(q, _)| *q)
+        .collect();
+    assert!(pre_round_off.len() >= 3, "too few iterations to judge: {residuals:?}");
+    let tail = &pre_round_off[pre_round_off.len() - 3..];
+    let (lo, hi) = tail.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!(lo > 0.0 && hi <= 10.0 * lo, "ratios r_k+1/r_k² {ratios:?} (residuals {residuals:?})");
     // and the convergence accelerates: each reduction factor is much smaller than the last.
     let n = residuals.len();
     let (f1, f2) = (
