@@ -183,7 +183,11 @@ impl QuadMesh {
         // with one row of quadratic elements (its midside node).
         let east_mid = (0..=gy)
             .filter(|&j| used(gx, j))
-            .min_by(|&a, &b| (a as f64 - 0.5 * gy as f64).abs().total_cmp(&(b as f64 - 0.5 * gy as f64).abs()))
+            .min_by(|&a, &b| {
+                (a as f64 - 0.5 * gy as f64)
+                    .abs()
+                    .total_cmp(&(b as f64 - 0.5 * gy as f64).abs())
+            })
             .map(|j| id(gx, j))
             .unwrap_or(0);
         points.insert("east-mid".to_string(), east_mid);

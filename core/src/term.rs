@@ -137,7 +137,7 @@ const STACK_UNION: usize = 16;
 
 /// `a bᵀ`.
 #[inline(always)]
-fn outer(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
+pub fn outer(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(
         a[0] * b[0],
         a[0] * b[1],

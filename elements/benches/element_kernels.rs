@@ -54,6 +54,7 @@ use ancf_core::nalgebra::{DefaultAllocator, DimName, Matrix3, Vector3, U1};
 use ancf_core::num_dual::{Derivative, Dual2Vec, DualVec};
 use ancf_core::oracle::oracle;
 use ancf_core::scalar::Scalar;
+use ancf_core::term::outer;
 use ancf_core::term::{as_vectors, mirror_upper_blocks, Term};
 use ancf_elements::kirchhoff::{CurvatureMeasure, Kirchhoff, KirchhoffPoint};
 use ancf_elements::plate::KirchhoffModel;
@@ -76,21 +77,6 @@ const TOLERANCE: f64 = 1e-10;
 // The hand-derived kernel.
 // ---------------------------------------------------------------------------------------
 
-/// `a bᵀ`.
-#[inline(always)]
-fn outer(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(
-        a[0] * b[0],
-        a[0] * b[1],
-        a[0] * b[2],
-        a[1] * b[0],
-        a[1] * b[1],
-        a[1] * b[2],
-        a[2] * b[0],
-        a[2] * b[1],
-        a[2] * b[2],
-    )
-}
 
 /// `[w]× X`: the cross product of `w` with each column of `X`.
 #[inline(always)]

@@ -727,7 +727,12 @@ pub fn shell<I: Interpolation>(
                 half,
                 &q0,
             )?;
-            ans_shear = Some(Term::new(AnsShear { material, thickness }, rule(full), half, &q0)?);
+            ans_shear = Some(Term::new(
+                AnsShear { material, thickness },
+                rule(full),
+                half,
+                &q0,
+            )?);
             vec![a, b]
         }
     };

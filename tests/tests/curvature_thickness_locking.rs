@@ -208,7 +208,10 @@ fn maxima<I: Interpolation>(shape: Shape, window: f64) -> Maxima {
                 let ancf_core::density::Site::Fixed(p) = kv.site else {
                     unreachable!()
                 };
-                gather(shape_derivatives::<I, f64>(p, half()).derivative(kv.derivative), q)
+                gather(
+                    shape_derivatives::<I, f64>(p, half()).derivative(kv.derivative),
+                    q,
+                )
             })
             .collect()
     };
@@ -248,17 +251,27 @@ fn rel(a: f64, b: f64) -> f64 {
 #[test]
 fn shell8_reproduces_table9() {
     let s = maxima::<Shell8>(Shape::Singly, THESIS_WINDOW);
-    assert!(rel(s.bending, TABLE9[0][0]) < 0.02, "singly ε^b_xx {:.4e}", s.bending);
+    assert!(
+        rel(s.bending, TABLE9[0][0]) < 0.02,
+        "singly ε^b_xx {:.4e}",
+        s.bending
+    );
     assert!(rel(s.ezz, TABLE9[0][1]) < 0.02, "singly ε_zz {:.4e}", s.ezz);
     let d = maxima::<Shell8>(Shape::DoublyNormal, THESIS_WINDOW);
     assert!(rel(d.ezz, TABLE9[1][1]) < 0.02, "doubly ε_zz {:.4e}", d.ezz);
     // The recorded values, to four digits (the mismatched one included).
     for (m, rec) in [(s, TABLE9_SHELL8[0]), (d, TABLE9_SHELL8[1])] {
-        assert!(rel(m.bending, rec[0]) < 1e-4 && rel(m.ezz, rec[1]) < 1e-4, "{m:?} vs {rec:?}");
+        assert!(
+            rel(m.bending, rec[0]) < 1e-4 && rel(m.ezz, rec[1]) < 1e-4,
+            "{m:?} vs {rec:?}"
+        );
     }
     // On the whole element the singly curved bending maximum sits on the edge ξ = ±1.
     let full = maxima::<Shell8>(Shape::Singly, 1.0);
-    assert!(rel(full.bending, 7.4517e-2) < 1e-4 && rel(full.ezz, 4.0869e-4) < 1e-4, "{full:?}");
+    assert!(
+        rel(full.bending, 7.4517e-2) < 1e-4 && rel(full.ezz, 4.0869e-4) < 1e-4,
+        "{full:?}"
+    );
 }
 
 /// The alternative constructions miss Table 9 (documented in the module comment).
@@ -290,7 +303,11 @@ fn thickness_ans_removes_curvature_thickness_strain() {
             let q = current::<I>(shape);
             let w_ans = el.model().ans_thickness_term().unwrap().energy(&q);
             let w = el.energy(&q).unwrap();
-            assert!(w > 0.0 && w_ans.abs() < 1e-13 * w, "{}: {w_ans:e} of {w:e}", I::NAME);
+            assert!(
+                w > 0.0 && w_ans.abs() < 1e-13 * w,
+                "{}: {w_ans:e} of {w:e}",
+                I::NAME
+            );
         }
     }
     check::<Shell4>();

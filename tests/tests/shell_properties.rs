@@ -134,7 +134,16 @@ fn case(ndof: usize, remedies: &'static [Remedy]) -> impl Strategy<Value = Case>
         prop::array::uniform3(-10.0f64..10.0),
     )
         .prop_map(
-            |(reference, (e, nu), ratio, (remedy, thickness_ans), perturbation, amplitude, (axis, angle), t)| Case {
+            |(
+                reference,
+                (e, nu),
+                ratio,
+                (remedy, thickness_ans),
+                perturbation,
+                amplitude,
+                (axis, angle),
+                t,
+            )| Case {
                 reference,
                 material: Elastic::new(e, nu, 1000.0).unwrap(),
                 thickness_ratio: ratio,
