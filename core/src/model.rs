@@ -80,8 +80,13 @@ impl ModelBuilder {
 
     /// Whether a support added so far fixes component `component` of a nodal vector.
     pub fn is_fixed(&self, node: usize, functional: Functional, component: usize) -> bool {
-        self.fixed.iter().any(|(n, f, c)| *n == node && *f == functional && c[component])
-            || self.prescribed.iter().any(|(n, f, c, _)| *n == node && *f == functional && *c == component)
+        self.fixed
+            .iter()
+            .any(|(n, f, c)| *n == node && *f == functional && c[component])
+            || self
+                .prescribed
+                .iter()
+                .any(|(n, f, c, _)| *n == node && *f == functional && *c == component)
     }
 
     /// A force on the position of a node, scaled by the load factor.

@@ -216,7 +216,10 @@ mod tests {
             let fact = |m: usize| (1..=m).map(|i| i as f64).product::<f64>();
             let expected = 2f64.powi(k + 1) * fact(n).powi(4) / ((k as f64 + 1.0) * fact(2 * n).powi(2));
             let err = exact(k) - integrate(&r, k);
-            assert!((err - expected).abs() <= 1e-14 + 1e-10 * expected, "n={n}: error {err:e} vs {expected:e}");
+            assert!(
+                (err - expected).abs() <= 1e-14 + 1e-10 * expected,
+                "n={n}: error {err:e} vs {expected:e}"
+            );
         }
     }
 

@@ -77,7 +77,6 @@ const TOLERANCE: f64 = 1e-10;
 // The hand-derived kernel.
 // ---------------------------------------------------------------------------------------
 
-
 /// `[w]× X`: the cross product of `w` with each column of `X`.
 #[inline(always)]
 fn cross_cols(w: &Vector3<f64>, x: &Matrix3<f64>) -> Matrix3<f64> {

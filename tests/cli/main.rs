@@ -102,7 +102,14 @@ fn support_on_a_missing_edge_is_named() {
 #[test]
 fn load_on_fixed_coordinates_only_is_rejected() {
     let t = scene_text().replace("at = \"center\"\nforce", "at = \"sw\"\nforce");
-    rejects("fixedload.toml", &t, &["load[0].at = \"sw\"", "acts only on coordinates fixed by the supports"]);
+    rejects(
+        "fixedload.toml",
+        &t,
+        &[
+            "load[0].at = \"sw\"",
+            "acts only on coordinates fixed by the supports",
+        ],
+    );
 }
 
 #[test]

@@ -9,14 +9,21 @@ fn model() -> ancf::scene::BuiltScene {
     // 600 elements: more than two assembly batches.
     let file = scene_with(
         "ss-plate.toml",
-        &[("nx = 16", "nx = 30"), ("ny = 16", "ny = 20"), ("variant = \"thin48-c1\"", "variant = \"thin36-c0\"")],
+        &[
+            ("nx = 16", "nx = 30"),
+            ("ny = 16", "ny = 20"),
+            ("variant = \"thin48-c1\"", "variant = \"thin36-c0\""),
+        ],
     );
     file.build().unwrap()
 }
 
 fn assemble(threads: usize, built: &ancf::scene::BuiltScene, u: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let m = &built.model;
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         let mut r = vec![0.0; m.n_unknowns()];
         let mut k = vec![0.0; m.pattern().nnz()];
@@ -41,8 +48,14 @@ fn parallel_assembly_is_bitwise_deterministic() {
     let (r1, k1) = assemble(1, &built, &u);
     let (r2, k2) = assemble(2, &built, &u);
     let (r3, k3) = assemble(3, &built, &u);
-    assert!(r1.iter().zip(&r2).all(|(a, b)| a.to_bits() == b.to_bits()), "residual differs 1 vs 2 threads");
-    assert!(k1.iter().zip(&k2).all(|(a, b)| a.to_bits() == b.to_bits()), "tangent differs 1 vs 2 threads");
+    assert!(
+        r1.iter().zip(&r2).all(|(a, b)| a.to_bits() == b.to_bits()),
+        "residual differs 1 vs 2 threads"
+    );
+    assert!(
+        k1.iter().zip(&k2).all(|(a, b)| a.to_bits() == b.to_bits()),
+        "tangent differs 1 vs 2 threads"
+    );
     assert!(r1.iter().zip(&r3).all(|(a, b)| a.to_bits() == b.to_bits()));
     assert!(k1.iter().zip(&k3).all(|(a, b)| a.to_bits() == b.to_bits()));
 }

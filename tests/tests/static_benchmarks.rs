@@ -76,10 +76,18 @@ fn b1_newton_converges_quadratically_in_one_step() {
         .filter(|(_, w)| w[1] > 1e-8 * r0)
         .map(|(q, _)| *q)
         .collect();
-    assert!(pre_round_off.len() >= 3, "too few iterations to judge: {residuals:?}");
+    assert!(
+        pre_round_off.len() >= 3,
+        "too few iterations to judge: {residuals:?}"
+    );
     let tail = &pre_round_off[pre_round_off.len() - 3..];
-    let (lo, hi) = tail.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-    assert!(lo > 0.0 && hi <= 10.0 * lo, "ratios r_k+1/r_k² {ratios:?} (residuals {residuals:?})");
+    let (lo, hi) = tail
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!(
+        lo > 0.0 && hi <= 10.0 * lo,
+        "ratios r_k+1/r_k² {ratios:?} (residuals {residuals:?})"
+    );
     // and the convergence accelerates: each reduction factor is much smaller than the last.
     let n = residuals.len();
     let (f1, f2) = (
