@@ -2,6 +2,7 @@
 //! property tests draw from (rectangular, skew, distorted, in-plane curved, cylindrical),
 //! rigid motions, and comparison helpers.
 
+pub mod properties;
 pub mod scenes;
 
 use ancf_core::geometry::{BilinearQuad, Geometry};

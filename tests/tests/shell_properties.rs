@@ -10,18 +10,17 @@
 //! * the kinematic Hessians and `K` are symmetric within 1e-12 relative;
 //! * `Q` and `K` agree with central finite differences of `W` and `Q` within 1e-6.
 
-use ancf_core::element::{Element, EnergyModel};
+use ancf_core::element::AncfElement;
 use ancf_core::geometry::{nodal_coordinates, BilinearQuad, Geometry};
 use ancf_core::interpolation::Interpolation;
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::allocator::Allocator;
-use ancf_core::nalgebra::{DefaultAllocator, Matrix3, Rotation3, Unit, Vector3, U1};
+use ancf_core::nalgebra::{DefaultAllocator, Rotation3, Unit, Vector3, U1};
 use ancf_core::num_dual::Dual2Vec;
-use ancf_core::oracle::oracle;
 use ancf_core::scalar::Scalar;
-use ancf_core::term::{as_vectors, Term};
-use ancf_elements::shell::{shell, Remedy, Shell, ShellOptions};
+use ancf_elements::shell::{shell, Remedy, ShellModel, ShellOptions};
 use ancf_elements::{Shell4, Shell8, Shell8Q, Shell9};
+use ancf_tests::properties::{self, Subject};
 use ancf_tests::*;
 use proptest::prelude::*;
 
@@ -165,16 +164,8 @@ const RI_ANS: &[Remedy] = &[
     Remedy::AnsShear,
 ];
 
-struct Built<I: Interpolation> {
-    element: Shell<I>,
-    length: f64,
-    thickness: f64,
-    /// Per-coordinate scale `L^{1 − order}`.
-    scales: Vec<f64>,
-    is_position: Vec<bool>,
-}
-
-fn build<I: Interpolation>(c: &Case) -> Built<I> {
+/// Build the element of a case; returns it with its thickness and characteristic length.
+fn build<I: Interpolation>(c: &Case) -> (AncfElement<I, ShellModel<I>>, f64, f64) {
     let (l, w) = c.reference.size();
     let lc = l.min(w);
     let thickness = c.thickness_ratio * lc;
@@ -190,66 +181,27 @@ fn build<I: Interpolation>(c: &Case) -> Built<I> {
         thickness_ans: c.thickness_ans,
     };
     let element = shell::<I>(c.material, thickness, l, w, q0, options).expect("valid element");
-    let mut scales = Vec::new();
-    let mut is_position = Vec::new();
-    for d in I::DOFS {
-        let f = d.functional;
-        let order = f.dx + f.dy + f.dz;
-        for _ in 0..3 {
-            scales.push(coordinate_scale(order, lc));
-        }
-        is_position.push(order == 0);
-    }
-    Built {
-        element,
-        length: lc,
-        thickness,
-        scales,
-        is_position,
-    }
+    (element, thickness, lc)
 }
 
-fn deformed<I: Interpolation>(b: &Built<I>, c: &Case) -> Vec<f64> {
-    b.element
-        .reference_coordinates()
-        .iter()
-        .zip(&c.perturbation)
-        .zip(&b.scales)
-        .map(|((q, p), s)| q + c.amplitude * p * s)
-        .collect()
+/// Run a shared property check on the element of a case.
+fn with_subject<I: Interpolation>(
+    c: &Case,
+    check: impl FnOnce(&Subject<I, ShellModel<I>>) -> Result<(), TestCaseError>,
+) -> Result<(), TestCaseError> {
+    let (element, thickness, lc) = build::<I>(c);
+    check(&Subject::new(
+        &element,
+        c.material.young,
+        thickness,
+        lc,
+        c.reference.area(),
+    ))
 }
 
 fn rigid_body<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
-    let b = build::<I>(c);
-    let el = &b.element;
     let rot = Rotation3::from_axis_angle(&Unit::new_normalize(c.rotation.0), c.rotation.1);
-    let q = rigid_motion(el.reference_coordinates(), &b.is_position, &rot, &c.translation);
-    let e = c.material.young;
-    let w = el.energy(&q).unwrap();
-    let bound_w = 1e-12 * e * b.thickness * c.reference.area();
-    prop_assert!(w.abs() <= bound_w, "rigid motion energy {w:e} > {bound_w:e}");
-    let mut f = vec![0.0; el.n_dof()];
-    el.internal_force(&q, &mut f).unwrap();
-    let force_scale = e * b.thickness * b.length;
-    for (i, fi) in f.iter().enumerate() {
-        // A generalized force conjugate to a coordinate of scale s has scale E h L² / s.
-        let scale = force_scale * b.length / b.scales[i];
-        prop_assert!(
-            fi.abs() <= 1e-9 * scale,
-            "rigid motion force Q[{i}] = {fi:e} (scale {scale:e})"
-        );
-    }
-    let w0 = el.energy(el.reference_coordinates()).unwrap();
-    prop_assert!(
-        w0.abs() <= 1e-24 * e * b.thickness * c.reference.area(),
-        "reference energy {w0:e}"
-    );
-    el.internal_force(el.reference_coordinates(), &mut f).unwrap();
-    for (i, fi) in f.iter().enumerate() {
-        let scale = force_scale * b.length / b.scales[i];
-        prop_assert!(fi.abs() <= 1e-10 * scale, "reference force Q[{i}] = {fi:e}");
-    }
-    Ok(())
+    with_subject::<I>(c, |s| properties::rigid_body(s, &rot, &c.translation))
 }
 
 fn fast_equals_oracle<I: Interpolation>(c: &Case) -> Result<(), TestCaseError>
@@ -257,101 +209,32 @@ where
     Dual2Vec<f64, I::Dofs>: Scalar,
     DefaultAllocator: Allocator<U1, I::Dofs> + Allocator<I::Dofs, I::Dofs>,
 {
-    let b = build::<I>(c);
-    let el = &b.element;
-    let q = deformed(&b, c);
-    let n = el.n_dof();
-    let (w_or, q_or, k_or) = oracle(el, &q);
-    let mut f = vec![0.0; n];
-    let mut k = vec![0.0; n * n];
-    let w = el.force_and_tangent(&q, &mut f, &mut k).unwrap();
-    let w_scale = c.material.young * b.thickness * c.reference.area();
-    prop_assert!(
-        (w - w_or).abs() <= 1e-10 * w_or.abs().max(1e-30 * w_scale),
-        "W {w:e} vs oracle {w_or:e}"
-    );
-    let e_f = rel_max_diff(&f, &q_or, 1e-300);
-    prop_assert!(e_f <= 1e-10, "Q differs from the oracle by {e_f:e}");
-    let e_k = rel_max_diff(&k, &k_or, 1e-300);
-    prop_assert!(e_k <= 1e-10, "K differs from the oracle by {e_k:e}");
-    let mut f2 = vec![0.0; n];
-    el.internal_force(&q, &mut f2).unwrap();
-    prop_assert!(rel_max_diff(&f2, &q_or, 1e-300) <= 1e-10);
-    let kt: Vec<f64> = (0..n * n).map(|ij| k[(ij % n) * n + ij / n]).collect();
-    prop_assert!(rel_max_diff(&kt, &k, 1e-300) <= 1e-12);
-    let kot: Vec<f64> = (0..n * n).map(|ij| k_or[(ij % n) * n + ij / n]).collect();
-    prop_assert!(rel_max_diff(&kot, &k_or, 1e-300) <= 1e-12);
-    Ok(())
-}
-
-fn term_hessians_symmetric<I: Interpolation, Den, const N: usize>(
-    term: &Term<I, Den, N>,
-    q: &[f64],
-) -> Result<(), TestCaseError>
-where
-    Den: ancf_core::density::Density<N>,
-{
-    let qv = as_vectors(q);
-    let nv = term.kinematics().len();
-    let mut g = vec![Vector3::zeros(); nv];
-    let mut grad = vec![Vector3::zeros(); nv];
-    let mut h = vec![Matrix3::zeros(); nv * nv];
-    for p in term.points() {
-        term.kinematic_vectors(p, &qv, &mut g);
-        term.density_derivatives(p, &g, &mut grad, Some(&mut h));
-        let scale = h.iter().map(|m| m.amax()).fold(0.0, f64::max);
-        for cc in 0..nv {
-            for d in 0..nv {
-                let asym = (h[cc * nv + d] - h[d * nv + cc].transpose()).amax();
-                prop_assert!(
-                    asym <= 1e-12 * scale,
-                    "kinematic Hessian asymmetry {asym:e} (scale {scale:e})"
-                );
-            }
-        }
-    }
-    Ok(())
+    with_subject::<I>(c, |s| {
+        properties::fast_equals_oracle(s, &s.deformed(&c.perturbation, c.amplitude))
+    })
 }
 
 fn kinematic_hessian_symmetric<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
-    let b = build::<I>(c);
-    let q = deformed(&b, c);
-    for term in b.element.model().midplane_terms() {
-        term_hessians_symmetric(term, &q)?;
-    }
-    if let Some(term) = b.element.model().ans_term() {
-        term_hessians_symmetric(term, &q)?;
-    }
-    if let Some(term) = b.element.model().ans_thickness_term() {
-        term_hessians_symmetric(term, &q)?;
-    }
-    Ok(())
+    with_subject::<I>(c, |s| {
+        let q = s.deformed(&c.perturbation, c.amplitude);
+        let model = s.element.model();
+        for term in model.midplane_terms() {
+            properties::term_hessians_symmetric(term, &q)?;
+        }
+        if let Some(term) = model.ans_term() {
+            properties::term_hessians_symmetric(term, &q)?;
+        }
+        if let Some(term) = model.ans_thickness_term() {
+            properties::term_hessians_symmetric(term, &q)?;
+        }
+        Ok(())
+    })
 }
 
 fn finite_differences<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
-    let b = build::<I>(c);
-    let el = &b.element;
-    let q = deformed(&b, c);
-    let n = el.n_dof();
-    let steps: Vec<f64> = b.scales.iter().map(|s| 1e-6 * s).collect();
-    let mut f = vec![0.0; n];
-    let mut k = vec![0.0; n * n];
-    el.force_and_tangent(&q, &mut f, &mut k).unwrap();
-    let f_fd = fd_gradient(|x| el.model().energy(x), &q, &steps);
-    let e_f = rel_max_diff(&f_fd, &f, 1e-300);
-    prop_assert!(e_f <= 1e-6, "Q vs FD of W: {e_f:e}");
-    let k_fd = fd_jacobian(
-        |x| {
-            let mut g = vec![0.0; n];
-            el.model().add_force(x, &mut g);
-            g
-        },
-        &q,
-        &steps,
-    );
-    let e_k = rel_max_diff(&k_fd, &k, 1e-300);
-    prop_assert!(e_k <= 1e-6, "K vs FD of Q: {e_k:e}");
-    Ok(())
+    with_subject::<I>(c, |s| {
+        properties::finite_differences(s, &s.deformed(&c.perturbation, c.amplitude))
+    })
 }
 
 macro_rules! shell_properties {

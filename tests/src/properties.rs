@@ -1,0 +1,204 @@
+//! The property checks every element variant is held to, shared by the property tests of
+//! all families: a rigid motion gives zero energy and forces and the reference is
+//! strain-free; the fast path equals the oracle; kinematic Hessians are symmetric; forces
+//! and tangents equal central finite differences of the energy and the forces.
+
+use crate::{coordinate_scale, fd_gradient, fd_jacobian, rel_max_diff, rigid_motion};
+use ancf_core::density::Density;
+use ancf_core::element::{AncfElement, Element, EnergyModel};
+use ancf_core::interpolation::Interpolation;
+use ancf_core::nalgebra::allocator::Allocator;
+use ancf_core::nalgebra::{DefaultAllocator, Matrix3, Rotation3, Vector3, U1};
+use ancf_core::num_dual::Dual2Vec;
+use ancf_core::oracle::oracle;
+use ancf_core::scalar::Scalar;
+use ancf_core::term::{as_vectors, Term};
+use proptest::prelude::*;
+
+/// An element under test with the scales its checks need.
+pub struct Subject<'a, I: Interpolation, M: EnergyModel<I>> {
+    pub element: &'a AncfElement<I, M>,
+    pub young: f64,
+    pub thickness: f64,
+    /// Characteristic in-plane length (the smaller nominal side).
+    pub length: f64,
+    pub area: f64,
+    /// Per coordinate `L^{1 − order}`: positions scale with `L`, slopes are dimensionless.
+    pub scales: Vec<f64>,
+    /// Per nodal vector: is it a position (translates under a rigid motion)?
+    pub is_position: Vec<bool>,
+}
+
+impl<'a, I: Interpolation, M: EnergyModel<I>> Subject<'a, I, M> {
+    pub fn new(element: &'a AncfElement<I, M>, young: f64, thickness: f64, length: f64, area: f64) -> Self {
+        let mut scales = Vec::new();
+        let mut is_position = Vec::new();
+        for d in I::DOFS {
+            let f = d.functional;
+            let order = f.dx + f.dy + f.dz;
+            scales.extend([coordinate_scale(order, length); 3]);
+            is_position.push(order == 0);
+        }
+        Self {
+            element,
+            young,
+            thickness,
+            length,
+            area,
+            scales,
+            is_position,
+        }
+    }
+
+    /// The reference perturbed by `amplitude · p_i · scale_i`.
+    pub fn deformed(&self, perturbation: &[f64], amplitude: f64) -> Vec<f64> {
+        self.element
+            .reference_coordinates()
+            .iter()
+            .zip(perturbation)
+            .zip(&self.scales)
+            .map(|((q, p), s)| q + amplitude * p * s)
+            .collect()
+    }
+
+    /// A generalized force conjugate to a coordinate of scale `s` has scale `E h L² / s`.
+    fn force_scale(&self, i: usize) -> f64 {
+        self.young * self.thickness * self.length * self.length / self.scales[i]
+    }
+}
+
+/// `|W| ≤ 1e-12 E h A` and `|Q_i| ≤ 1e-9` of its force scale under a rigid motion; the
+/// reference configuration has zero energy and forces.
+pub fn rigid_body<I: Interpolation, M: EnergyModel<I>>(
+    s: &Subject<I, M>,
+    rot: &Rotation3<f64>,
+    translation: &Vector3<f64>,
+) -> Result<(), TestCaseError> {
+    let el = s.element;
+    let q = rigid_motion(el.reference_coordinates(), &s.is_position, rot, translation);
+    let w = el.energy(&q).unwrap();
+    let bound_w = 1e-12 * s.young * s.thickness * s.area;
+    prop_assert!(w.abs() <= bound_w, "rigid motion energy {w:e} > {bound_w:e}");
+    let mut f = vec![0.0; el.n_dof()];
+    el.internal_force(&q, &mut f).unwrap();
+    for (i, fi) in f.iter().enumerate() {
+        let scale = s.force_scale(i);
+        prop_assert!(
+            fi.abs() <= 1e-9 * scale,
+            "rigid motion force Q[{i}] = {fi:e} (scale {scale:e})"
+        );
+    }
+    let w0 = el.energy(el.reference_coordinates()).unwrap();
+    prop_assert!(
+        w0.abs() <= 1e-24 * s.young * s.thickness * s.area,
+        "reference energy {w0:e}"
+    );
+    el.internal_force(el.reference_coordinates(), &mut f).unwrap();
+    for (i, fi) in f.iter().enumerate() {
+        prop_assert!(
+            fi.abs() <= 1e-10 * s.force_scale(i),
+            "reference force Q[{i}] = {fi:e}"
+        );
+    }
+    Ok(())
+}
+
+/// The fast path equals the oracle for `W`, `Q` (force-only and force-and-tangent paths)
+/// and `K` within 1e-10 relative; both `K` are symmetric within 1e-12 relative.
+pub fn fast_equals_oracle<I: Interpolation, M: EnergyModel<I>>(
+    s: &Subject<I, M>,
+    q: &[f64],
+) -> Result<(), TestCaseError>
+where
+    Dual2Vec<f64, I::Dofs>: Scalar,
+    DefaultAllocator: Allocator<U1, I::Dofs> + Allocator<I::Dofs, I::Dofs>,
+{
+    let el = s.element;
+    let n = el.n_dof();
+    let (w_or, q_or, k_or) = oracle(el, q);
+    let mut f = vec![0.0; n];
+    let mut k = vec![0.0; n * n];
+    let w = el.force_and_tangent(q, &mut f, &mut k).unwrap();
+    let w_scale = s.young * s.thickness * s.area;
+    prop_assert!(
+        (w - w_or).abs() <= 1e-10 * w_or.abs().max(1e-30 * w_scale),
+        "W {w:e} vs oracle {w_or:e}"
+    );
+    let e_f = rel_max_diff(&f, &q_or, 1e-300);
+    prop_assert!(e_f <= 1e-10, "Q differs from the oracle by {e_f:e}");
+    let e_k = rel_max_diff(&k, &k_or, 1e-300);
+    prop_assert!(e_k <= 1e-10, "K differs from the oracle by {e_k:e}");
+    let mut f2 = vec![0.0; n];
+    el.internal_force(q, &mut f2).unwrap();
+    prop_assert!(
+        rel_max_diff(&f2, &q_or, 1e-300) <= 1e-10,
+        "force-only path differs from the oracle"
+    );
+    let transpose = |m: &[f64]| -> Vec<f64> { (0..n * n).map(|ij| m[(ij % n) * n + ij / n]).collect() };
+    prop_assert!(
+        rel_max_diff(&transpose(&k), &k, 1e-300) <= 1e-12,
+        "K is not symmetric"
+    );
+    prop_assert!(
+        rel_max_diff(&transpose(&k_or), &k_or, 1e-300) <= 1e-12,
+        "oracle K is not symmetric"
+    );
+    Ok(())
+}
+
+/// The kinematic Hessians `∂²ψ/∂g∂g` of a term at every integration point are symmetric
+/// (they are built from invariant derivatives, not mirrored).
+pub fn term_hessians_symmetric<I: Interpolation, Den: Density<N>, const N: usize>(
+    term: &Term<I, Den, N>,
+    q: &[f64],
+) -> Result<(), TestCaseError> {
+    let qv = as_vectors(q);
+    let nv = term.kinematics().len();
+    let mut g = vec![Vector3::zeros(); nv];
+    let mut grad = vec![Vector3::zeros(); nv];
+    let mut h = vec![Matrix3::zeros(); nv * nv];
+    for p in term.points() {
+        term.kinematic_vectors(p, &qv, &mut g);
+        term.density_derivatives(p, &g, &mut grad, Some(&mut h));
+        let scale = h.iter().map(|m| m.amax()).fold(0.0, f64::max);
+        for c in 0..nv {
+            for d in 0..nv {
+                let asym = (h[c * nv + d] - h[d * nv + c].transpose()).amax();
+                prop_assert!(
+                    asym <= 1e-12 * scale,
+                    "kinematic Hessian asymmetry {asym:e} (scale {scale:e})"
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `Q` and `K` agree with central finite differences of `W` and `Q` within 1e-6
+/// relative (steps `1e-6` of each coordinate's scale).
+pub fn finite_differences<I: Interpolation, M: EnergyModel<I>>(
+    s: &Subject<I, M>,
+    q: &[f64],
+) -> Result<(), TestCaseError> {
+    let el = s.element;
+    let n = el.n_dof();
+    let steps: Vec<f64> = s.scales.iter().map(|x| 1e-6 * x).collect();
+    let mut f = vec![0.0; n];
+    let mut k = vec![0.0; n * n];
+    el.force_and_tangent(q, &mut f, &mut k).unwrap();
+    let f_fd = fd_gradient(|x| el.model().energy(x), q, &steps);
+    let e_f = rel_max_diff(&f_fd, &f, 1e-300);
+    prop_assert!(e_f <= 1e-6, "Q vs FD of W: {e_f:e}");
+    let k_fd = fd_jacobian(
+        |x| {
+            let mut g = vec![0.0; n];
+            el.model().add_force(x, &mut g);
+            g
+        },
+        q,
+        &steps,
+    );
+    let e_k = rel_max_diff(&k_fd, &k, 1e-300);
+    prop_assert!(e_k <= 1e-6, "K vs FD of Q: {e_k:e}");
+    Ok(())
+}
