@@ -268,7 +268,7 @@ impl ModelBuilder {
                 }
             }
         }
-        let pattern = build_pattern(&elements, &unknown_of, coord_of_unknown.len());
+        let pattern = build_pattern(&elements, &unknown_of, &coord_of_unknown, n_coords);
         let load_norm = f_ext
             .iter()
             .zip(&unknown_of)
@@ -292,26 +292,40 @@ impl ModelBuilder {
     }
 }
 
-fn build_pattern(elements: &[ModelElement], unknown_of: &[usize], n: usize) -> SparsityPattern {
-    let mut rows: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for me in elements {
-        let us: Vec<usize> = me
-            .coords
-            .iter()
-            .map(|c| unknown_of[*c])
-            .filter(|u| *u != usize::MAX)
-            .collect();
-        for &i in &us {
-            rows[i].extend_from_slice(&us);
+/// The tangent's pattern: unknowns `i` and `j` are coupled when an element holds both.
+/// Built row by row from the elements of each coordinate with a marker array, so no
+/// temporary holds more than the final pattern.
+fn build_pattern(
+    elements: &[ModelElement],
+    unknown_of: &[usize],
+    coord_of_unknown: &[usize],
+    n_coords: usize,
+) -> SparsityPattern {
+    let n = coord_of_unknown.len();
+    let mut elements_of: Vec<Vec<usize>> = vec![Vec::new(); n_coords];
+    for (e, me) in elements.iter().enumerate() {
+        for &c in &me.coords {
+            elements_of[c].push(e);
         }
     }
+    let mut mark = vec![usize::MAX; n];
     let mut row_ptr = Vec::with_capacity(n + 1);
     let mut col_idx = Vec::new();
     row_ptr.push(0);
-    for r in &mut rows {
-        r.sort_unstable();
-        r.dedup();
-        col_idx.extend_from_slice(r);
+    let mut row = Vec::new();
+    for (i, &c) in coord_of_unknown.iter().enumerate() {
+        row.clear();
+        for &e in &elements_of[c] {
+            for &cc in &elements[e].coords {
+                let u = unknown_of[cc];
+                if u != usize::MAX && mark[u] != i {
+                    mark[u] = i;
+                    row.push(u);
+                }
+            }
+        }
+        row.sort_unstable();
+        col_idx.extend_from_slice(&row);
         row_ptr.push(col_idx.len());
     }
     SparsityPattern { n, row_ptr, col_idx }
@@ -332,9 +346,6 @@ pub struct Model {
     pattern: SparsityPattern,
     load_norm: f64,
 }
-
-/// One element's forces, tangent (empty if not asked for) and evaluation seconds.
-type ElementOutput = (Vec<f64>, Vec<f64>, f64);
 
 /// Elements evaluated together before a sequential scatter.
 const BATCH: usize = 256;
@@ -436,28 +447,34 @@ impl Model {
         let want_k = k_values.is_some();
         let mut timings = AssemblyTimings::default();
         let threads = rayon::current_num_threads().max(1) as f64;
+        // One buffer for a whole batch, reused: per element its coordinates, forces and
+        // (if asked) tangent. No allocation per element evaluation.
+        let max_n = self.elements.iter().map(|me| me.coords.len()).max().unwrap_or(0);
+        let stride = 2 * max_n + if want_k { max_n * max_n } else { 0 };
+        let mut buffer = vec![0.0; BATCH.min(self.elements.len()) * stride];
         for start in (0..self.elements.len()).step_by(BATCH) {
             let end = (start + BATCH).min(self.elements.len());
             let t0 = Instant::now();
-            let results: Vec<Result<ElementOutput, SystemError>> = (start..end)
-                .into_par_iter()
-                .map(|e| {
+            let results: Vec<Result<f64, SystemError>> = buffer[..(end - start) * stride]
+                .par_chunks_mut(stride)
+                .enumerate()
+                .map(|(offset, chunk)| {
                     let t = Instant::now();
+                    let e = start + offset;
                     let me = &self.elements[e];
-                    let qe = self.element_coordinates(e, &q);
-                    let n = qe.len();
-                    let mut fe = vec![0.0; n];
+                    let n = me.coords.len();
+                    let (qe, rest) = chunk.split_at_mut(max_n);
+                    let (fe, ke) = rest.split_at_mut(max_n);
+                    for (qa, c) in qe.iter_mut().zip(&me.coords) {
+                        *qa = q[*c];
+                    }
                     let res = if want_k {
-                        let mut ke = vec![0.0; n * n];
                         me.element
-                            .force_and_tangent(&qe, &mut fe, &mut ke)
-                            .map(|_| (fe, ke, t.elapsed().as_secs_f64()))
+                            .force_and_tangent(&qe[..n], &mut fe[..n], &mut ke[..n * n])
                     } else {
-                        me.element
-                            .internal_force(&qe, &mut fe)
-                            .map(|_| (fe, Vec::new(), t.elapsed().as_secs_f64()))
+                        me.element.internal_force(&qe[..n], &mut fe[..n])
                     };
-                    res.map_err(|err| SystemError {
+                    res.map(|_| t.elapsed().as_secs_f64()).map_err(|err| SystemError {
                         message: format!("element {e} ({}): {err}", me.element.name()),
                     })
                 })
@@ -466,21 +483,23 @@ impl Model {
             let t1 = Instant::now();
             let mut element_cpu = 0.0;
             for (offset, res) in results.into_iter().enumerate() {
-                let (fe, ke, secs) = res?;
-                element_cpu += secs;
+                element_cpu += res?;
+                let chunk = &buffer[offset * stride..(offset + 1) * stride];
+                let fe = &chunk[max_n..2 * max_n];
+                let ke = &chunk[2 * max_n..];
                 let me = &self.elements[start + offset];
-                let us: Vec<usize> = me.coords.iter().map(|c| self.unknown_of[*c]).collect();
-                let n = us.len();
-                for (a, &ua) in us.iter().enumerate() {
+                let n = me.coords.len();
+                for (a, ca) in me.coords.iter().enumerate() {
+                    let ua = self.unknown_of[*ca];
                     if ua == usize::MAX {
                         continue;
                     }
                     r[ua] += fe[a];
                     if let Some(k) = k_values.as_deref_mut() {
-                        let row =
-                            &self.pattern.col_idx[self.pattern.row_ptr[ua]..self.pattern.row_ptr[ua + 1]];
                         let base = self.pattern.row_ptr[ua];
-                        for (b, &ub) in us.iter().enumerate() {
+                        let row = &self.pattern.col_idx[base..self.pattern.row_ptr[ua + 1]];
+                        for (b, cb) in me.coords.iter().enumerate() {
+                            let ub = self.unknown_of[*cb];
                             if ub == usize::MAX {
                                 continue;
                             }

@@ -30,6 +30,7 @@ use crate::scalar::Scalar;
 use crate::smalldual::{Grad, Hyper};
 use nalgebra::{Matrix3, Vector3};
 use std::marker::PhantomData;
+use std::sync::Arc;
 
 /// Reference data of a term at one integration point.
 #[derive(Clone, Debug)]
@@ -40,9 +41,17 @@ pub struct TermPoint<P> {
     pub weight: f64,
     /// Row-major `n_vec × n_shape`: `b[c * n_shape + I]`.
     pub b: Vec<f64>,
-    /// The density's reference data and invariants.
-    pub prepared: Prepared<P>,
-    /// Which kinematic vectors each invariant touches (from `prepared.invariants`).
+    /// The density's reference data at the point.
+    pub point: P,
+    /// The invariants and their sparsity, shared by all points of a term that have the
+    /// same invariants (all of them, unless coefficients vary, as with ANS weights).
+    pub layout: Arc<InvariantLayout>,
+}
+
+/// The invariants of a density at a point and which kinematic vectors they touch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InvariantLayout {
+    pub invariants: Invariants,
     pub support: InvariantSupport,
 }
 
@@ -222,7 +231,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         }
         let q0v = as_vectors(q0);
         let kinematics = density.kinematics();
-        let mut points = Vec::with_capacity(rule.len());
+        let mut points: Vec<TermPoint<Den::Point>> = Vec::with_capacity(rule.len());
         for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
             let at_point = shape_derivatives::<I, f64>(xi, half);
             let mut b = Vec::with_capacity(kinematics.len() * n_shape);
@@ -249,17 +258,24 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                     measure
                 ));
             }
-            let prepared = density
+            let Prepared { point, invariants } = density
                 .prepare(xi, &g0)
                 .map_err(|e| format!("{} {}: {e}", I::NAME, density.name()))?;
-            if prepared.invariants.len() != N {
+            if invariants.len() != N {
                 return Err(format!(
                     "{}: density declares {} invariants, Density<{N}> expects {N}",
                     density.name(),
-                    prepared.invariants.len()
+                    invariants.len()
                 ));
             }
-            let support = InvariantSupport::new(&prepared.invariants);
+            let layout = match points.last() {
+                Some(last) if last.layout.invariants == invariants => Arc::clone(&last.layout),
+                _ => Arc::new(InvariantLayout {
+                    support: InvariantSupport::new(&invariants),
+                    invariants,
+                }),
+            };
+            let support = &layout.support;
             if let Some(&v) = support.union.last() {
                 if v >= kinematics.len() {
                     return Err(format!(
@@ -273,8 +289,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 xi,
                 weight: w * measure,
                 b,
-                prepared,
-                support,
+                point,
+                layout,
             });
         }
         Ok(Self {
@@ -320,7 +336,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     #[inline]
     fn invariant_values(p: &TermPoint<Den::Point>, g: &[Vector3<f64>]) -> [f64; N] {
         let mut inv = [0.0; N];
-        p.prepared.invariants.eval(g, &mut inv);
+        p.layout.invariants.eval(g, &mut inv);
         inv
     }
 
@@ -332,7 +348,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         for p in &self.points {
             self.kinematic_vectors(p, &qv, &mut g);
             let inv = Self::invariant_values(p, &g);
-            w += p.weight * self.density.density(&inv, &p.prepared.point);
+            w += p.weight * self.density.density(&inv, &p.point);
         }
         w
     }
@@ -353,12 +369,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         hess: Option<&mut [Matrix3<f64>]>,
     ) -> f64 {
         let inv = Self::invariant_values(p, g);
-        let terms = &p.prepared.invariants.terms;
+        let terms = &p.layout.invariants.terms;
         for gr in grad.iter_mut() {
             *gr = Vector3::zeros();
         }
         let Some(h) = hess else {
-            let psi = self.density.density(&Grad::seed(inv), &p.prepared.point);
+            let psi = self.density.density(&Grad::seed(inv), &p.point);
             // ∂ψ/∂g = Σ_k ψ_k ∂I_k/∂g
             for (k, tk) in terms.iter().enumerate() {
                 let d1 = psi.eps[k];
@@ -368,10 +384,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
             return psi.re;
         };
-        let psi = self.density.density(&Hyper::seed(inv), &p.prepared.point);
+        let psi = self.density.density(&Hyper::seed(inv), &p.point);
         let d1 = psi.grad;
         let d2 = psi.hessian();
-        let sup = &p.support;
+        let sup = &p.layout.support;
         let n_slots = sup.n_slots();
         let nu = sup.union.len();
         let mut j_stack = [Vector3::zeros(); STACK_SLOTS];
@@ -509,8 +525,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                     }
                 };
             }
-            p.prepared.invariants.eval(&g, &mut inv);
-            w += self.density.density(&inv, &p.prepared.point) * p.weight;
+            p.layout.invariants.eval(&g, &mut inv);
+            w += self.density.density(&inv, &p.point) * p.weight;
         }
         w
     }

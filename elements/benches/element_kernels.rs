@@ -293,9 +293,7 @@ fn hand_force<I: Interpolation>(term: &Term<I, Kirchhoff, 6>, q: &[f64], f: &mut
     assert!(all_finite(q));
     f.fill(0.0);
     let den = term.density();
-    let w = term.drive(q, f, None, |p, g, grad, h| {
-        hand_kernel(den, &p.prepared.point, g, grad, h)
-    });
+    let w = term.drive(q, f, None, |p, g, grad, h| hand_kernel(den, &p.point, g, grad, h));
     assert!(all_finite(f));
     w
 }
@@ -312,7 +310,7 @@ fn hand_force_tangent<I: Interpolation>(
     k.fill(0.0);
     let den = term.density();
     let w = term.drive(q, f, Some(k), |p, g, grad, h| {
-        hand_kernel(den, &p.prepared.point, g, grad, h)
+        hand_kernel(den, &p.point, g, grad, h)
     });
     mirror_upper_blocks(k, I::N_SHAPE);
     assert!(all_finite(f) && all_finite(k));
@@ -618,7 +616,7 @@ where
         b.iter(|| {
             let mut e = 0.0;
             for (p, g) in term.points().iter().zip(&gs) {
-                e += hand_kernel(den, &p.prepared.point, black_box(g), &mut grad, Some(&mut hess));
+                e += hand_kernel(den, &p.point, black_box(g), &mut grad, Some(&mut hess));
                 black_box((&mut grad, &mut hess));
             }
             e
@@ -638,7 +636,7 @@ where
         b.iter(|| {
             let mut e = 0.0;
             for (p, g) in term.points().iter().zip(&gs) {
-                e += hand_kernel(den, &p.prepared.point, black_box(g), &mut grad, None);
+                e += hand_kernel(den, &p.point, black_box(g), &mut grad, None);
                 black_box(&mut grad);
             }
             e
