@@ -193,6 +193,12 @@ fn scale_loads(root: &mut Value, factor: f64) -> Result<(), String> {
     Ok(())
 }
 
+thread_local! {
+    /// The single-thread pool of this worker thread (see `run_study_file`).
+    static SINGLE: std::cell::RefCell<Option<std::sync::Arc<rayon::ThreadPool>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
 fn as_f64(v: &Value) -> Option<f64> {
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
@@ -328,10 +334,23 @@ pub fn run_study_file(
                 let case_path = PathBuf::from(format!("{} [{}]", base_path.display(), label.join(", ")));
                 let file = SceneFile::parse(&case_path, text).map_err(|e| e.to_string())?;
                 // One thread per case: timings comparable across cases.
-                let single = rayon::ThreadPoolBuilder::new()
-                    .num_threads(1)
-                    .build()
-                    .map_err(|e| e.to_string())?;
+                // One thread per case, timings comparable across cases: every worker of the
+                // outer pool keeps one single-thread pool for all its cases (a new pool per
+                // case would put each solve on a fresh thread and heap arena, which slowed
+                // later cases by up to 3× here).
+                SINGLE.with(|cell| {
+                    let mut slot = cell.borrow_mut();
+                    if slot.is_none() {
+                        let pool = rayon::ThreadPoolBuilder::new()
+                            .num_threads(1)
+                            .build()
+                            .map_err(|e| e.to_string())?;
+                        *slot = Some(std::sync::Arc::new(pool));
+                    }
+                    Ok::<(), String>(())
+                })?;
+                let single = SINGLE.with(|cell| cell.borrow().as_ref().map(std::sync::Arc::clone));
+                let single = single.ok_or("no single-thread pool")?;
                 single.install(|| {
                     let t = Instant::now();
                     let built = file.build().map_err(|e| e.to_string())?;
