@@ -120,8 +120,11 @@ pub fn solve(
     let mut points = BTreeMap::new();
     for name in &file.scene.output.points {
         let node = built.mesh.points[name.get_ref()];
-        let r = model.node_position(&q, node).unwrap_or_default();
-        let r0 = model.node_position(q0, node).unwrap_or_default();
+        // Every mesh node carries a position vector (all elements interpolate `r`), and
+        // `SceneFile::build` has checked the names.
+        let (Some(r), Some(r0)) = (model.node_position(&q, node), model.node_position(q0, node)) else {
+            continue;
+        };
         points.insert(
             name.get_ref().clone(),
             PointResult {
