@@ -188,6 +188,19 @@ impl Density<9> for ShellMidplane {
         if !(rz0.is_finite() && rz0 > 0.0) {
             return Err("vanishing reference transverse slope r_z".into());
         }
+        // A transverse slope pointing against the normal r_x × r_y of the node ordering
+        // makes the element left-handed (z runs against the ordering's normal): rejected
+        // rather than silently integrated with an inverted through-thickness map.
+        let n0 = g0[0].cross(&g0[1]);
+        if g0[2].dot(&n0) <= 1e-12 * rz0 * n0.norm() {
+            return Err(format!(
+                "left-handed reference: the transverse slope r_z = {:?} points against (or along) the \
+                 midplane normal r_x × r_y = {:?} of the node ordering; order the nodes counter-clockwise \
+                 seen from the side r_z points to, or flip r_z",
+                g0[2].as_slice(),
+                n0.as_slice()
+            ));
+        }
         let invariants = midplane_invariants();
         let mut inv0 = [0.0; 9];
         invariants.eval(g0, &mut inv0);
@@ -758,6 +771,36 @@ pub fn shell<I: Interpolation>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn left_handed_transverse_slopes_are_rejected() {
+        use crate::interpolations::Shell8;
+        use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
+        let quad = BilinearQuad {
+            corners: [
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(1.0, 0.0, 0.0),
+                Vector3::new(1.0, 1.0, 0.0),
+                Vector3::new(0.0, 1.0, 0.0),
+            ],
+            half_thickness: 0.05,
+        };
+        let half = [0.5, 0.5, 0.05];
+        let material = Elastic::new(2.1e11, 0.3, 0.0).unwrap();
+        let q0 = nodal_coordinates::<Shell8, _>(&quad, half);
+        assert!(shell::<Shell8>(material, 0.1, 1.0, 1.0, q0.clone(), ShellOptions::default()).is_ok());
+        // Flip every r_z: the reference is now left-handed.
+        let mut flipped = q0;
+        for (k, d) in Shell8::DOFS.iter().enumerate() {
+            if d.functional.dz == 1 {
+                for a in 0..3 {
+                    flipped[3 * k + a] = -flipped[3 * k + a];
+                }
+            }
+        }
+        let err = shell::<Shell8>(material, 0.1, 1.0, 1.0, flipped, ShellOptions::default()).unwrap_err();
+        assert!(err.contains("left-handed"), "{err}");
+    }
 
     #[test]
     fn ans_functions_interpolate_the_tying_points() {
