@@ -82,12 +82,13 @@ fn pattern_is_symmetric_and_tangent_matches_residual() {
         r
     };
     let (rp, rm) = (shifted(h), shifted(-h));
-    let mut kd = vec![0.0; u.len()];
-    for i in 0..p.n {
-        for idx in p.row_ptr[i]..p.row_ptr[i + 1] {
-            kd[i] += k[idx] * d[p.col_idx[idx]];
-        }
-    }
+    let kd: Vec<f64> = (0..p.n)
+        .map(|i| {
+            (p.row_ptr[i]..p.row_ptr[i + 1])
+                .map(|idx| k[idx] * d[p.col_idx[idx]])
+                .sum()
+        })
+        .collect();
     let fd: Vec<f64> = rp.iter().zip(&rm).map(|(a, b)| (a - b) / (2.0 * h)).collect();
     let err = ancf_tests::rel_max_diff(&fd, &kd, 1e-300);
     assert!(err < 1e-6, "assembled K·d vs finite differences of r: {err:e}");

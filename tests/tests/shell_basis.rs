@@ -57,10 +57,10 @@ fn shell8_positions_use_the_serendipity_functions() {
     for (xi, eta, z) in [(0.3, -0.6, 0.0), (-0.8, 0.1, 0.4), (0.55, 0.95, -0.7)] {
         let sd = shape_derivatives::<Shell8, f64>([xi, eta, z], [0.5, 0.5, 0.05]);
         let expect = n(xi, eta);
-        for node in 0..8 {
+        for (node, e) in expect.iter().enumerate() {
             // Node-major: shape 2·node is r, 2·node + 1 is r_z (scaled by z = ζ h/2).
-            assert!((sd.n[2 * node] - expect[node]).abs() < 1e-14);
-            assert!((sd.n[2 * node + 1] - z * 0.05 * expect[node]).abs() < 1e-14);
+            assert!((sd.n[2 * node] - e).abs() < 1e-14);
+            assert!((sd.n[2 * node + 1] - z * 0.05 * e).abs() < 1e-14);
         }
     }
 }

@@ -44,9 +44,9 @@ struct Affine {
 impl Geometry for Affine {
     fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
         let mut r = self.a.map(D::from);
-        for i in 0..3 {
-            for k in 0..3 {
-                r[i] += xi[k] * self.b[(i, k)];
+        for (i, ri) in r.iter_mut().enumerate() {
+            for (k, xk) in xi.iter().enumerate() {
+                *ri += *xk * self.b[(i, k)];
             }
         }
         r
