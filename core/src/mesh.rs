@@ -8,6 +8,14 @@
 
 use std::collections::BTreeMap;
 
+/// The index of the node nearest `p` (0 for an empty list).
+fn nearest_node(nodes: &[[f64; 2]], p: [f64; 2]) -> usize {
+    let dist = |n: &[f64; 2]| (n[0] - p[0]).powi(2) + (n[1] - p[1]).powi(2);
+    (0..nodes.len())
+        .min_by(|&a, &b| dist(&nodes[a]).total_cmp(&dist(&nodes[b])))
+        .unwrap_or(0)
+}
+
 /// A flat quadrilateral mesh in the `z = 0` plane.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct QuadMesh {
@@ -88,14 +96,7 @@ impl QuadMesh {
         points.insert("ne".to_string(), id(nx, ny));
         points.insert("nw".to_string(), id(0, ny));
         // The node nearest the geometric centre.
-        let (cx, cy) = (0.5 * (xs[0] + xs[nx]), 0.5 * (ys[0] + ys[ny]));
-        let center = (0..nodes.len())
-            .min_by(|&a, &b| {
-                let da = (nodes[a][0] - cx).powi(2) + (nodes[a][1] - cy).powi(2);
-                let db = (nodes[b][0] - cx).powi(2) + (nodes[b][1] - cy).powi(2);
-                da.total_cmp(&db)
-            })
-            .unwrap_or(0);
+        let center = nearest_node(&nodes, [0.5 * (xs[0] + xs[nx]), 0.5 * (ys[0] + ys[ny])]);
         points.insert("center".to_string(), center);
         Self {
             nodes,
@@ -170,14 +171,7 @@ impl QuadMesh {
         points.insert("se".to_string(), id(gx, 0));
         points.insert("ne".to_string(), id(gx, gy));
         points.insert("nw".to_string(), id(0, gy));
-        let (cx, cy) = (0.5 * lx, 0.5 * ly);
-        let center = (0..nodes.len())
-            .min_by(|&a, &b| {
-                let da = (nodes[a][0] - cx).powi(2) + (nodes[a][1] - cy).powi(2);
-                let db = (nodes[b][0] - cx).powi(2) + (nodes[b][1] - cy).powi(2);
-                da.total_cmp(&db)
-            })
-            .unwrap_or(0);
+        let center = nearest_node(&nodes, [0.5 * lx, 0.5 * ly]);
         points.insert("center".to_string(), center);
         // The east edge node nearest its midpoint `(lx, ly/2)`: the tip midpoint of a strip
         // with one row of quadratic elements (its midside node).
