@@ -12,6 +12,21 @@ pub enum Site {
     Point,
     /// At a fixed reference point `(ξ, η, ζ)`, e.g. an ANS tying point (thesis Section 18.2).
     Fixed([f64; 3]),
+    /// At the in-plane point `(ξ, η)` in the layer `ζ` of the integration point: the tying
+    /// points of continuum shells, whose assumed strains are tied layer by layer.
+    Layer([f64; 2]),
+}
+
+impl Site {
+    /// The reference point of the site for an integration point `xi`.
+    #[inline]
+    pub fn resolve(&self, xi: [f64; 3]) -> [f64; 3] {
+        match *self {
+            Site::Point => xi,
+            Site::Fixed(p) => p,
+            Site::Layer([a, b]) => [a, b, xi[2]],
+        }
+    }
 }
 
 /// A kinematic vector: a partial derivative of the position field at a site.
@@ -72,6 +87,16 @@ pub trait Density<const N: usize>: Send + Sync + Clone + std::fmt::Debug + 'stat
     /// An error names the degeneracy (vanishing normal, left-handed slopes, ...).
     fn prepare(&self, xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<Self::Point>, String>;
 
-    /// The energy per unit reference measure.
-    fn density<D: Scalar>(&self, inv: &[D; N], point: &Self::Point) -> D;
+    /// The number of *enhanced parameters* among the `N` arguments of
+    /// [`Density::density`]: the last `n_enhanced` arguments are element-wide parameters
+    /// `α` (enhanced assumed strains, thesis eq. 18.58–18.59), the first `N − n_enhanced`
+    /// are the invariants. Densities with enhanced parameters are integrated by
+    /// [`crate::eas::EasTerm`], which condenses `α` out statically.
+    fn n_enhanced(&self) -> usize {
+        0
+    }
+
+    /// The energy per unit reference measure; `args` are the invariants followed by the
+    /// enhanced parameters, if any.
+    fn density<D: Scalar>(&self, args: &[D; N], point: &Self::Point) -> D;
 }

@@ -7,6 +7,7 @@
 
 use crate::density::Density;
 use crate::density::Measure;
+use crate::eas::EasTerm;
 use crate::interpolation::{shape_derivatives, Interpolation, NodalDof};
 use crate::quadrature::{gauss_legendre, CellRule};
 use crate::scalar::Scalar;
@@ -123,6 +124,23 @@ pub trait EnergyModel<I: Interpolation>: Send + Sync + Clone + fmt::Debug + 'sta
     fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D;
 }
 
+impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EnergyModel<I>
+    for EasTerm<I, Den, N, A>
+{
+    fn energy(&self, q: &[f64]) -> f64 {
+        EasTerm::energy(self, q)
+    }
+    fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        EasTerm::add_force(self, q, f)
+    }
+    fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        EasTerm::add_force_tangent_upper(self, q, f, k)
+    }
+    fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
+        EasTerm::energy_generic(self, q)
+    }
+}
+
 impl<I: Interpolation, Den: Density<N>, const N: usize> EnergyModel<I> for Term<I, Den, N> {
     fn energy(&self, q: &[f64]) -> f64 {
         Term::energy(self, q)
@@ -177,7 +195,8 @@ fn check_finite(what: &str, name: &str, v: &[f64]) -> Result<(), ElementError> {
         return Err(ElementError {
             message: format!(
                 "{name}: non-finite {what} (entry {i} = {}); the element is degenerate in the current \
-                 configuration (e.g. collapsed midplane with vanishing normal) or the coordinates are not finite",
+                 configuration (e.g. collapsed midplane with vanishing normal, or an EAS condensation whose matrix \
+                 ∂²W/∂α² is not positive definite) or the coordinates are not finite",
                 v[i]
             ),
         });

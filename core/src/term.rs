@@ -160,6 +160,28 @@ pub fn outer(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
     )
 }
 
+/// Derivatives of a density with respect to its enhanced parameters `α` at one point
+/// (see [`Term::density_derivatives_enhanced`]).
+#[derive(Clone, Debug)]
+pub struct EnhancedPoint {
+    /// `∂ψ/∂α_j`.
+    pub d_alpha: Vec<f64>,
+    /// `∂²ψ/∂α_i∂α_j`, row-major `A × A`.
+    pub d_aa: Vec<f64>,
+    /// `∂²ψ/∂g_c∂α_j` at index `c · A + j`.
+    pub d_ga: Vec<Vector3<f64>>,
+}
+
+impl EnhancedPoint {
+    pub fn new(n_vec: usize, n_alpha: usize) -> Self {
+        Self {
+            d_alpha: vec![0.0; n_alpha],
+            d_aa: vec![0.0; n_alpha * n_alpha],
+            d_ga: vec![Vector3::zeros(); n_vec * n_alpha],
+        }
+    }
+}
+
 /// A density `Den` with `N` invariants integrated over an element of interpolation `I`.
 #[derive(Clone, Debug)]
 pub struct Term<I: Interpolation, Den: Density<N>, const N: usize> {
@@ -213,6 +235,19 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// Set up the term on the reference configuration `q0` (flat, `3 · N_SHAPE`) of an
     /// element with half extents `half = (L/2, W/2, h/2)`.
     pub fn new(density: Den, rule: CellRule, half: [f64; 3], q0: &[f64]) -> Result<Self, String> {
+        if density.n_enhanced() > 0 {
+            return Err(format!(
+                "{}: the density has {} enhanced parameters; integrate it with an EasTerm, which \
+                 condenses them",
+                density.name(),
+                density.n_enhanced()
+            ));
+        }
+        Self::build(density, rule, half, q0)
+    }
+
+    /// [`Term::new`] for densities with enhanced parameters (used by [`crate::eas::EasTerm`]).
+    pub(crate) fn build(density: Den, rule: CellRule, half: [f64; 3], q0: &[f64]) -> Result<Self, String> {
         let n_shape = I::N_SHAPE;
         if q0.len() != 3 * n_shape {
             return Err(format!(
@@ -238,8 +273,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             for kv in &kinematics {
                 match kv.site {
                     Site::Point => b.extend_from_slice(at_point.derivative(kv.derivative)),
-                    Site::Fixed(p) => {
-                        let sd = shape_derivatives::<I, f64>(p, half);
+                    site => {
+                        let sd = shape_derivatives::<I, f64>(site.resolve(xi), half);
                         b.extend_from_slice(sd.derivative(kv.derivative));
                     }
                 }
@@ -261,11 +296,13 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             let Prepared { point, invariants } = density
                 .prepare(xi, &g0)
                 .map_err(|e| format!("{} {}: {e}", I::NAME, density.name()))?;
-            if invariants.len() != N {
+            if invariants.len() + density.n_enhanced() != N {
                 return Err(format!(
-                    "{}: density declares {} invariants, Density<{N}> expects {N}",
+                    "{}: density declares {} invariants and {} enhanced parameters, Density<{N}> \
+                     expects {N} arguments",
                     density.name(),
-                    invariants.len()
+                    invariants.len(),
+                    density.n_enhanced()
                 ));
             }
             let layout = match points.last() {
@@ -319,8 +356,35 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         &self.kinematics
     }
 
-    fn n_vec(&self) -> usize {
+    /// Number of kinematic vectors.
+    pub fn n_vec(&self) -> usize {
         self.kinematics.len()
+    }
+
+    /// Half extents `(L/2, W/2, h/2)` of the element.
+    pub fn half(&self) -> [f64; 3] {
+        self.half
+    }
+
+    /// Kinematic vectors at a point on any scalar, shape functions re-evaluated from `I`
+    /// (the oracle's gather).
+    pub fn kinematic_vectors_generic<D: Scalar>(
+        &self,
+        p: &TermPoint<Den::Point>,
+        q: &[Vector3<D>],
+        half: [f64; 3],
+        g: &mut [Vector3<D>],
+    ) {
+        let at_point = shape_derivatives::<I, f64>(p.xi, half);
+        for (kv, gc) in self.kinematics.iter().zip(g.iter_mut()) {
+            *gc = match kv.site {
+                Site::Point => gather(at_point.derivative(kv.derivative), q),
+                site => gather(
+                    shape_derivatives::<I, f64>(site.resolve(p.xi), half).derivative(kv.derivative),
+                    q,
+                ),
+            };
+        }
     }
 
     /// Kinematic vectors at a point.
@@ -342,12 +406,19 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
 
     /// Total energy of the term.
     pub fn energy(&self, q: &[f64]) -> f64 {
+        self.energy_with(q, &[])
+    }
+
+    /// Total energy with the enhanced parameters `alpha` (empty without).
+    pub fn energy_with(&self, q: &[f64], alpha: &[f64]) -> f64 {
         let qv = as_vectors(q);
         let mut g = vec![Vector3::zeros(); self.n_vec()];
         let mut w = 0.0;
+        let n_inv = N - alpha.len();
         for p in &self.points {
             self.kinematic_vectors(p, &qv, &mut g);
-            let inv = Self::invariant_values(p, &g);
+            let mut inv = Self::invariant_values(p, &g);
+            inv[n_inv..].copy_from_slice(alpha);
             w += p.weight * self.density.density(&inv, &p.point);
         }
         w
@@ -368,7 +439,24 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         grad: &mut [Vector3<f64>],
         hess: Option<&mut [Matrix3<f64>]>,
     ) -> f64 {
-        let inv = Self::invariant_values(p, g);
+        self.density_derivatives_enhanced(p, g, &[], grad, hess, None)
+    }
+
+    /// [`Term::density_derivatives`] for a density with enhanced parameters `alpha` (the
+    /// last `alpha.len()` arguments of the density): also returns, in `enhanced`, the
+    /// derivatives `∂ψ/∂α`, `∂²ψ/∂α²` and (with `hess`) `∂²ψ/∂g∂α` at the point.
+    pub fn density_derivatives_enhanced(
+        &self,
+        p: &TermPoint<Den::Point>,
+        g: &[Vector3<f64>],
+        alpha: &[f64],
+        grad: &mut [Vector3<f64>],
+        hess: Option<&mut [Matrix3<f64>]>,
+        enhanced: Option<&mut EnhancedPoint>,
+    ) -> f64 {
+        let n_inv = N - alpha.len();
+        let mut inv = Self::invariant_values(p, g);
+        inv[n_inv..].copy_from_slice(alpha);
         let terms = &p.layout.invariants.terms;
         for gr in grad.iter_mut() {
             *gr = Vector3::zeros();
@@ -381,6 +469,9 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 for t in tk {
                     add_gradient(t.prim, t.coef * d1, g, grad);
                 }
+            }
+            if let Some(e) = enhanced {
+                e.d_alpha.copy_from_slice(&psi.eps[n_inv..]);
             }
             return psi.re;
         };
@@ -430,7 +521,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         // Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ = Σ_l E_l[c] (∂I_l/∂g_d)ᵀ with
         // E_l = Σ_k ψ_kl ∂I_k/∂g, blocks c ≤ d only.
         let bo = &sup.by_union_offsets;
-        for (l, d2l) in d2.iter().enumerate() {
+        for (l, d2l) in d2.iter().enumerate().take(n_inv) {
             for (u, eu) in el.iter_mut().enumerate() {
                 let mut acc = Vector3::zeros();
                 for &s in &sup.by_union[bo[u]..bo[u + 1]] {
@@ -450,6 +541,24 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         for (u, &c) in sup.union.iter().enumerate() {
             for &d in &sup.union[u + 1..] {
                 h[d * n + c] = h[c * n + d].transpose();
+            }
+        }
+        if let Some(e) = enhanced {
+            let na = alpha.len();
+            e.d_alpha.copy_from_slice(&d1[n_inv..]);
+            for i in 0..na {
+                for j in 0..na {
+                    e.d_aa[i * na + j] = d2[n_inv + i][n_inv + j];
+                }
+            }
+            // ∂²ψ/∂g_c∂α_j = Σ_k ψ_{k,α_j} ∂I_k/∂g_c
+            e.d_ga.iter_mut().for_each(|v| *v = Vector3::zeros());
+            for s in 0..n_slots {
+                let k = sup.invariant[s];
+                let c = sup.vector[s];
+                for j in 0..na {
+                    e.d_ga[c * na + j] += jac[s] * d2[k][n_inv + j];
+                }
             }
         }
         psi.re
@@ -511,21 +620,20 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
 
     /// Energy of the term on any scalar, shape functions re-evaluated from `I` (the oracle).
     pub fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
+        self.energy_generic_with(q, &[])
+    }
+
+    /// [`Term::energy_generic`] with enhanced parameters `alpha` on any scalar.
+    pub fn energy_generic_with<D: Scalar>(&self, q: &[Vector3<D>], alpha: &[D]) -> D {
         let half = self.half;
+        let n_inv = N - alpha.len();
         let mut w = D::zero();
         let mut g = vec![Vector3::new(D::zero(), D::zero(), D::zero()); self.n_vec()];
         let mut inv = [D::zero(); N];
         for p in &self.points {
-            let at_point = shape_derivatives::<I, f64>(p.xi, half);
-            for (kv, gc) in self.kinematics.iter().zip(g.iter_mut()) {
-                *gc = match kv.site {
-                    Site::Point => gather(at_point.derivative(kv.derivative), q),
-                    Site::Fixed(x) => {
-                        gather(shape_derivatives::<I, f64>(x, half).derivative(kv.derivative), q)
-                    }
-                };
-            }
+            self.kinematic_vectors_generic(p, q, half, &mut g);
             p.layout.invariants.eval(&g, &mut inv);
+            inv[n_inv..].copy_from_slice(alpha);
             w += self.density.density(&inv, &p.point) * p.weight;
         }
         w

@@ -85,3 +85,16 @@ interpolation! {
         name: "shell8q",
     }
 }
+
+interpolation! {
+    /// Fully parameterized 4-node element (thesis Section 4; Ebel et al. 2017, Chrono's
+    /// `ChElementShellANCF_3443`): nodal `r, r_x, r_y, r_z` (48 dof); the midplane is the
+    /// incomplete quartic field of [`Thin36C0`], the transverse slope `z` times a bilinear
+    /// field.
+    pub struct ShellFp48 {
+        monomials: [1, x, y, x^2, x*y, y^2, x^3, x^2*y, x*y^2, y^3, x^3*y, x*y^3] + [1, x, y, x*y] * [z],
+        nodes: [(-1, -1), (1, -1), (1, 1), (-1, 1)],
+        dofs: [r, r_x, r_y, r_z],
+        name: "fp48",
+    }
+}

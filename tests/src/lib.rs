@@ -5,9 +5,12 @@
 pub mod properties;
 pub mod scenes;
 
+use ancf_core::geometry::nodal_coordinates;
 use ancf_core::geometry::{BilinearQuad, Geometry};
+use ancf_core::interpolation::Interpolation;
 use ancf_core::nalgebra::{Rotation3, Vector3};
 use ancf_core::scalar::Scalar;
+use proptest::prelude::*;
 
 /// An annular sector `r ∈ [r_in, r_in + width]`, `θ ∈ [θ₀, θ₀ + span]`: a flat element with
 /// in-plane curved edges (thesis Section 11).
@@ -187,4 +190,88 @@ pub fn fd_jacobian(f: impl Fn(&[f64]) -> Vec<f64>, q: &[f64], steps: &[f64]) -> 
         }
     }
     jac
+}
+
+/// A reference shell geometry of the shell property tests; `r_z` of the reference is the
+/// unit normal of the geometry.
+#[derive(Clone, Copy, Debug)]
+pub enum ShellReference {
+    /// Corners of a flat (rectangular, skew or distorted) quadrilateral.
+    Quad([Vector3<f64>; 4]),
+    Cylinder(CylindricalPanel),
+}
+
+impl ShellReference {
+    pub fn size(&self) -> (f64, f64) {
+        match self {
+            ShellReference::Quad(c) => (
+                0.5 * ((c[1] - c[0]).norm() + (c[2] - c[3]).norm()),
+                0.5 * ((c[3] - c[0]).norm() + (c[2] - c[1]).norm()),
+            ),
+            ShellReference::Cylinder(c) => (c.length, c.width),
+        }
+    }
+
+    pub fn area(&self) -> f64 {
+        let (l, w) = self.size();
+        l * w
+    }
+
+    pub fn nodal_coordinates<I: Interpolation>(&self, thickness: f64) -> Vec<f64> {
+        let (l, w) = self.size();
+        let half = [0.5 * l, 0.5 * w, 0.5 * thickness];
+        match *self {
+            ShellReference::Quad(corners) => nodal_coordinates::<I, _>(
+                &BilinearQuad {
+                    corners,
+                    half_thickness: 0.5 * thickness,
+                },
+                half,
+            ),
+            ShellReference::Cylinder(panel) => nodal_coordinates::<I, _>(
+                &CylindricalShell {
+                    panel,
+                    half_thickness: 0.5 * thickness,
+                },
+                half,
+            ),
+        }
+    }
+}
+
+/// Random shell references: rectangular, skew, distorted, cylindrical.
+pub fn shell_reference() -> impl Strategy<Value = ShellReference> {
+    let rect = (0.2f64..2.0, 0.2f64..2.0).prop_map(|(l, w)| {
+        ShellReference::Quad([
+            Vector3::zeros(),
+            Vector3::new(l, 0.0, 0.0),
+            Vector3::new(l, w, 0.0),
+            Vector3::new(0.0, w, 0.0),
+        ])
+    });
+    let skew = (0.3f64..2.0, 0.3f64..2.0, 50f64..130.0).prop_map(|(l, w, angle)| {
+        let a = angle.to_radians();
+        let e2 = Vector3::new(a.cos(), a.sin(), 0.0) * w;
+        ShellReference::Quad([
+            Vector3::zeros(),
+            Vector3::new(l, 0.0, 0.0),
+            Vector3::new(l, 0.0, 0.0) + e2,
+            e2,
+        ])
+    });
+    let distorted =
+        (0.3f64..2.0, 0.3f64..2.0, prop::array::uniform8(-0.15f64..0.15)).prop_map(|(l, w, d)| {
+            let base = [[0.0, 0.0], [l, 0.0], [l, w], [0.0, w]];
+            ShellReference::Quad(std::array::from_fn(|k| {
+                Vector3::new(base[k][0] + d[2 * k] * l, base[k][1] + d[2 * k + 1] * w, 0.0)
+            }))
+        });
+    let cylinder = (0.3f64..1.5, 0.3f64..1.5, 1.5f64..5.0).prop_map(|(length, width, r)| {
+        ShellReference::Cylinder(CylindricalPanel {
+            length,
+            width,
+            radius: r * length,
+        })
+    });
+    prop_oneof![rect, skew, distorted, cylinder]
 }

@@ -11,7 +11,7 @@
 //! * `Q` and `K` agree with central finite differences of `W` and `Q` within 1e-6.
 
 use ancf_core::element::AncfElement;
-use ancf_core::geometry::{nodal_coordinates, BilinearQuad, Geometry};
+use ancf_core::geometry::{nodal_coordinates, Geometry};
 use ancf_core::interpolation::Interpolation;
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::allocator::Allocator;
@@ -23,88 +23,6 @@ use ancf_elements::{Shell4, Shell8, Shell8Q, Shell9};
 use ancf_tests::properties::{self, Subject};
 use ancf_tests::*;
 use proptest::prelude::*;
-
-/// A reference shell geometry.
-#[derive(Clone, Copy, Debug)]
-enum ShellReference {
-    /// Corners of a flat (rectangular, skew or distorted) quadrilateral.
-    Quad([Vector3<f64>; 4]),
-    Cylinder(CylindricalPanel),
-}
-
-impl ShellReference {
-    fn size(&self) -> (f64, f64) {
-        match self {
-            ShellReference::Quad(c) => (
-                0.5 * ((c[1] - c[0]).norm() + (c[2] - c[3]).norm()),
-                0.5 * ((c[3] - c[0]).norm() + (c[2] - c[1]).norm()),
-            ),
-            ShellReference::Cylinder(c) => (c.length, c.width),
-        }
-    }
-
-    fn area(&self) -> f64 {
-        let (l, w) = self.size();
-        l * w
-    }
-
-    fn nodal_coordinates<I: Interpolation>(&self, thickness: f64) -> Vec<f64> {
-        let (l, w) = self.size();
-        let half = [0.5 * l, 0.5 * w, 0.5 * thickness];
-        match *self {
-            ShellReference::Quad(corners) => nodal_coordinates::<I, _>(
-                &BilinearQuad {
-                    corners,
-                    half_thickness: 0.5 * thickness,
-                },
-                half,
-            ),
-            ShellReference::Cylinder(panel) => nodal_coordinates::<I, _>(
-                &CylindricalShell {
-                    panel,
-                    half_thickness: 0.5 * thickness,
-                },
-                half,
-            ),
-        }
-    }
-}
-
-fn reference() -> impl Strategy<Value = ShellReference> {
-    let rect = (0.2f64..2.0, 0.2f64..2.0).prop_map(|(l, w)| {
-        ShellReference::Quad([
-            Vector3::zeros(),
-            Vector3::new(l, 0.0, 0.0),
-            Vector3::new(l, w, 0.0),
-            Vector3::new(0.0, w, 0.0),
-        ])
-    });
-    let skew = (0.3f64..2.0, 0.3f64..2.0, 50f64..130.0).prop_map(|(l, w, angle)| {
-        let a = angle.to_radians();
-        let e2 = Vector3::new(a.cos(), a.sin(), 0.0) * w;
-        ShellReference::Quad([
-            Vector3::zeros(),
-            Vector3::new(l, 0.0, 0.0),
-            Vector3::new(l, 0.0, 0.0) + e2,
-            e2,
-        ])
-    });
-    let distorted =
-        (0.3f64..2.0, 0.3f64..2.0, prop::array::uniform8(-0.15f64..0.15)).prop_map(|(l, w, d)| {
-            let base = [[0.0, 0.0], [l, 0.0], [l, w], [0.0, w]];
-            ShellReference::Quad(std::array::from_fn(|k| {
-                Vector3::new(base[k][0] + d[2 * k] * l, base[k][1] + d[2 * k + 1] * w, 0.0)
-            }))
-        });
-    let cylinder = (0.3f64..1.5, 0.3f64..1.5, 1.5f64..5.0).prop_map(|(length, width, r)| {
-        ShellReference::Cylinder(CylindricalPanel {
-            length,
-            width,
-            radius: r * length,
-        })
-    });
-    prop_oneof![rect, skew, distorted, cylinder]
-}
 
 #[derive(Clone, Debug)]
 struct Case {
@@ -123,7 +41,7 @@ struct Case {
 
 fn case(ndof: usize, remedies: &'static [Remedy]) -> impl Strategy<Value = Case> {
     (
-        reference(),
+        shell_reference(),
         (1e6f64..1e11, 0.0f64..0.45),
         0.005f64..0.2,
         (prop::sample::select(remedies), any::<bool>()),

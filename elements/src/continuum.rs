@@ -1,0 +1,663 @@
+//! The continuum-mechanics energy of ANCF shells: the Green–Lagrange strain of the full
+//! three-dimensional position field, a Saint Venant–Kirchhoff material and quadrature
+//! through the thickness (thesis Section 17 contrasts it with the elastic midplane energy;
+//! the peer elements of Project Chrono, `ChElementShellANCF_3423/3443/3833`, use it).
+//!
+//! At a volume point `(ξ, η, ζ)` the covariant metric `C_ab = r_a · r_b` (`a, b ∈ x, y, z`,
+//! derivatives of `r(x, y, z)` with respect to the element's physical parameter
+//! coordinates) gives the covariant Green–Lagrange strain `½ (C − C₀)`; with the reference
+//! gradient `J₀ = [R_x R_y R_z]` and a local orthonormal frame `R = [e₁ e₂ e₃]` of the
+//! reference layer (`e₃` the normal, [`SurfaceFrame`]), the strain in the local frame is
+//!
+//! ```text
+//! E = Aᵀ ½ (C − C₀) A,   A = J₀⁻¹ R          (E = ½ (FᵀF − I) with F = J J₀⁻¹)
+//! ```
+//!
+//! The six invariants are `C_xx, C_yy, C_zz, C_xy, C_xz, C_yz`; rigid motions leave them
+//! unchanged and the reference is strain-free by construction.
+//!
+//! Materials ([`ContinuumLaw`]): Saint Venant–Kirchhoff, `ψ = ½ λ (tr E)² + μ E : E`, or the
+//! *decoupled* law of the elastic midplane approach (plane stress for `E₁₁, E₂₂, E₁₂`,
+//! `G κ` for the transverse shears, `E` for `E₃₃`), which avoids Poisson thickness locking
+//! without any enhancement (thesis Section 18.3, last paragraph).
+//!
+//! Locking remedies, all options of one density:
+//! * **ANS transverse shear** ([`ContinuumOptions::ans_shear`]): `C_xz, C_yz` tied at the
+//!   edge midpoints (Dvorkin–Bathe, 4-node) or the six MITC8 points of thesis eq. 18.56
+//!   (8-node), in the layer `ζ` of the integration point (`Site::Layer`);
+//! * **ANS thickness strain** ([`ContinuumOptions::thickness_ans`]): `C_zz` sampled at the
+//!   nodes and interpolated with the element's shape functions (4-node: corner tying as in
+//!   Chrono's 3423; 8/9-node: thesis Section 19.3);
+//! * **EAS** ([`EasSpace`]): enhanced strains `G α` added to `E` (eq. 18.58–18.59) with
+//!   `G = (det J₀(0)/det J₀(ξ)) T₀ M̂(ξ)`, `T₀` the covariant-to-local map at the element
+//!   centre, so that the patch condition eq. 18.60, `∫ G dV = det J₀(0) T₀ ∫ M̂ dξ = 0`, reduces
+//!   to `∫ M̂ dξ = 0` — checked for every space when an element is built. The parameters are
+//!   condensed on the element ([`ancf_core::eas`]).
+
+use crate::shell::{ans_functions_xz, tying_points_xz, SHEAR_CORRECTION};
+use ancf_core::density::{Density, KinematicVector, Measure, Prepared, Site};
+use ancf_core::eas::EasTerm;
+use ancf_core::element::{AncfElement, Element};
+use ancf_core::frame::SurfaceFrame;
+use ancf_core::interpolation::{shape_derivatives, Interpolation};
+use ancf_core::invariant::{InvariantTerm, Invariants, Primitive};
+use ancf_core::material::Elastic;
+use ancf_core::nalgebra::{Matrix3, Vector3};
+use ancf_core::quadrature::{gauss_legendre, CellRule};
+use ancf_core::scalar::Scalar;
+use ancf_core::term::{as_vectors, Term};
+use serde::{Deserialize, Serialize};
+
+/// The material law of the continuum energy.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContinuumLaw {
+    /// Saint Venant–Kirchhoff: `ψ = ½ λ (tr E)² + μ E : E`.
+    #[default]
+    Svk,
+    /// Plane stress in the layer, `½ G κ γ²` (κ = 5/6) for the transverse shears and
+    /// `½ E E₃₃²` for the thickness strain: the decoupling of the elastic midplane energy
+    /// (eq. 17.49) applied point by point through the thickness.
+    Decoupled,
+}
+
+/// Spaces of enhanced assumed strains. Components are the local strain tensor
+/// `[E₁₁, E₂₂, E₃₃, E₁₂, E₁₃, E₂₃]`; monomials in `(ξ, η, ζ)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EasSpace {
+    #[default]
+    None,
+    /// `E₃₃ = ζ α` (1 parameter): a linear thickness strain through the thickness, the
+    /// minimal cure of Poisson thickness locking for fields linear in `ζ`.
+    ThicknessLinear,
+    /// The 5-parameter space of Yamashita et al. (2015) used by Chrono's 3423 element:
+    /// `E₁₁: ξ`, `E₂₂: η`, `2E₁₂: ξ, η` (the in-plane modes of Andelfinger and Ramm 1993)
+    /// and `E₃₃: ζ`.
+    Yamashita5,
+    /// `E₃₃ = ζ (α₁ + α₂ ξ + α₃ η + α₄ ξη + α₅ ξ² + α₆ η² + α₇ ξ²η + α₈ ξη² + α₉ ξ²η²)`:
+    /// the 9-parameter thickness enhancement of quadratic solid shells (thesis eq. 18.65,
+    /// reference [32]; the polynomial missing from the thesis text is the biquadratic
+    /// Lagrange space times ζ, after Hauptmann and Schweizerhof's 9-node solid shell).
+    SolidShell9,
+}
+
+impl EasSpace {
+    /// `(component, [pξ, pη, pζ], factor)` of each parameter's `M̂` column.
+    pub fn columns(&self) -> Vec<(usize, [u8; 3], f64)> {
+        const E11: usize = 0;
+        const E22: usize = 1;
+        const E33: usize = 2;
+        const E12: usize = 3;
+        match self {
+            EasSpace::None => vec![],
+            EasSpace::ThicknessLinear => vec![(E33, [0, 0, 1], 1.0)],
+            EasSpace::Yamashita5 => vec![
+                (E11, [1, 0, 0], 1.0),
+                (E22, [0, 1, 0], 1.0),
+                (E12, [1, 0, 0], 0.5),
+                (E12, [0, 1, 0], 0.5),
+                (E33, [0, 0, 1], 1.0),
+            ],
+            EasSpace::SolidShell9 => [
+                [0, 0],
+                [1, 0],
+                [0, 1],
+                [1, 1],
+                [2, 0],
+                [0, 2],
+                [2, 1],
+                [1, 2],
+                [2, 2],
+            ]
+            .iter()
+            .map(|&[a, b]| (E33, [a, b, 1], 1.0))
+            .collect(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.columns().len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            EasSpace::None => "none",
+            EasSpace::ThicknessLinear => "thickness-linear",
+            EasSpace::Yamashita5 => "yamashita5",
+            EasSpace::SolidShell9 => "solid-shell9",
+        }
+    }
+
+    /// `M̂(ξ)`: one local strain tensor (Voigt order of the module) per parameter.
+    pub fn basis(&self, xi: [f64; 3]) -> Vec<[f64; 6]> {
+        self.columns()
+            .into_iter()
+            .map(|(comp, p, f)| {
+                let mut col = [0.0; 6];
+                col[comp] = f * xi[0].powi(p[0] as i32) * xi[1].powi(p[1] as i32) * xi[2].powi(p[2] as i32);
+                col
+            })
+            .collect()
+    }
+
+    /// `max |∫ M̂ dξ dη dζ|` over the reference cube (exact Gauss rule): the patch-test
+    /// condition eq. 18.60 requires zero.
+    pub fn patch_condition_residual(&self) -> f64 {
+        let r = gauss_legendre(3);
+        let rule = CellRule::volume(&r, &r, &r);
+        let mut acc = vec![[0.0; 6]; self.len()];
+        for (&x, &w) in rule.points.iter().zip(&rule.weights) {
+            for (a, col) in acc.iter_mut().zip(self.basis(x)) {
+                for k in 0..6 {
+                    a[k] += w * col[k];
+                }
+            }
+        }
+        acc.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+}
+
+/// Options of the continuum energy.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContinuumOptions {
+    #[serde(default)]
+    pub law: ContinuumLaw,
+    /// Assumed natural transverse shear strains (Dvorkin–Bathe for 4-node, MITC8 for 8-node).
+    #[serde(default)]
+    pub ans_shear: bool,
+    /// Assumed natural thickness strain sampled at the nodes.
+    #[serde(default)]
+    pub thickness_ans: bool,
+    #[serde(default)]
+    pub eas: EasSpace,
+    /// Gauss points per direction `(ξ, η, ζ)`; default: full in-plane (nodes per side, 4
+    /// for the quartic fully parameterized element), 2 through the thickness.
+    #[serde(default)]
+    pub rule: Option<[usize; 3]>,
+}
+
+impl ContinuumOptions {
+    pub fn name(&self) -> String {
+        let mut s = format!(
+            "continuum {}",
+            match self.law {
+                ContinuumLaw::Svk => "svk",
+                ContinuumLaw::Decoupled => "decoupled",
+            }
+        );
+        if self.ans_shear {
+            s += " + ans-shear";
+        }
+        if self.thickness_ans {
+            s += " + ans-thickness";
+        }
+        if self.eas != EasSpace::None {
+            s += &format!(" + eas-{}", self.eas.name());
+        }
+        s
+    }
+}
+
+/// The tying of the transverse shear strains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ShearTying {
+    None,
+    /// `C_xz` at `(0, ∓1)`, `C_yz` at `(∓1, 0)`, linear in between.
+    DvorkinBathe,
+    /// Six points per component (thesis Fig. 28a, eq. 18.56–18.57).
+    Mitc8,
+}
+
+/// Reference data of the continuum density at a point.
+#[derive(Clone, Debug)]
+pub struct ContinuumPoint {
+    /// Local tensor strain `[E₁₁, E₂₂, E₃₃, E₁₂, E₁₃, E₂₃] = T (C − C₀)` from the metric change
+    /// `[C_xx, C_yy, C_zz, C_xy, C_xz, C_yz]`.
+    pub t: [[f64; 6]; 6],
+    /// Reference invariants.
+    pub c0: [f64; 6],
+    /// Enhanced strain per parameter (local tensor components), already scaled.
+    pub g: Vec<[f64; 6]>,
+}
+
+/// The continuum density with `K − 6` enhanced parameters.
+#[derive(Clone, Debug)]
+pub struct Continuum<const K: usize> {
+    pub material: Elastic,
+    pub law: ContinuumLaw,
+    pub eas: EasSpace,
+    shear: ShearTying,
+    /// Nodes `(ξ, η)` and the shape function of each node's position (thickness tying).
+    thickness_nodes: Option<(Vec<[f64; 2]>, Vec<usize>)>,
+    shape_values: fn([f64; 3], [f64; 3]) -> ancf_core::interpolation::ShapeDerivatives<f64>,
+    /// `T₀` and `det J₀` at the element centre (EAS only).
+    centre: Option<([[f64; 6]; 6], f64)>,
+}
+
+/// `T` with `E_local = T (C − C₀)` for `A = J₀⁻¹ R`: `E_ij = Σ_ab A_ai A_bj ½ ΔC_ab`.
+fn strain_map(a: &Matrix3<f64>) -> [[f64; 6]; 6] {
+    // invariant order (a, b) and local order (i, j)
+    const IDX: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+    let mut t = [[0.0; 6]; 6];
+    for (r, &(i, j)) in IDX.iter().enumerate() {
+        for (c, &(p, q)) in IDX.iter().enumerate() {
+            // ½ ΔC_pq appears at (p, q) and, off the diagonal, at (q, p).
+            let v = if p == q {
+                a[(p, i)] * a[(q, j)]
+            } else {
+                a[(p, i)] * a[(q, j)] + a[(q, i)] * a[(p, j)]
+            };
+            t[r][c] = 0.5 * v;
+        }
+    }
+    t
+}
+
+/// `A = J₀⁻¹ R` and `det J₀` from the reference gradient at a point.
+fn local_map(g0: &[Vector3<f64>]) -> Result<(Matrix3<f64>, f64), String> {
+    let frame = SurfaceFrame::new(&g0[0], &g0[1])?;
+    let j0 = Matrix3::from_columns(&[g0[0], g0[1], g0[2]]);
+    let det = j0.determinant();
+    let r = Matrix3::from_columns(&[frame.e1, frame.e2, frame.e3]);
+    let inv = j0
+        .try_inverse()
+        .ok_or_else(|| format!("singular reference gradient (det J₀ = {det:.3e})"))?;
+    Ok((inv * r, det))
+}
+
+impl<const K: usize> Continuum<K> {
+    /// The density for interpolation `I` on the reference coordinates `q0`.
+    pub fn new<I: Interpolation>(
+        material: Elastic,
+        options: &ContinuumOptions,
+        half: [f64; 3],
+        q0: &[f64],
+    ) -> Result<Self, String> {
+        let n_alpha = options.eas.len();
+        if n_alpha + 6 != K {
+            return Err(format!(
+                "continuum density with {} enhanced parameters declared as Continuum<{K}>",
+                n_alpha
+            ));
+        }
+        let residual = options.eas.patch_condition_residual();
+        if residual > 1e-14 {
+            return Err(format!(
+                "EAS space {} violates the patch-test condition ∫ M̂ dV = 0 (eq. 18.60): residual {residual:.3e}",
+                options.eas.name()
+            ));
+        }
+        let shear = if !options.ans_shear {
+            ShearTying::None
+        } else {
+            match I::N_NODES {
+                4 => ShearTying::DvorkinBathe,
+                8 => ShearTying::Mitc8,
+                n => {
+                    return Err(format!(
+                        "{}: ANS transverse shear is defined for 4-node (Dvorkin–Bathe) and 8-node (MITC8) \
+                         elements, not {n}-node ones",
+                        I::NAME
+                    ))
+                }
+            }
+        };
+        let thickness_nodes = if options.thickness_ans {
+            let mut nodes = Vec::new();
+            let mut dofs = Vec::new();
+            for (node, xi) in I::NODES.iter().enumerate() {
+                let k = I::DOFS
+                    .iter()
+                    .position(|d| d.node == node && d.functional.dx + d.functional.dy + d.functional.dz == 0)
+                    .ok_or_else(|| format!("{}: node {node} has no position coordinates", I::NAME))?;
+                nodes.push([xi[0], xi[1]]);
+                dofs.push(k);
+            }
+            Some((nodes, dofs))
+        } else {
+            None
+        };
+        let centre = if n_alpha > 0 {
+            let sd = shape_derivatives::<I, f64>([0.0; 3], half);
+            let q0v = as_vectors(q0);
+            let gather = |b: &[f64]| -> Vector3<f64> { b.iter().zip(&q0v).map(|(bi, qi)| qi * *bi).sum() };
+            let g0 = [gather(&sd.n_x), gather(&sd.n_y), gather(&sd.n_z)];
+            let (a, det) = local_map(&g0).map_err(|e| format!("{} at the element centre: {e}", I::NAME))?;
+            Some((strain_map(&a), det))
+        } else {
+            None
+        };
+        Ok(Self {
+            material,
+            law: options.law,
+            eas: options.eas,
+            shear,
+            thickness_nodes,
+            shape_values: shape_derivatives::<I, f64>,
+            centre,
+        })
+    }
+
+    fn shear_sites(&self) -> Vec<([f64; 2], [f64; 2])> {
+        // (C_xz site, C_yz site) pairs
+        match self.shear {
+            ShearTying::None => vec![],
+            ShearTying::DvorkinBathe => vec![([0.0, -1.0], [-1.0, 0.0]), ([0.0, 1.0], [1.0, 0.0])],
+            ShearTying::Mitc8 => tying_points_xz().iter().map(|p| (*p, [p[1], p[0]])).collect(),
+        }
+    }
+
+    /// Weights of the tying strains of `C_xz` at `(ξ, η)` (those of `C_yz` by symmetry).
+    fn shear_weights(&self, xi: f64, eta: f64) -> Vec<f64> {
+        match self.shear {
+            ShearTying::None => vec![],
+            ShearTying::DvorkinBathe => vec![0.5 * (1.0 - eta), 0.5 * (1.0 + eta)],
+            ShearTying::Mitc8 => {
+                let h = ans_functions_xz(xi, eta);
+                vec![h[0], h[1], h[2], h[3], 0.5 * h[4], 0.5 * h[4]]
+            }
+        }
+    }
+}
+
+impl<const K: usize> Density<K> for Continuum<K> {
+    type Point = ContinuumPoint;
+
+    fn name(&self) -> &'static str {
+        "continuum"
+    }
+
+    fn measure(&self) -> Measure {
+        Measure::Volume
+    }
+
+    fn n_enhanced(&self) -> usize {
+        K - 6
+    }
+
+    /// `r_x, r_y, r_z` at the point (0–2); then `r_x, r_z` at the `C_xz` and `r_y, r_z` at the
+    /// `C_yz` tying points of the layer; then `r_z` at the nodes of the layer.
+    fn kinematics(&self) -> Vec<KinematicVector> {
+        let d = |derivative: [u8; 3], site: Site| KinematicVector { derivative, site };
+        let mut v = vec![
+            KinematicVector::at_point([1, 0, 0]),
+            KinematicVector::at_point([0, 1, 0]),
+            KinematicVector::at_point([0, 0, 1]),
+        ];
+        let sites = self.shear_sites();
+        for (pxz, _) in &sites {
+            v.push(d([1, 0, 0], Site::Layer(*pxz)));
+            v.push(d([0, 0, 1], Site::Layer(*pxz)));
+        }
+        for (_, pyz) in &sites {
+            v.push(d([0, 1, 0], Site::Layer(*pyz)));
+            v.push(d([0, 0, 1], Site::Layer(*pyz)));
+        }
+        if let Some((nodes, _)) = &self.thickness_nodes {
+            for p in nodes {
+                v.push(d([0, 0, 1], Site::Layer(*p)));
+            }
+        }
+        v
+    }
+
+    fn prepare(&self, xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<ContinuumPoint>, String> {
+        let (a, det) = local_map(g0)?;
+        if !(det > 0.0) {
+            return Err(format!(
+                "left-handed or degenerate reference: det [R_x R_y R_z] = {det:.3e} (the transverse slope \
+                 points against the normal of the node ordering)"
+            ));
+        }
+        let one = |prim| vec![InvariantTerm { coef: 1.0, prim }];
+        let ns = self.shear_sites().len();
+        let (cxz, cyz) = if ns == 0 {
+            (one(Primitive::Dot(0, 2)), one(Primitive::Dot(1, 2)))
+        } else {
+            let wxz = self.shear_weights(xi[0], xi[1]);
+            let wyz = self.shear_weights(xi[1], xi[0]);
+            let xz = (0..ns)
+                .map(|t| InvariantTerm {
+                    coef: wxz[t],
+                    prim: Primitive::Dot(3 + 2 * t, 4 + 2 * t),
+                })
+                .collect();
+            let yz = (0..ns)
+                .map(|t| InvariantTerm {
+                    coef: wyz[t],
+                    prim: Primitive::Dot(3 + 2 * ns + 2 * t, 4 + 2 * ns + 2 * t),
+                })
+                .collect();
+            (xz, yz)
+        };
+        let czz = match &self.thickness_nodes {
+            None => one(Primitive::Dot(2, 2)),
+            Some((_, dofs)) => {
+                let first = 3 + 4 * ns;
+                let n = (self.shape_values)([xi[0], xi[1], 0.0], [1.0; 3]).n;
+                dofs.iter()
+                    .enumerate()
+                    .map(|(node, &k)| InvariantTerm {
+                        coef: n[k],
+                        prim: Primitive::Dot(first + node, first + node),
+                    })
+                    .collect()
+            }
+        };
+        let invariants = Invariants {
+            terms: vec![
+                one(Primitive::Dot(0, 0)),
+                one(Primitive::Dot(1, 1)),
+                czz,
+                one(Primitive::Dot(0, 1)),
+                cxz,
+                cyz,
+            ],
+        };
+        let mut c0 = [0.0; 6];
+        invariants.eval(g0, &mut c0);
+        let g = match self.centre {
+            None => vec![],
+            Some((t0, det0)) => {
+                let s = det0 / det;
+                self.eas
+                    .basis(xi)
+                    .into_iter()
+                    .map(|m| {
+                        std::array::from_fn(|r| {
+                            s * (0..6).map(|c| local_from_natural(&t0, m, r, c)).sum::<f64>()
+                        })
+                    })
+                    .collect()
+            }
+        };
+        Ok(Prepared {
+            point: ContinuumPoint {
+                t: strain_map(&a),
+                c0,
+                g,
+            },
+            invariants,
+        })
+    }
+
+    fn density<D: Scalar>(&self, args: &[D; K], p: &ContinuumPoint) -> D {
+        let dc: [D; 6] = std::array::from_fn(|k| args[k] - p.c0[k]);
+        let mut e: [D; 6] = std::array::from_fn(|r| {
+            let t = &p.t[r];
+            dc[0] * t[0] + dc[1] * t[1] + dc[2] * t[2] + dc[3] * t[3] + dc[4] * t[4] + dc[5] * t[5]
+        });
+        for (j, gj) in p.g.iter().enumerate() {
+            let a = args[6 + j];
+            for r in 0..6 {
+                if gj[r] != 0.0 {
+                    e[r] += a * gj[r];
+                }
+            }
+        }
+        let m = &self.material;
+        match self.law {
+            ContinuumLaw::Svk => {
+                let tr = e[0] + e[1] + e[2];
+                let mu = m.shear_modulus();
+                tr * tr * (0.5 * m.lame_lambda())
+                    + (e[0] * e[0]
+                        + e[1] * e[1]
+                        + e[2] * e[2]
+                        + (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]) * 2.0)
+                        * mu
+            }
+            ContinuumLaw::Decoupled => {
+                crate::kirchhoff::plane_stress_energy([e[0], e[1], e[3] * 2.0], m)
+                    + (e[4] * e[4] + e[5] * e[5]) * (2.0 * SHEAR_CORRECTION * m.shear_modulus())
+                    + e[2] * e[2] * (0.5 * m.young)
+            }
+        }
+    }
+}
+
+/// Entry `(r, c)` of the map of a natural-coordinate enhanced strain `m` (tensor components
+/// in the module's Voigt order) to local components with the centre map `T₀`: the covariant
+/// tensor `m` enters `T₀` as a metric change `ΔC = 2 m`.
+#[inline]
+fn local_from_natural(t0: &[[f64; 6]; 6], m: [f64; 6], r: usize, c: usize) -> f64 {
+    t0[r][c] * 2.0 * m[c]
+}
+
+/// A continuum shell element: the model is a [`Term`] without EAS, an [`EasTerm`] with.
+pub type ContinuumElement<I, const K: usize> = AncfElement<I, Term<I, Continuum<K>, K>>;
+/// A continuum shell element with `A` condensed enhanced parameters.
+pub type ContinuumEasElement<I, const K: usize, const A: usize> =
+    AncfElement<I, EasTerm<I, Continuum<K>, K, A>>;
+
+fn continuum_rule<I: Interpolation>(options: &ContinuumOptions) -> Result<CellRule, String> {
+    let deg = |axis: usize| I::MONOMIALS.iter().map(|m| m[axis] as usize).max().unwrap_or(0);
+    let [nx, ny, nz] = options.rule.unwrap_or([deg(0) + 1, deg(1) + 1, 2]);
+    if [nx, ny, nz].iter().any(|&n| n == 0 || n > 10) {
+        return Err(format!(
+            "continuum rule {:?}: Gauss points per direction must be 1 … 10",
+            [nx, ny, nz]
+        ));
+    }
+    if I::MONOMIALS.iter().all(|m| m[2] == 0) {
+        return Err(format!(
+            "{}: the continuum energy needs a through-thickness field (nodal r_z)",
+            I::NAME
+        ));
+    }
+    Ok(CellRule::volume(
+        &gauss_legendre(nx),
+        &gauss_legendre(ny),
+        &gauss_legendre(nz),
+    ))
+}
+
+fn half_extents(thickness: f64, length: f64, width: f64) -> Result<[f64; 3], String> {
+    if [thickness, length, width]
+        .iter()
+        .any(|x| !(x.is_finite() && *x > 0.0))
+    {
+        return Err(format!(
+            "element length, width and thickness must be positive, got {length}, {width}, {thickness}"
+        ));
+    }
+    Ok([0.5 * length, 0.5 * width, 0.5 * thickness])
+}
+
+/// A continuum element without enhanced strains (`options.eas` must be `None`).
+pub fn continuum_plain<I: Interpolation>(
+    material: Elastic,
+    thickness: f64,
+    length: f64,
+    width: f64,
+    q0: Vec<f64>,
+    options: ContinuumOptions,
+) -> Result<ContinuumElement<I, 6>, String> {
+    let half = half_extents(thickness, length, width)?;
+    let density = Continuum::<6>::new::<I>(material, &options, half, &q0)?;
+    let term = Term::new(density, continuum_rule::<I>(&options)?, half, &q0)?;
+    Ok(AncfElement::new(
+        format!("{} {}", I::NAME, options.name()),
+        term,
+        half,
+        q0,
+    ))
+}
+
+/// A continuum element with `A = K − 6` condensed enhanced parameters.
+pub fn continuum_eas<I: Interpolation, const K: usize, const A: usize>(
+    material: Elastic,
+    thickness: f64,
+    length: f64,
+    width: f64,
+    q0: Vec<f64>,
+    options: ContinuumOptions,
+) -> Result<ContinuumEasElement<I, K, A>, String> {
+    let half = half_extents(thickness, length, width)?;
+    let density = Continuum::<K>::new::<I>(material, &options, half, &q0)?;
+    let term = EasTerm::new(density, continuum_rule::<I>(&options)?, half, &q0)?;
+    Ok(AncfElement::new(
+        format!("{} {}", I::NAME, options.name()),
+        term,
+        half,
+        q0,
+    ))
+}
+
+/// A continuum element of any EAS space, boxed.
+pub fn continuum<I: Interpolation>(
+    material: Elastic,
+    thickness: f64,
+    length: f64,
+    width: f64,
+    q0: Vec<f64>,
+    options: ContinuumOptions,
+) -> Result<Box<dyn Element>, String> {
+    Ok(match options.eas {
+        EasSpace::None => Box::new(continuum_plain::<I>(
+            material, thickness, length, width, q0, options,
+        )?),
+        EasSpace::ThicknessLinear => Box::new(continuum_eas::<I, 7, 1>(
+            material, thickness, length, width, q0, options,
+        )?),
+        EasSpace::Yamashita5 => Box::new(continuum_eas::<I, 11, 5>(
+            material, thickness, length, width, q0, options,
+        )?),
+        EasSpace::SolidShell9 => Box::new(continuum_eas::<I, 15, 9>(
+            material, thickness, length, width, q0, options,
+        )?),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_eas_space_satisfies_the_patch_condition() {
+        for s in [
+            EasSpace::ThicknessLinear,
+            EasSpace::Yamashita5,
+            EasSpace::SolidShell9,
+        ] {
+            assert!(s.patch_condition_residual() < 1e-15, "{}", s.name());
+        }
+    }
+
+    #[test]
+    fn strain_map_of_the_identity_is_half_the_metric_change() {
+        let t = strain_map(&Matrix3::identity());
+        for (r, row) in t.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                let expect = if r == c { 0.5 } else { 0.0 };
+                assert_eq!(*v, expect, "({r}, {c})");
+            }
+        }
+    }
+}

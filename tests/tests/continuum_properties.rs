@@ -1,0 +1,179 @@
+//! Property tests of the continuum-mechanics shell energy (Saint Venant–Kirchhoff and the
+//! decoupled law, ANS for transverse shear and thickness, EAS condensed on the element) on
+//! random flat rectangular, skew and distorted references and cylindrical panels:
+//!
+//! * a rigid motion gives `|W| ≤ 1e-12 E h A` and `|Q| ≤ 1e-9` of the force scale, and the
+//!   reference is strain-free;
+//! * the fast path equals the oracle for `W`, `Q`, `K` within 1e-10 relative — for EAS
+//!   variants the *condensed* `W̃, Q̃, K̃` against the oracle of the condensed energy (one
+//!   Newton step for `α` in nested dual arithmetic, see `ancf_core::eas`);
+//! * `Q` and `K` agree with central finite differences of `W` and `Q` within 1e-6.
+//!
+//! The variants are the peer-equivalent ones (3423-like: 4-node ANS + 5-parameter EAS;
+//! 3443-like: fully parameterized 4×4×2; 3833-like: 8-node `r, r_z, r_zz` 3×3×2) and the
+//! remedies offered for the 4-, 8- and 9-node elements.
+
+use ancf_core::element::{AncfElement, EnergyModel};
+use ancf_core::interpolation::Interpolation;
+use ancf_core::material::Elastic;
+use ancf_core::nalgebra::allocator::Allocator;
+use ancf_core::nalgebra::{DefaultAllocator, Rotation3, Unit, Vector3, U1};
+use ancf_core::num_dual::Dual2Vec;
+use ancf_core::scalar::Scalar;
+use ancf_elements::continuum::{continuum_eas, continuum_plain, ContinuumLaw, ContinuumOptions, EasSpace};
+use ancf_elements::{Shell4, Shell8, Shell8Q, Shell9, ShellFp48};
+use ancf_tests::properties::{self, Subject};
+use ancf_tests::*;
+use proptest::prelude::*;
+
+#[derive(Clone, Debug)]
+struct Case {
+    reference: ShellReference,
+    material: Elastic,
+    thickness_ratio: f64,
+    law: ContinuumLaw,
+    perturbation: Vec<f64>,
+    amplitude: f64,
+    rotation: (Vector3<f64>, f64),
+    translation: Vector3<f64>,
+}
+
+fn case(ndof: usize, flat_only: bool) -> impl Strategy<Value = Case> {
+    (
+        shell_reference(),
+        (1e6f64..1e11, 0.0f64..0.45),
+        0.005f64..0.2,
+        any::<bool>(),
+        prop::collection::vec(-1.0f64..1.0, ndof),
+        0.0f64..0.08,
+        (prop::array::uniform3(-1.0f64..1.0), -3.1f64..3.1),
+        prop::array::uniform3(-10.0f64..10.0),
+    )
+        .prop_filter("flat references only", move |t| {
+            !flat_only || matches!(t.0, ShellReference::Quad(_))
+        })
+        .prop_map(
+            |(reference, (e, nu), ratio, decoupled, perturbation, amplitude, (axis, angle), t)| Case {
+                reference,
+                material: Elastic::new(e, nu, 1000.0).unwrap(),
+                thickness_ratio: ratio,
+                law: if decoupled {
+                    ContinuumLaw::Decoupled
+                } else {
+                    ContinuumLaw::Svk
+                },
+                perturbation,
+                amplitude,
+                rotation: (Vector3::from(axis) + Vector3::new(1e-3, 0.0, 0.0), angle),
+                translation: Vector3::from(t),
+            },
+        )
+}
+
+/// Run the shared checks on an element built by `make` for the case.
+fn check<I: Interpolation, M: EnergyModel<I>>(
+    c: &Case,
+    make: impl Fn(Elastic, f64, f64, f64, Vec<f64>, ContinuumLaw) -> Result<AncfElement<I, M>, String>,
+) -> Result<(), TestCaseError>
+where
+    Dual2Vec<f64, I::Dofs>: Scalar,
+    DefaultAllocator: Allocator<U1, I::Dofs> + Allocator<I::Dofs, I::Dofs>,
+{
+    let (l, w) = c.reference.size();
+    let lc = l.min(w);
+    let thickness = c.thickness_ratio * lc;
+    let q0 = c.reference.nodal_coordinates::<I>(thickness);
+    let element = make(c.material, thickness, l, w, q0, c.law).expect("valid element");
+    let s = Subject::new(&element, c.material.young, thickness, lc, c.reference.area());
+    let rot = Rotation3::from_axis_angle(&Unit::new_normalize(c.rotation.0), c.rotation.1);
+    properties::rigid_body(&s, &rot, &c.translation)?;
+    let q = s.deformed(&c.perturbation, c.amplitude);
+    properties::fast_equals_oracle(&s, &q)?;
+    properties::finite_differences(&s, &q)?;
+    Ok(())
+}
+
+fn options(law: ContinuumLaw, ans_shear: bool, thickness_ans: bool, eas: EasSpace) -> ContinuumOptions {
+    ContinuumOptions {
+        law,
+        ans_shear,
+        thickness_ans,
+        eas,
+        rule: None,
+    }
+}
+
+macro_rules! continuum_properties {
+    ($name:ident, $interp:ty, $cases:expr, $flat:expr, |$m:ident, $h:ident, $l:ident, $w:ident, $q0:ident, $law:ident| $make:expr) => {
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases($cases))]
+            #[test]
+            fn $name(c in case(3 * <$interp>::N_SHAPE, $flat)) {
+                check::<$interp, _>(&c, |$m, $h, $l, $w, $q0, $law| $make)?;
+            }
+        }
+    };
+}
+
+// 4-node r, r_z
+continuum_properties!(shell4_plain, Shell4, 32, false, |m, h, l, w, q0, law| {
+    continuum_plain::<Shell4>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
+});
+continuum_properties!(shell4_ans, Shell4, 32, false, |m, h, l, w, q0, law| {
+    continuum_plain::<Shell4>(m, h, l, w, q0, options(law, true, true, EasSpace::None))
+});
+// 3423-like: ANS shear + corner thickness ANS + 5-parameter EAS
+continuum_properties!(
+    shell4_ans_eas5_3423_like,
+    Shell4,
+    32,
+    false,
+    |m, h, l, w, q0, law| {
+        continuum_eas::<Shell4, 11, 5>(m, h, l, w, q0, options(law, true, true, EasSpace::Yamashita5))
+    }
+);
+continuum_properties!(shell4_eas1, Shell4, 16, false, |m, h, l, w, q0, law| {
+    continuum_eas::<Shell4, 7, 1>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        options(law, false, false, EasSpace::ThicknessLinear),
+    )
+});
+// 8-node r, r_z
+continuum_properties!(shell8_plain, Shell8, 16, false, |m, h, l, w, q0, law| {
+    continuum_plain::<Shell8>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
+});
+continuum_properties!(shell8_ans_eas9, Shell8, 12, false, |m, h, l, w, q0, law| {
+    continuum_eas::<Shell8, 15, 9>(m, h, l, w, q0, options(law, true, true, EasSpace::SolidShell9))
+});
+// 9-node r, r_z
+continuum_properties!(
+    shell9_ans_thickness_eas9,
+    Shell9,
+    12,
+    false,
+    |m, h, l, w, q0, law| {
+        continuum_eas::<Shell9, 15, 9>(m, h, l, w, q0, options(law, false, true, EasSpace::SolidShell9))
+    }
+);
+// 3833-like: 8-node r, r_z, r_zz, 3×3×2
+continuum_properties!(shell8q_3833_like, Shell8Q, 12, false, |m, h, l, w, q0, law| {
+    continuum_plain::<Shell8Q>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
+});
+// 3443-like: fully parameterized, 4×4×2 (a single element: its in-plane slopes are its own)
+continuum_properties!(fp48_3443_like, ShellFp48, 16, false, |m, h, l, w, q0, law| {
+    continuum_plain::<ShellFp48>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
+});
+continuum_properties!(fp48_eas1, ShellFp48, 12, true, |m, h, l, w, q0, law| {
+    continuum_eas::<ShellFp48, 7, 1>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        options(law, false, false, EasSpace::ThicknessLinear),
+    )
+});
