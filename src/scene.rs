@@ -5,7 +5,7 @@
 //! values (`h ≤ 0`, `ν ≥ 0.5`, zero-area elements) are rejected with the reason. See
 //! `scenes/` for examples and the README for the reference of every field.
 
-use crate::variant::{ElementOptions, Variant};
+use crate::variant::{ElementOptions, EnergyKind, Variant};
 use ancf_core::element::{Edge, ElementLoad};
 use ancf_core::geometry::BilinearQuad;
 use ancf_core::interpolation::Functional;
@@ -14,6 +14,7 @@ use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
 use ancf_core::quadrature::RuleKind;
+use ancf_elements::continuum::{ContinuumLaw, EasSpace};
 use ancf_elements::kirchhoff::CurvatureMeasure;
 use ancf_elements::shell::Remedy;
 use ancf_solvers::NewtonOptions;
@@ -85,6 +86,24 @@ pub struct ElementSpec {
     /// 19.3): `thickness_ans = true` samples `r_z·r_z` at the nodes.
     #[serde(default)]
     pub thickness_ans: Option<bool>,
+    /// Energy of the shells: `midplane` (thesis eq. 17.49, the default) or `continuum`
+    /// (Green–Lagrange strain of the 3-D field, through-thickness quadrature).
+    #[serde(default)]
+    pub energy: Option<EnergyKind>,
+    /// Material law of the continuum energy: `svk` (default) or `decoupled`.
+    #[serde(default)]
+    pub law: Option<ContinuumLaw>,
+    /// Assumed natural transverse shear strains of the continuum energy (Dvorkin–Bathe for
+    /// 4-node, MITC8 for 8-node elements).
+    #[serde(default)]
+    pub ans_shear: Option<bool>,
+    /// Enhanced assumed strains of the continuum energy: `none`, `thickness-linear`,
+    /// `yamashita5`, `solid-shell9`.
+    #[serde(default)]
+    pub eas: Option<EasSpace>,
+    /// Gauss points per direction `[ξ, η, ζ]` of the continuum energy.
+    #[serde(default)]
+    pub rule: Option<[usize; 3]>,
 }
 
 impl ElementSpec {
@@ -95,6 +114,11 @@ impl ElementSpec {
             curvature: self.curvature,
             remedy: self.remedy,
             thickness_ans: self.thickness_ans,
+            energy: self.energy,
+            law: self.law,
+            ans_shear: self.ans_shear,
+            eas: self.eas,
+            rule: self.rule,
         }
     }
 }

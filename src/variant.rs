@@ -5,10 +5,11 @@ use ancf_core::geometry::{nodal_coordinates, Geometry};
 use ancf_core::interpolation::{Functional, Interpolation};
 use ancf_core::material::Elastic;
 use ancf_core::quadrature::RuleKind;
+use ancf_elements::continuum::{continuum, ContinuumLaw, ContinuumOptions, EasSpace};
 use ancf_elements::kirchhoff::CurvatureMeasure;
 use ancf_elements::shell::{shell, Remedy, ShellOptions};
 use ancf_elements::{
-    thin_plate, Shell4, Shell8, Shell8Q, Shell9, Thin36C0, Thin36C1, Thin48C1, ThinPlateOptions,
+    thin_plate, Shell4, Shell8, Shell8Q, Shell9, ShellFp48, Thin36C0, Thin36C1, Thin48C1, ThinPlateOptions,
 };
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +24,19 @@ pub enum Variant {
     Shell8,
     Shell9,
     Shell8Q,
+    /// Fully parameterized 4-node element, nodal `r, r_x, r_y, r_z` (thesis Section 4).
+    Fp48,
+}
+
+/// The energy of a shell variant.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EnergyKind {
+    /// The elastic midplane energy of thesis eq. 17.49.
+    #[default]
+    Midplane,
+    /// The continuum-mechanics energy (Saint Venant–Kirchhoff or decoupled law).
+    Continuum,
 }
 
 /// Options of a variant (each family uses the ones that apply to it).
@@ -35,10 +49,17 @@ pub struct ElementOptions {
     pub remedy: Option<Remedy>,
     /// Assumed natural thickness strain of the shear deformable shells (thesis Section 19.3).
     pub thickness_ans: Option<bool>,
+    /// Midplane or continuum energy of the shells.
+    pub energy: Option<EnergyKind>,
+    /// Continuum energy: material law, ANS shear, EAS space, Gauss rule.
+    pub law: Option<ContinuumLaw>,
+    pub ans_shear: Option<bool>,
+    pub eas: Option<EasSpace>,
+    pub rule: Option<[usize; 3]>,
 }
 
 impl Variant {
-    pub const ALL: [Variant; 7] = [
+    pub const ALL: [Variant; 8] = [
         Variant::Thin48C1,
         Variant::Thin36C1,
         Variant::Thin36C0,
@@ -46,6 +67,7 @@ impl Variant {
         Variant::Shell8,
         Variant::Shell9,
         Variant::Shell8Q,
+        Variant::Fp48,
     ];
 
     pub fn name(&self) -> &'static str {
@@ -57,6 +79,7 @@ impl Variant {
             Variant::Shell8 => Shell8::NAME,
             Variant::Shell9 => Shell9::NAME,
             Variant::Shell8Q => Shell8Q::NAME,
+            Variant::Fp48 => ShellFp48::NAME,
         }
     }
 
@@ -64,7 +87,7 @@ impl Variant {
     pub fn is_shell(&self) -> bool {
         matches!(
             self,
-            Variant::Shell4 | Variant::Shell8 | Variant::Shell9 | Variant::Shell8Q
+            Variant::Shell4 | Variant::Shell8 | Variant::Shell9 | Variant::Shell8Q | Variant::Fp48
         )
     }
 
@@ -96,6 +119,7 @@ impl Variant {
             Variant::Shell8 => Shell8::DOFS,
             Variant::Shell9 => Shell9::DOFS,
             Variant::Shell8Q => Shell8Q::DOFS,
+            Variant::Fp48 => ShellFp48::DOFS,
         };
         let mut v: Vec<Functional> = Vec::new();
         for d in dofs {
@@ -129,9 +153,28 @@ impl Variant {
                     self.name()
                 ));
             }
-        } else if o.remedy.is_some() || o.thickness_ans.is_some() {
+            let continuum = o.energy == Some(EnergyKind::Continuum);
+            if continuum && o.remedy.is_some() {
+                return Err(
+                    "remedy applies to the midplane energy; the continuum energy takes ans_shear, thickness_ans \
+                     and eas"
+                        .into(),
+                );
+            }
+            if !continuum && (o.law.is_some() || o.ans_shear.is_some() || o.eas.is_some() || o.rule.is_some())
+            {
+                return Err("law, ans_shear, eas and rule apply to energy = \"continuum\"".into());
+            }
+        } else if o.remedy.is_some()
+            || o.thickness_ans.is_some()
+            || o.energy.is_some()
+            || o.law.is_some()
+            || o.ans_shear.is_some()
+            || o.eas.is_some()
+            || o.rule.is_some()
+        {
             return Err(format!(
-                "remedy and thickness_ans apply to the shell variants, not {}",
+                "remedy, thickness_ans, energy, law, ans_shear, eas and rule apply to the shell variants, not {}",
                 self.name()
             ));
         }
@@ -163,16 +206,34 @@ impl Variant {
             remedy: options.remedy.unwrap_or_default(),
             thickness_ans: options.thickness_ans.unwrap_or(false),
         };
+        let co = ContinuumOptions {
+            law: options.law.unwrap_or_default(),
+            ans_shear: options.ans_shear.unwrap_or(false),
+            thickness_ans: options.thickness_ans.unwrap_or(false),
+            eas: options.eas.unwrap_or_default(),
+            rule: options.rule,
+        };
+        let energy = options.energy.unwrap_or_default();
         macro_rules! shell_variant {
             ($i:ty) => {
-                Box::new(shell::<$i>(
-                    material,
-                    thickness,
-                    length,
-                    width,
-                    nodal_coordinates::<$i, _>(geometry, half),
-                    so,
-                )?)
+                match energy {
+                    EnergyKind::Midplane => Box::new(shell::<$i>(
+                        material,
+                        thickness,
+                        length,
+                        width,
+                        nodal_coordinates::<$i, _>(geometry, half),
+                        so,
+                    )?),
+                    EnergyKind::Continuum => continuum::<$i>(
+                        material,
+                        thickness,
+                        length,
+                        width,
+                        nodal_coordinates::<$i, _>(geometry, half),
+                        co,
+                    )?,
+                }
             };
         }
         Ok(match self {
@@ -180,6 +241,7 @@ impl Variant {
             Variant::Shell8 => shell_variant!(Shell8),
             Variant::Shell9 => shell_variant!(Shell9),
             Variant::Shell8Q => shell_variant!(Shell8Q),
+            Variant::Fp48 => shell_variant!(ShellFp48),
             Variant::Thin48C1 => Box::new(thin_plate::<Thin48C1>(
                 material,
                 thickness,
