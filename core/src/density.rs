@@ -87,16 +87,21 @@ pub trait Density<const N: usize>: Send + Sync + Clone + std::fmt::Debug + 'stat
     /// An error names the degeneracy (vanishing normal, left-handed slopes, ...).
     fn prepare(&self, xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<Self::Point>, String>;
 
-    /// The number of *enhanced parameters* among the `N` arguments of
-    /// [`Density::density`]: the last `n_enhanced` arguments are element-wide parameters
-    /// `α` (enhanced assumed strains, thesis eq. 18.58–18.59), the first `N − n_enhanced`
-    /// are the invariants. Densities with enhanced parameters are integrated by
-    /// [`crate::eas::EasTerm`], which condenses `α` out statically.
+    /// The number `A` of *enhanced parameters* `α` (enhanced assumed strains, thesis
+    /// eq. 18.58–18.59): element-wide parameters whose enhanced strains `G α` are *added to
+    /// the invariants*, `args = I(g) + Gᵀ α` (see [`Density::enhancement`]). Densities with
+    /// enhanced parameters are integrated by [`crate::eas::EasTerm`], which condenses `α`
+    /// out statically.
     fn n_enhanced(&self) -> usize {
         0
     }
 
-    /// The energy per unit reference measure; `args` are the invariants followed by the
-    /// enhanced parameters, if any.
+    /// The enhancement `G` at a point, row-major `A × N`: the density is evaluated on
+    /// `args_k = I_k + Σ_j G[j·N + k] α_j`. Empty without enhanced parameters.
+    fn enhancement<'a>(&self, _point: &'a Self::Point) -> &'a [f64] {
+        &[]
+    }
+
+    /// The energy per unit reference measure as a function of the (enhanced) invariants.
     fn density<D: Scalar>(&self, args: &[D; N], point: &Self::Point) -> D;
 }

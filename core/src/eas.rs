@@ -1,8 +1,9 @@
 //! Enhanced assumed strains with element-level static condensation (thesis Section 18.3).
 //!
-//! An enhanced density has `N` arguments: `N − A` invariants of the kinematic vectors and
-//! `A` element-wide *enhanced parameters* `α` ([`Density::n_enhanced`]); it adds the
-//! enhanced strain `ε^EAS = G α` (eq. 18.59) to the compatible strain (eq. 18.58). The
+//! An enhanced density declares `A` element-wide *enhanced parameters* `α`
+//! ([`Density::n_enhanced`]) and, at every point, the enhancement `G` that adds the enhanced
+//! strain `ε^EAS = G α` (eq. 18.59) to its invariants, i.e. to the compatible strain
+//! (eq. 18.58): `ψ(I + Gᵀα)`. The
 //! element energy `W(q, α)` is stationary in `α` at equilibrium of the element, so `α` is
 //! condensed out *on the element*: for coordinates `q`,
 //!
@@ -13,8 +14,9 @@
 //! K̃    = ∂²W/∂q² − Γᵀ H⁻¹ Γ,   H = ∂²W/∂α²,  Γ = ∂²W/∂α∂q   (eq. 18.63–18.64)
 //! ```
 //!
-//! `H`, `Γ`, `h` come from the same fast-path AD as every other term (the density is
-//! differentiated over its invariants *and* `α`, see
+//! `H`, `Γ`, `h` come from the same fast-path AD as every other term: the density is
+//! differentiated over its `N` invariants only and the chain rule through the linear map
+//! `G` gives the `α` derivatives (`∂ψ/∂α = G ψ'`, `∂²ψ/∂α² = G ψ'' Gᵀ`, see
 //! [`Term::density_derivatives_enhanced`]); nothing is derived by hand.
 //!
 //! **State.** The thesis (eq. 18.61) keeps `α` and the matrices `H, Γ, h` of every element
@@ -39,7 +41,7 @@ use crate::interpolation::Interpolation;
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
 use crate::smalldual::Hyper;
-use crate::term::{as_vectors, EnhancedPoint, Term};
+use crate::term::{as_vectors, enhance, EnhancedPoint, Term};
 use nalgebra::{Const, SMatrix, SVector, Vector3};
 use num_dual::Dual2SVec;
 
@@ -65,10 +67,9 @@ struct LocalSystem<const A: usize> {
 impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<I, Den, N, A> {
     /// Set up the term; the density must declare exactly `A` enhanced parameters.
     pub fn new(density: Den, rule: CellRule, half: [f64; 3], q0: &[f64]) -> Result<Self, String> {
-        if density.n_enhanced() != A || A == 0 || A >= N {
+        if density.n_enhanced() != A || A == 0 {
             return Err(format!(
-                "{}: EasTerm<{A}> needs a density with {A} enhanced parameters (of {N} arguments), the \
-                 density declares {}",
+                "{}: EasTerm<{A}> needs a density with {A} enhanced parameters, the density declares {}",
                 density.name(),
                 density.n_enhanced()
             ));
@@ -86,23 +87,33 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
     /// `h = ∂W/∂α` and `H = ∂²W/∂α²` at `(q, α)`: the density on second-order duals over all
     /// its arguments, without the chain rule to the kinematic vectors.
     fn local_system(&self, qv: &[Vector3<f64>], alpha: &[f64; A]) -> LocalSystem<A> {
-        let n_inv = N - A;
         let mut g = vec![Vector3::zeros(); self.term.n_vec()];
         let mut sys = LocalSystem {
             h: SVector::zeros(),
             hh: SMatrix::zeros(),
         };
+        let den = self.term.density();
         for p in self.term.points() {
             self.term.kinematic_vectors(p, qv, &mut g);
             let mut args = [0.0; N];
             p.layout.invariants.eval(&g, &mut args);
-            args[n_inv..].copy_from_slice(alpha);
-            let psi = self.term.density().density(&Hyper::seed(args), &p.point);
+            let genh = den.enhancement(&p.point);
+            enhance(&mut args, genh, alpha);
+            let psi = den.density(&Hyper::seed(args), &p.point);
             let d2 = psi.hessian();
+            // h = G ψ', H = G ψ'' Gᵀ
             for i in 0..A {
-                sys.h[i] += p.weight * psi.grad[n_inv + i];
+                let gi = &genh[i * N..(i + 1) * N];
+                sys.h[i] += p.weight * (0..N).map(|k| gi[k] * psi.grad[k]).sum::<f64>();
                 for j in 0..A {
-                    sys.hh[(i, j)] += p.weight * d2[n_inv + i][n_inv + j];
+                    let gj = &genh[j * N..(j + 1) * N];
+                    let mut v = 0.0;
+                    for k in 0..N {
+                        if gi[k] != 0.0 {
+                            v += gi[k] * (0..N).map(|l| d2[k][l] * gj[l]).sum::<f64>();
+                        }
+                    }
+                    sys.hh[(i, j)] += p.weight * v;
                 }
             }
         }
@@ -302,19 +313,14 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
         let mut h = vec![D::zero(); A];
         let mut hh = vec![D::zero(); A * A];
         let half = self.term.half();
-        let n_inv = N - A;
+        let den = self.term.density();
         let mut g = vec![Vector3::new(D::zero(), D::zero(), D::zero()); self.term.n_vec()];
         for p in self.term.points() {
             self.term.kinematic_vectors_generic(p, q, half, &mut g);
             let mut inv = [D::zero(); N];
             p.layout.invariants.eval(&g, &mut inv);
-            let args: [X<D, A>; N] = std::array::from_fn(|k| {
-                if k < n_inv {
-                    X::<D, A>::from_re(inv[k])
-                } else {
-                    alpha_x[k - n_inv]
-                }
-            });
+            let mut args: [X<D, A>; N] = std::array::from_fn(|k| X::<D, A>::from_re(inv[k]));
+            enhance(&mut args, den.enhancement(&p.point), &alpha_x);
             let psi = self.term.density().density(&args, &p.point);
             let v1 = psi.v1.unwrap_generic(nalgebra::U1, Const::<A>);
             let v2 = psi.v2.unwrap_generic(Const::<A>, Const::<A>);

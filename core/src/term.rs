@@ -41,11 +41,65 @@ pub struct TermPoint<P> {
     pub weight: f64,
     /// Row-major `n_vec × n_shape`: `b[c * n_shape + I]`.
     pub b: Vec<f64>,
+    /// The nonzero entries of `b`, row by row (tying-point vectors touch few shape
+    /// functions): the accumulation visits only these.
+    pub b_sparse: SparseRows,
+    /// The nonzero entries of `b`, column by column (`(c, b_cI)` for shape `I`).
+    pub b_columns: SparseRows,
     /// The density's reference data at the point.
     pub point: P,
     /// The invariants and their sparsity, shared by all points of a term that have the
     /// same invariants (all of them, unless coefficients vary, as with ANS weights).
     pub layout: Arc<InvariantLayout>,
+}
+
+/// The nonzero entries of a row-major matrix, row by row.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SparseRows {
+    /// Row `c` is `index[offsets[c]..offsets[c + 1]]`, `value[...]`.
+    pub offsets: Vec<usize>,
+    pub index: Vec<usize>,
+    pub value: Vec<f64>,
+}
+
+impl SparseRows {
+    /// The nonzeros of the `rows × cols` row-major matrix `m`.
+    pub fn new(m: &[f64], cols: usize) -> Self {
+        let mut s = Self {
+            offsets: vec![0],
+            ..Default::default()
+        };
+        for row in m.chunks_exact(cols) {
+            for (j, &v) in row.iter().enumerate() {
+                if v != 0.0 {
+                    s.index.push(j);
+                    s.value.push(v);
+                }
+            }
+            s.offsets.push(s.index.len());
+        }
+        s
+    }
+
+    /// The nonzeros of the columns of the row-major matrix `m` with `cols` columns (the
+    /// rows of its transpose).
+    pub fn columns(m: &[f64], cols: usize) -> Self {
+        let rows = m.len() / cols;
+        let t: Vec<f64> = (0..cols * rows)
+            .map(|k| m[(k % rows) * cols + k / rows])
+            .collect();
+        Self::new(&t, rows)
+    }
+
+    /// The nonzeros `(column, value)` of row `c`.
+    #[inline(always)]
+    pub fn row(&self, c: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let r = self.offsets[c]..self.offsets[c + 1];
+        self.index[r.clone()]
+            .iter()
+            .copied()
+            .zip(self.value[r].iter().copied())
+    }
 }
 
 /// The invariants of a density at a point and which kinematic vectors they touch.
@@ -141,8 +195,8 @@ impl InvariantSupport {
 }
 
 /// Stack capacity (3-vectors) of the chain-rule scratch; larger supports use the heap.
-const STACK_SLOTS: usize = 32;
-const STACK_UNION: usize = 16;
+const STACK_SLOTS: usize = 128;
+const STACK_UNION: usize = 32;
 
 /// `a bᵀ`.
 #[inline(always)]
@@ -296,13 +350,19 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             let Prepared { point, invariants } = density
                 .prepare(xi, &g0)
                 .map_err(|e| format!("{} {}: {e}", I::NAME, density.name()))?;
-            if invariants.len() + density.n_enhanced() != N {
+            if invariants.len() != N {
                 return Err(format!(
-                    "{}: density declares {} invariants and {} enhanced parameters, Density<{N}> \
-                     expects {N} arguments",
+                    "{}: density declares {} invariants, Density<{N}> expects {N}",
                     density.name(),
-                    invariants.len(),
-                    density.n_enhanced()
+                    invariants.len()
+                ));
+            }
+            let na = density.n_enhanced();
+            if density.enhancement(&point).len() != na * N {
+                return Err(format!(
+                    "{}: enhancement has {} entries, expected {na} × {N}",
+                    density.name(),
+                    density.enhancement(&point).len()
                 ));
             }
             let layout = match points.last() {
@@ -325,6 +385,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             points.push(TermPoint {
                 xi,
                 weight: w * measure,
+                b_sparse: SparseRows::new(&b, n_shape),
+                b_columns: SparseRows::columns(&b, n_shape),
                 b,
                 point,
                 layout,
@@ -414,11 +476,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let qv = as_vectors(q);
         let mut g = vec![Vector3::zeros(); self.n_vec()];
         let mut w = 0.0;
-        let n_inv = N - alpha.len();
         for p in &self.points {
             self.kinematic_vectors(p, &qv, &mut g);
             let mut inv = Self::invariant_values(p, &g);
-            inv[n_inv..].copy_from_slice(alpha);
+            enhance(&mut inv, self.density.enhancement(&p.point), alpha);
             w += p.weight * self.density.density(&inv, &p.point);
         }
         w
@@ -454,9 +515,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         hess: Option<&mut [Matrix3<f64>]>,
         enhanced: Option<&mut EnhancedPoint>,
     ) -> f64 {
-        let n_inv = N - alpha.len();
+        let na = alpha.len();
         let mut inv = Self::invariant_values(p, g);
-        inv[n_inv..].copy_from_slice(alpha);
+        let genh = self.density.enhancement(&p.point);
+        enhance(&mut inv, genh, alpha);
         let terms = &p.layout.invariants.terms;
         for gr in grad.iter_mut() {
             *gr = Vector3::zeros();
@@ -471,7 +533,9 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 }
             }
             if let Some(e) = enhanced {
-                e.d_alpha.copy_from_slice(&psi.eps[n_inv..]);
+                for j in 0..na {
+                    e.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * psi.eps[k]).sum();
+                }
             }
             return psi.re;
         };
@@ -521,7 +585,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         // Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ = Σ_l E_l[c] (∂I_l/∂g_d)ᵀ with
         // E_l = Σ_k ψ_kl ∂I_k/∂g, blocks c ≤ d only.
         let bo = &sup.by_union_offsets;
-        for (l, d2l) in d2.iter().enumerate().take(n_inv) {
+        for (l, d2l) in d2.iter().enumerate() {
             for (u, eu) in el.iter_mut().enumerate() {
                 let mut acc = Vector3::zeros();
                 for &s in &sup.by_union[bo[u]..bo[u + 1]] {
@@ -544,20 +608,26 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
         }
         if let Some(e) = enhanced {
-            let na = alpha.len();
-            e.d_alpha.copy_from_slice(&d1[n_inv..]);
-            for i in 0..na {
+            // With args = I + Gᵀα: ∂ψ/∂α = G ψ', ∂²ψ/∂α² = G ψ'' Gᵀ and
+            // ∂²ψ/∂g_c∂α_j = Σ_k (ψ'' Gᵀ)_kj ∂I_k/∂g_c.
+            let mut m = vec![0.0; N * na]; // (ψ'' Gᵀ)_kj at k * na + j
+            for k in 0..N {
                 for j in 0..na {
-                    e.d_aa[i * na + j] = d2[n_inv + i][n_inv + j];
+                    m[k * na + j] = (0..N).map(|l| d2[k][l] * genh[j * N + l]).sum();
                 }
             }
-            // ∂²ψ/∂g_c∂α_j = Σ_k ψ_{k,α_j} ∂I_k/∂g_c
+            for j in 0..na {
+                e.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * d1[k]).sum();
+                for i in 0..na {
+                    e.d_aa[i * na + j] = (0..N).map(|k| genh[i * N + k] * m[k * na + j]).sum();
+                }
+            }
             e.d_ga.iter_mut().for_each(|v| *v = Vector3::zeros());
             for s in 0..n_slots {
                 let k = sup.invariant[s];
                 let c = sup.vector[s];
                 for j in 0..na {
-                    e.d_ga[c * na + j] += jac[s] * d2[k][n_inv + j];
+                    e.d_ga[c * na + j] += jac[s] * m[k * na + j];
                 }
             }
         }
@@ -588,15 +658,16 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         for p in &self.points {
             self.kinematic_vectors(p, &qv, &mut g);
             let w = p.weight;
+            let union = &p.layout.support.union;
             match k.as_deref_mut() {
                 None => {
                     energy += w * kernel(p, &g, &mut grad, None);
-                    accumulate_force(&p.b, w, n, ns, &grad, f);
+                    accumulate_force(&p.b_sparse, union, w, &grad, f);
                 }
                 Some(kk) => {
                     energy += w * kernel(p, &g, &mut grad, Some(&mut hess));
-                    accumulate_force(&p.b, w, n, ns, &grad, f);
-                    accumulate_tangent_upper(&p.b, w, n, ns, &hess, &mut t, kk);
+                    accumulate_force(&p.b_sparse, union, w, &grad, f);
+                    accumulate_tangent_upper(&p.b_columns, union, w, n, ns, &hess, &mut t, kk);
                 }
             }
         }
@@ -626,41 +697,55 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// [`Term::energy_generic`] with enhanced parameters `alpha` on any scalar.
     pub fn energy_generic_with<D: Scalar>(&self, q: &[Vector3<D>], alpha: &[D]) -> D {
         let half = self.half;
-        let n_inv = N - alpha.len();
         let mut w = D::zero();
         let mut g = vec![Vector3::new(D::zero(), D::zero(), D::zero()); self.n_vec()];
         let mut inv = [D::zero(); N];
         for p in &self.points {
             self.kinematic_vectors_generic(p, q, half, &mut g);
             p.layout.invariants.eval(&g, &mut inv);
-            inv[n_inv..].copy_from_slice(alpha);
+            enhance(&mut inv, self.density.enhancement(&p.point), alpha);
             w += self.density.density(&inv, &p.point) * p.weight;
         }
         w
     }
 }
 
-/// `Q_I += w Σ_c b_cI ∂ψ/∂g_c` for one point.
+/// `args_k += Σ_j G[j·N + k] α_j` (thesis eq. 18.58–18.59 in invariant space).
 #[inline]
-pub fn accumulate_force(b: &[f64], w: f64, n: usize, ns: usize, grad: &[Vector3<f64>], f: &mut [f64]) {
-    for i in 0..ns {
-        let mut qi = Vector3::zeros();
-        for c in 0..n {
-            let bci = b[c * ns + i];
-            if bci != 0.0 {
-                qi += grad[c] * bci;
+pub fn enhance<D: Scalar>(args: &mut [D], g: &[f64], alpha: &[D]) {
+    let n = args.len();
+    for (j, &a) in alpha.iter().enumerate() {
+        for (k, x) in args.iter_mut().enumerate() {
+            let gjk = g[j * n + k];
+            if gjk != 0.0 {
+                *x += a * gjk;
             }
         }
-        f[3 * i] += w * qi[0];
-        f[3 * i + 1] += w * qi[1];
-        f[3 * i + 2] += w * qi[2];
     }
 }
 
-/// `K_IJ += w Σ_cd b_cI H_cd b_dJ` for the blocks `J ≥ I`, via `T_Id = w Σ_c b_cI H_cd`.
+/// `Q_I += w Σ_c b_cI ∂ψ/∂g_c` for one point, over the kinematic vectors `union` the
+/// invariants touch (the others have zero `∂ψ/∂g_c`) and the nonzeros of `b`.
+#[inline]
+pub fn accumulate_force(b: &SparseRows, union: &[usize], w: f64, grad: &[Vector3<f64>], f: &mut [f64]) {
+    for &c in union {
+        let gc = grad[c] * w;
+        for (i, bci) in b.row(c) {
+            f[3 * i] += bci * gc[0];
+            f[3 * i + 1] += bci * gc[1];
+            f[3 * i + 2] += bci * gc[2];
+        }
+    }
+}
+
+/// `K_IJ += w Σ_cd b_cI H_cd b_dJ` for the blocks `J ≥ I`, via `T_Id = w Σ_c b_cI H_cd`,
+/// over the touched vectors `union` and the nonzeros of `b` (given column by column:
+/// `b_columns.row(I)` lists `(c, b_cI)`).
+#[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn accumulate_tangent_upper(
-    b: &[f64],
+    b_columns: &SparseRows,
+    union: &[usize],
     w: f64,
     n: usize,
     ns: usize,
@@ -669,26 +754,25 @@ pub fn accumulate_tangent_upper(
     k: &mut [f64],
 ) {
     let ndof = 3 * ns;
-    for i in 0..ns {
-        for d in 0..n {
-            let mut acc = Matrix3::zeros();
-            for c in 0..n {
-                let bci = b[c * ns + i];
-                if bci != 0.0 {
-                    acc += hess[c * n + d] * bci;
-                }
-            }
-            t[i * n + d] = acc * w;
-        }
+    if union.len() < n {
+        // vectors outside the union (e.g. a frame-only vector) have zero Hessian blocks
+        t.iter_mut().for_each(|x| *x = Matrix3::zeros());
     }
     for i in 0..ns {
-        for j in i..ns {
+        let row = &mut t[i * n..(i + 1) * n];
+        for &d in union {
             let mut acc = Matrix3::zeros();
-            for d in 0..n {
-                let bdj = b[d * ns + j];
-                if bdj != 0.0 {
-                    acc += t[i * n + d] * bdj;
-                }
+            for (c, bci) in b_columns.row(i) {
+                acc += hess[c * n + d] * bci;
+            }
+            row[d] = acc * w;
+        }
+    }
+    for j in 0..ns {
+        for i in 0..=j {
+            let mut acc = Matrix3::zeros();
+            for (d, bdj) in b_columns.row(j) {
+                acc += t[i * n + d] * bdj;
             }
             for a in 0..3 {
                 let row = (3 * i + a) * ndof + 3 * j;

@@ -13,8 +13,10 @@
 //! E = Aᵀ ½ (C − C₀) A,   A = J₀⁻¹ R          (E = ½ (FᵀF − I) with F = J J₀⁻¹)
 //! ```
 //!
-//! The six invariants are `C_xx, C_yy, C_zz, C_xy, C_xz, C_yz`; rigid motions leave them
-//! unchanged and the reference is strain-free by construction.
+//! The six invariants are the local strain components `E_r + (T C₀)_r = Σ_c T_rc C_c`, linear
+//! combinations of the dot products `C_c` with the point's coefficients `T` (so the density is
+//! a function of six numbers and the enhanced strains add to them directly); rigid motions
+//! leave them unchanged and the reference is strain-free by construction.
 //!
 //! Materials ([`ContinuumLaw`]): Saint Venant–Kirchhoff, `ψ = ½ λ (tr E)² + μ E : E`, or the
 //! *decoupled* law of the elastic midplane approach (plane stress for `E₁₁, E₂₂, E₁₂`,
@@ -217,18 +219,15 @@ enum ShearTying {
 /// Reference data of the continuum density at a point.
 #[derive(Clone, Debug)]
 pub struct ContinuumPoint {
-    /// Local tensor strain `[E₁₁, E₂₂, E₃₃, E₁₂, E₁₃, E₂₃] = T (C − C₀)` from the metric change
-    /// `[C_xx, C_yy, C_zz, C_xy, C_xz, C_yz]`.
-    pub t: [[f64; 6]; 6],
-    /// Reference invariants.
+    /// Reference values of the invariants `T C₀`: the local strain is `E = T C − T C₀`.
     pub c0: [f64; 6],
-    /// Enhanced strain per parameter (local tensor components), already scaled.
-    pub g: Vec<[f64; 6]>,
+    /// The enhanced strains `G_j` (local tensor components), row-major `A × 6`.
+    pub enhancement: Vec<f64>,
 }
 
-/// The continuum density with `K − 6` enhanced parameters.
+/// The continuum density (six invariants; enhanced parameters by [`EasSpace`]).
 #[derive(Clone, Debug)]
-pub struct Continuum<const K: usize> {
+pub struct Continuum {
     pub material: Elastic,
     pub law: ContinuumLaw,
     pub eas: EasSpace,
@@ -271,7 +270,7 @@ fn local_map(g0: &[Vector3<f64>]) -> Result<(Matrix3<f64>, f64), String> {
     Ok((inv * r, det))
 }
 
-impl<const K: usize> Continuum<K> {
+impl Continuum {
     /// The density for interpolation `I` on the reference coordinates `q0`.
     pub fn new<I: Interpolation>(
         material: Elastic,
@@ -280,12 +279,6 @@ impl<const K: usize> Continuum<K> {
         q0: &[f64],
     ) -> Result<Self, String> {
         let n_alpha = options.eas.len();
-        if n_alpha + 6 != K {
-            return Err(format!(
-                "continuum density with {} enhanced parameters declared as Continuum<{K}>",
-                n_alpha
-            ));
-        }
         let residual = options.eas.patch_condition_residual();
         if residual > 1e-14 {
             return Err(format!(
@@ -366,7 +359,7 @@ impl<const K: usize> Continuum<K> {
     }
 }
 
-impl<const K: usize> Density<K> for Continuum<K> {
+impl Density<6> for Continuum {
     type Point = ContinuumPoint;
 
     fn name(&self) -> &'static str {
@@ -378,7 +371,11 @@ impl<const K: usize> Density<K> for Continuum<K> {
     }
 
     fn n_enhanced(&self) -> usize {
-        K - 6
+        self.eas.len()
+    }
+
+    fn enhancement<'a>(&self, point: &'a ContinuumPoint) -> &'a [f64] {
+        &point.enhancement
     }
 
     /// `r_x, r_y, r_z` at the point (0–2); then `r_x, r_z` at the `C_xz` and `r_y, r_z` at the
@@ -450,57 +447,72 @@ impl<const K: usize> Density<K> for Continuum<K> {
                     .collect()
             }
         };
+        // The covariant metric C = [C_xx, C_yy, C_zz, C_xy, C_xz, C_yz] (with tying), and
+        // the invariants: the local strain components E_r = Σ_c T_rc C_c (plus the constant
+        // −T C₀, kept as the offset `c0`).
+        let metric = [
+            one(Primitive::Dot(0, 0)),
+            one(Primitive::Dot(1, 1)),
+            czz,
+            one(Primitive::Dot(0, 1)),
+            cxz,
+            cyz,
+        ];
+        let t = strain_map(&a);
         let invariants = Invariants {
-            terms: vec![
-                one(Primitive::Dot(0, 0)),
-                one(Primitive::Dot(1, 1)),
-                czz,
-                one(Primitive::Dot(0, 1)),
-                cxz,
-                cyz,
-            ],
+            terms: t
+                .iter()
+                .map(|tr| {
+                    let mut terms: Vec<InvariantTerm> = Vec::new();
+                    for (c, terms_c) in metric.iter().enumerate() {
+                        if tr[c] == 0.0 {
+                            continue;
+                        }
+                        for term in terms_c {
+                            match terms.iter_mut().find(|x| x.prim == term.prim) {
+                                Some(x) => x.coef += tr[c] * term.coef,
+                                None => terms.push(InvariantTerm {
+                                    coef: tr[c] * term.coef,
+                                    prim: term.prim,
+                                }),
+                            }
+                        }
+                    }
+                    terms.retain(|x| x.coef.abs() > 1e-14 * tr.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                    terms
+                })
+                .collect(),
         };
         let mut c0 = [0.0; 6];
         invariants.eval(g0, &mut c0);
-        let g = match self.centre {
+        let enhancement = match self.centre {
             None => vec![],
             Some((t0, det0)) => {
                 let s = det0 / det;
-                self.eas
-                    .basis(xi)
-                    .into_iter()
-                    .map(|m| {
-                        std::array::from_fn(|r| {
-                            s * (0..6).map(|c| local_from_natural(&t0, m, r, c)).sum::<f64>()
-                        })
-                    })
-                    .collect()
+                let mut out = Vec::with_capacity(6 * self.eas.len());
+                for m in self.eas.basis(xi) {
+                    out.extend(
+                        (0..6).map(|r| s * (0..6).map(|c| local_from_natural(&t0, m, r, c)).sum::<f64>()),
+                    );
+                }
+                out
             }
         };
         Ok(Prepared {
-            point: ContinuumPoint {
-                t: strain_map(&a),
-                c0,
-                g,
-            },
+            point: ContinuumPoint { c0, enhancement },
             invariants,
         })
     }
 
-    fn density<D: Scalar>(&self, args: &[D; K], p: &ContinuumPoint) -> D {
-        let dc: [D; 6] = std::array::from_fn(|k| args[k] - p.c0[k]);
-        let mut e: [D; 6] = std::array::from_fn(|r| {
-            let t = &p.t[r];
-            dc[0] * t[0] + dc[1] * t[1] + dc[2] * t[2] + dc[3] * t[3] + dc[4] * t[4] + dc[5] * t[5]
-        });
-        for (j, gj) in p.g.iter().enumerate() {
-            let a = args[6 + j];
-            for r in 0..6 {
-                if gj[r] != 0.0 {
-                    e[r] += a * gj[r];
-                }
-            }
-        }
+    fn density<D: Scalar>(&self, args: &[D; 6], p: &ContinuumPoint) -> D {
+        let e = [
+            args[0] - p.c0[0],
+            args[1] - p.c0[1],
+            args[2] - p.c0[2],
+            args[3] - p.c0[3],
+            args[4] - p.c0[4],
+            args[5] - p.c0[5],
+        ];
         let m = &self.material;
         match self.law {
             ContinuumLaw::Svk => {
@@ -531,10 +543,9 @@ fn local_from_natural(t0: &[[f64; 6]; 6], m: [f64; 6], r: usize, c: usize) -> f6
 }
 
 /// A continuum shell element: the model is a [`Term`] without EAS, an [`EasTerm`] with.
-pub type ContinuumElement<I, const K: usize> = AncfElement<I, Term<I, Continuum<K>, K>>;
+pub type ContinuumElement<I> = AncfElement<I, Term<I, Continuum, 6>>;
 /// A continuum shell element with `A` condensed enhanced parameters.
-pub type ContinuumEasElement<I, const K: usize, const A: usize> =
-    AncfElement<I, EasTerm<I, Continuum<K>, K, A>>;
+pub type ContinuumEasElement<I, const A: usize> = AncfElement<I, EasTerm<I, Continuum, 6, A>>;
 
 fn continuum_rule<I: Interpolation>(options: &ContinuumOptions) -> Result<CellRule, String> {
     let deg = |axis: usize| I::MONOMIALS.iter().map(|m| m[axis] as usize).max().unwrap_or(0);
@@ -578,9 +589,9 @@ pub fn continuum_plain<I: Interpolation>(
     width: f64,
     q0: Vec<f64>,
     options: ContinuumOptions,
-) -> Result<ContinuumElement<I, 6>, String> {
+) -> Result<ContinuumElement<I>, String> {
     let half = half_extents(thickness, length, width)?;
-    let density = Continuum::<6>::new::<I>(material, &options, half, &q0)?;
+    let density = Continuum::new::<I>(material, &options, half, &q0)?;
     let term = Term::new(density, continuum_rule::<I>(&options)?, half, &q0)?;
     Ok(AncfElement::new(
         format!("{} {}", I::NAME, options.name()),
@@ -590,17 +601,17 @@ pub fn continuum_plain<I: Interpolation>(
     ))
 }
 
-/// A continuum element with `A = K − 6` condensed enhanced parameters.
-pub fn continuum_eas<I: Interpolation, const K: usize, const A: usize>(
+/// A continuum element with `A` condensed enhanced parameters.
+pub fn continuum_eas<I: Interpolation, const A: usize>(
     material: Elastic,
     thickness: f64,
     length: f64,
     width: f64,
     q0: Vec<f64>,
     options: ContinuumOptions,
-) -> Result<ContinuumEasElement<I, K, A>, String> {
+) -> Result<ContinuumEasElement<I, A>, String> {
     let half = half_extents(thickness, length, width)?;
-    let density = Continuum::<K>::new::<I>(material, &options, half, &q0)?;
+    let density = Continuum::new::<I>(material, &options, half, &q0)?;
     let term = EasTerm::new(density, continuum_rule::<I>(&options)?, half, &q0)?;
     Ok(AncfElement::new(
         format!("{} {}", I::NAME, options.name()),
@@ -623,13 +634,13 @@ pub fn continuum<I: Interpolation>(
         EasSpace::None => Box::new(continuum_plain::<I>(
             material, thickness, length, width, q0, options,
         )?),
-        EasSpace::ThicknessLinear => Box::new(continuum_eas::<I, 7, 1>(
+        EasSpace::ThicknessLinear => Box::new(continuum_eas::<I, 1>(
             material, thickness, length, width, q0, options,
         )?),
-        EasSpace::Yamashita5 => Box::new(continuum_eas::<I, 11, 5>(
+        EasSpace::Yamashita5 => Box::new(continuum_eas::<I, 5>(
             material, thickness, length, width, q0, options,
         )?),
-        EasSpace::SolidShell9 => Box::new(continuum_eas::<I, 15, 9>(
+        EasSpace::SolidShell9 => Box::new(continuum_eas::<I, 9>(
             material, thickness, length, width, q0, options,
         )?),
     })

@@ -129,11 +129,11 @@ continuum_properties!(
     32,
     false,
     |m, h, l, w, q0, law| {
-        continuum_eas::<Shell4, 11, 5>(m, h, l, w, q0, options(law, true, true, EasSpace::Yamashita5))
+        continuum_eas::<Shell4, 5>(m, h, l, w, q0, options(law, true, true, EasSpace::Yamashita5))
     }
 );
 continuum_properties!(shell4_eas1, Shell4, 16, false, |m, h, l, w, q0, law| {
-    continuum_eas::<Shell4, 7, 1>(
+    continuum_eas::<Shell4, 1>(
         m,
         h,
         l,
@@ -147,7 +147,7 @@ continuum_properties!(shell8_plain, Shell8, 16, false, |m, h, l, w, q0, law| {
     continuum_plain::<Shell8>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
 });
 continuum_properties!(shell8_ans_eas9, Shell8, 12, false, |m, h, l, w, q0, law| {
-    continuum_eas::<Shell8, 15, 9>(m, h, l, w, q0, options(law, true, true, EasSpace::SolidShell9))
+    continuum_eas::<Shell8, 9>(m, h, l, w, q0, options(law, true, true, EasSpace::SolidShell9))
 });
 // 9-node r, r_z
 continuum_properties!(
@@ -156,7 +156,7 @@ continuum_properties!(
     12,
     false,
     |m, h, l, w, q0, law| {
-        continuum_eas::<Shell9, 15, 9>(m, h, l, w, q0, options(law, false, true, EasSpace::SolidShell9))
+        continuum_eas::<Shell9, 9>(m, h, l, w, q0, options(law, false, true, EasSpace::SolidShell9))
     }
 );
 // 3833-like: 8-node r, r_z, r_zz, 3×3×2
@@ -168,7 +168,7 @@ continuum_properties!(fp48_3443_like, ShellFp48, 16, false, |m, h, l, w, q0, law
     continuum_plain::<ShellFp48>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
 });
 continuum_properties!(fp48_eas1, ShellFp48, 12, true, |m, h, l, w, q0, law| {
-    continuum_eas::<ShellFp48, 7, 1>(
+    continuum_eas::<ShellFp48, 1>(
         m,
         h,
         l,
