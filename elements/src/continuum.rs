@@ -235,8 +235,8 @@ pub struct Continuum {
     /// Nodes `(ξ, η)` and the shape function of each node's position (thickness tying).
     thickness_nodes: Option<(Vec<[f64; 2]>, Vec<usize>)>,
     shape_values: fn([f64; 3], [f64; 3]) -> ancf_core::interpolation::ShapeDerivatives<f64>,
-    /// `T₀` and `det J₀` at the element centre (EAS only).
-    centre: Option<([[f64; 6]; 6], f64)>,
+    /// `T₀`, `det J₀` and the local frame `R₀ = [e₁ e₂ e₃]` at the element centre (EAS only).
+    centre: Option<([[f64; 6]; 6], f64, Matrix3<f64>)>,
 }
 
 /// `T` with `E_local = T (C − C₀)` for `A = J₀⁻¹ R`: `E_ij = Σ_ab A_ai A_bj ½ ΔC_ab`.
@@ -258,8 +258,8 @@ fn strain_map(a: &Matrix3<f64>) -> [[f64; 6]; 6] {
     t
 }
 
-/// `A = J₀⁻¹ R` and `det J₀` from the reference gradient at a point.
-fn local_map(g0: &[Vector3<f64>]) -> Result<(Matrix3<f64>, f64), String> {
+/// `A = J₀⁻¹ R`, `det J₀` and the local frame `R` from the reference gradient at a point.
+fn local_map(g0: &[Vector3<f64>]) -> Result<(Matrix3<f64>, f64, Matrix3<f64>), String> {
     let frame = SurfaceFrame::new(&g0[0], &g0[1])?;
     let j0 = Matrix3::from_columns(&[g0[0], g0[1], g0[2]]);
     let det = j0.determinant();
@@ -267,7 +267,16 @@ fn local_map(g0: &[Vector3<f64>]) -> Result<(Matrix3<f64>, f64), String> {
     let inv = j0
         .try_inverse()
         .ok_or_else(|| format!("singular reference gradient (det J₀ = {det:.3e})"))?;
-    Ok((inv * r, det))
+    Ok((inv * r, det, r))
+}
+
+/// A symmetric tensor `[T₁₁, T₂₂, T₃₃, T₁₂, T₁₃, T₂₃]` in the frame `R_from` expressed in the
+/// frame `R_to`: `Qᵀ T Q` with `Q = R_fromᵀ R_to`.
+fn rotate_tensor(t: [f64; 6], r_from: &Matrix3<f64>, r_to: &Matrix3<f64>) -> [f64; 6] {
+    let m = Matrix3::new(t[0], t[3], t[4], t[3], t[1], t[5], t[4], t[5], t[2]);
+    let q = r_from.transpose() * r_to;
+    let r = q.transpose() * m * q;
+    [r[(0, 0)], r[(1, 1)], r[(2, 2)], r[(0, 1)], r[(0, 2)], r[(1, 2)]]
 }
 
 impl Continuum {
@@ -321,8 +330,9 @@ impl Continuum {
             let q0v = as_vectors(q0);
             let gather = |b: &[f64]| -> Vector3<f64> { b.iter().zip(&q0v).map(|(bi, qi)| qi * *bi).sum() };
             let g0 = [gather(&sd.n_x), gather(&sd.n_y), gather(&sd.n_z)];
-            let (a, det) = local_map(&g0).map_err(|e| format!("{} at the element centre: {e}", I::NAME))?;
-            Some((strain_map(&a), det))
+            let (a, det, r) =
+                local_map(&g0).map_err(|e| format!("{} at the element centre: {e}", I::NAME))?;
+            Some((strain_map(&a), det, r))
         } else {
             None
         };
@@ -405,7 +415,7 @@ impl Density<6> for Continuum {
     }
 
     fn prepare(&self, xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<ContinuumPoint>, String> {
-        let (a, det) = local_map(g0)?;
+        let (a, det, frame) = local_map(g0)?;
         if !(det > 0.0) {
             return Err(format!(
                 "left-handed or degenerate reference: det [R_x R_y R_z] = {det:.3e} (the transverse slope \
@@ -487,13 +497,16 @@ impl Density<6> for Continuum {
         invariants.eval(g0, &mut c0);
         let enhancement = match self.centre {
             None => vec![],
-            Some((t0, det0)) => {
+            Some((t0, det0, frame0)) => {
+                // G = det J₀(0)/det J₀(ξ) · T₀ M̂(ξ), a tensor in the centre frame, rotated into
+                // the frame of the point (where the compatible strain lives).
                 let s = det0 / det;
                 let mut out = Vec::with_capacity(6 * self.eas.len());
                 for m in self.eas.basis(xi) {
-                    out.extend(
-                        (0..6).map(|r| s * (0..6).map(|c| local_from_natural(&t0, m, r, c)).sum::<f64>()),
-                    );
+                    let centre: [f64; 6] = std::array::from_fn(|r| {
+                        s * (0..6).map(|c| local_from_natural(&t0, m, r, c)).sum::<f64>()
+                    });
+                    out.extend(rotate_tensor(centre, &frame0, &frame));
                 }
                 out
             }

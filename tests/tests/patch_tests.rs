@@ -1,4 +1,6 @@
-//! Membrane and bending patch tests of the shell and thin plate elements.
+//! Membrane and bending patch tests of the shell and thin plate elements: the midplane
+//! energy (eq. 17.49) and the continuum-mechanics energy (`ancf_elements::continuum`) of
+//! the shells, the Kirchhoff energy of the thin plates.
 //!
 //! **Distorted patch** (MacNeal–Harder): the rectangle `0.24 × 0.12` with the interior
 //! nodes `(0.04, 0.02), (0.18, 0.03), (0.16, 0.08), (0.08, 0.08)`, five quadrilaterals (the
@@ -16,17 +18,27 @@
 //! are derivatives along each element's own axes, so distorted neighbours cannot share
 //! them (the builder rejects the distorted patch, asserted); on the rectangular and skewed
 //! patches all elements share their axes, and the exact slopes are taken along them. The
-//! shells run on all three patches, which separates non-affine distortion from skew.
+//! same holds for the fully parameterized continuum element (fp48: nodal `r, r_x, r_y,
+//! r_z`). The other shells run on all three patches, which separates non-affine distortion
+//! from skew.
 //!
 //! In both tests every nodal vector of every boundary node is prescribed with the exact
 //! field (all three components: positions, `r_z` of the shells, `r_x, r_y, r_xy` of the
-//! thin elements) and the interior ones are solved for:
+//! thin elements, `r_x, r_y` of fp48, `r_zz` of shell8q) and the interior ones are solved
+//! for. The exact through-thickness field depends on the energy's *thickness response*
+//! `k`: a state of vanishing transverse normal stress has `E₃₃ = −k (E₁₁ + E₂₂)`, with
+//! `k = λ/(λ + 2μ) = ν/(1 − ν)` for the Saint Venant–Kirchhoff continuum and `k = 0` for the
+//! midplane energy, the decoupled continuum law and the thin plates (which do not couple
+//! the thickness strain to the in-plane strain):
 //!
-//! * **Membrane**: `u = a (x + y/2)`, `v = a (y + x/2)`, `a = 1e-3`, `w = 0`, `r_z = e_z`.
+//! * **Membrane**: `u = a (x + y/2)`, `v = a (y + x/2)`, `a = 1e-3`, `w = 0`,
+//!   `r_z = λ₃ e_z` with `½ (λ₃² − 1) = −k (E₁₁ + E₂₂)` (`λ₃ = 1` for `k = 0`), `r_zz = 0`.
 //!   A homogeneous deformation (constant `F`) has constant Green–Lagrange strain, hence
 //!   constant stress and zero divergence: it is an *exact* solution of the nonlinear
-//!   problem for any `a`, not only in the linear limit (and the energy of eq. 17.49 does not
-//!   couple `ε_zz` or the shear to the in-plane strain, so `r_z = e_z` stays exact). The
+//!   problem for any `a`, not only in the linear limit (the energy of eq. 17.49 does not
+//!   couple `ε_zz` or the shear to the in-plane strain, so `r_z = e_z` stays exact; the SVK
+//!   continuum has `S₃₃ = 0` exactly at the stretch `λ₃`; prescribing `r_z = e_z` instead
+//!   fails it, 0.84 for the 8-node element). The
 //!   quadratic Green–Lagrange terms therefore cause no error and `a = 1e-3` can be checked
 //!   against the exact field at round-off: pass = interior nodal vectors within `1e-9` of
 //!   the exact field (relative to the displacement scale `max |u|`, slopes relative to
@@ -35,19 +47,30 @@
 //!   degrees of all elements here) within `1e-9` of the exact constant strain, relative to
 //!   its largest component.
 //! * **Bending**: `w = b (x² + xy + y²)/2`, `b = 1e-4`, in-plane positions unchanged,
-//!   `r_z = (−w_x, −w_y, 1)/|·|` (thin elements: `r_x = (1, 0, w_x)`, `r_y = (0, 1, w_y)`,
-//!   `r_xy = (0, 0, w_xy)`). Constant curvature means constant moments and zero transverse
-//!   shear force, so this is the exact Mindlin and Kirchhoff solution in the linear limit.
+//!   `r_z = n = (−w_x, −w_y, 1)/|·|` (thin elements: `r_x = (1, 0, w_x)`, `r_y = (0, 1, w_y)`,
+//!   `r_xy = (0, 0, w_xy)`), `r_zz = k (w_xx + w_yy) n`. Constant curvature means constant
+//!   moments and zero transverse shear force, so this is the exact Mindlin and Kirchhoff
+//!   solution in the linear limit, and with `r_zz` the exact 3-D solution (`σ₃₃ = 0`: the
+//!   thickness strain `k (w_xx + w_yy) z` is linear through the thickness; prescribing
+//!   `r_zz = 0` instead fails it, 0.52 for shell8q).
 //!   Deviations of the exact nonlinear solution: slopes `≤ 3e-5` give membrane strains
 //!   `½ w_x² ≈ 5e-10` and in-plane forces `N ≈ 5e-7 N/m`, whose effect on `w` is of the
 //!   order `N L² / (π² D) ≈ 1e-5` (`D = E h³ / 12(1 − ν²) = 8.9e-5`), and `ε_zz` of the
 //!   interpolated unit normals `~ (Δ slope)² ≈ 1e-10`. So a pass is a relative error
 //!   `< 1e-3` (two orders above these) of the interior nodal positions and slopes (`r_z`;
-//!   thin: `r_x, r_y, r_xy`) and, at 5 sample points per element, of the shells' rotation
+//!   thin: `r_x, r_y, r_xy`; fp48: `r_x, r_y, r_z`; shell8q: `r_z, r_zz`; the second
+//!   derivatives `r_xy, r_zz` times the patch length 0.24) and, at 5 sample points per
+//!   element, of the shells' rotation
 //!   field `r_z` (whose derivatives are the curvature; their `w` interpolant need not be
 //!   quadratic, e.g. the bilinear one) or of `w` and `∇w` of the thin elements, each
 //!   relative to its scale (`max |w|`, `max |∇w|`). A fail is an error above `1e-3`,
 //!   asserted as such.
+//!
+//! The displacement patch test cannot see *Poisson thickness locking* (the constant-curvature
+//! field stays an equilibrium of the SVK continuum with a thickness strain constant through
+//! the thickness, only with too stiff moments, see [`EXPECTED`]), so the bending tests also
+//! record the energy of the solution over the plate energy of the exact field,
+//! asserted by [`bending_energy_shows_poisson_thickness_locking`].
 //!
 //! The outcomes asserted per variant are those of [`EXPECTED`], with the reasons in its
 //! comments; the table with the measured errors is printed and, with `ANCF_WRITE_DOCS=1`,
@@ -59,9 +82,10 @@ use ancf_core::interpolation::{Functional, Interpolation};
 use ancf_core::material::Elastic;
 use ancf_core::model::ModelBuilder;
 use ancf_core::nalgebra::{Matrix2, Matrix3x2, Vector2, Vector3};
+use ancf_elements::continuum::{continuum, ContinuumLaw, ContinuumOptions, EasSpace};
 use ancf_elements::{
-    shell, thin_plate, Remedy, Shell4, Shell8, Shell9, ShellOptions, Thin36C0, Thin36C1, Thin48C1,
-    ThinPlateOptions,
+    shell, thin_plate, Remedy, Shell4, Shell8, Shell8Q, Shell9, ShellFp48, ShellOptions, Thin36C0, Thin36C1,
+    Thin48C1, ThinPlateOptions,
 };
 use ancf_solvers::{solve_static, ConvergenceCriterion, NewtonOptions};
 use std::collections::{BTreeMap, BTreeSet};
@@ -259,9 +283,13 @@ impl Field {
     }
 
     /// The exact value of the nodal vector `f` at the reference point `p`; slopes along the
-    /// element axes `axes` (unit vectors).
-    fn nodal_vector(&self, p: [f64; 2], f: Functional, axes: &[[f64; 2]; 2]) -> Vector3<f64> {
+    /// element axes `axes` (unit vectors). `k` is the thickness response of the energy
+    /// (see [`thickness_response`]): the transverse slope is `r_z = λ₃ n` with
+    /// `½ (λ₃² − 1) = E₃₃ = −k (E₁₁ + E₂₂)` (membrane; exact for any amplitude) and
+    /// `r_zz = k (w_xx + w_yy) n` (bending, linear limit), `n` the unit normal.
+    fn nodal_vector(&self, p: [f64; 2], f: Functional, axes: &[[f64; 2]; 2], k: f64) -> Vector3<f64> {
         let g = self.gradient(p);
+        let normal = g.column(0).cross(&g.column(1)).normalize();
         let (t1, t2) = (Vector2::from(axes[0]), Vector2::from(axes[1]));
         match (f.dx, f.dy, f.dz) {
             (0, 0, 0) => self.position(p),
@@ -276,7 +304,17 @@ impl Field {
                     B * (t1.dot(&t2) + 0.5 * (t1[0] * t2[1] + t1[1] * t2[0])),
                 ),
             },
-            (0, 0, 1) => g.column(0).cross(&g.column(1)).normalize(),
+            (0, 0, 1) => match self {
+                Field::Membrane => {
+                    let e = green_lagrange(&g);
+                    normal * (1.0 - 2.0 * k * (e[(0, 0)] + e[(1, 1)])).sqrt()
+                }
+                Field::Bending => normal,
+            },
+            (0, 0, 2) => match self {
+                Field::Membrane => Vector3::zeros(),
+                Field::Bending => normal * (2.0 * k * B),
+            },
             other => panic!("no exact value for the functional {other:?}"),
         }
     }
@@ -298,15 +336,29 @@ impl Field {
     }
 }
 
+/// The energy of the exact bending field in plate theory (plane stress through the
+/// thickness, no transverse shear): `½ ∫ D [κ₁₁² + κ₂₂² + 2ν κ₁₁κ₂₂ + 2(1 − ν) κ₁₂²] dA` with
+/// `κ = ∇∇w = (b, b, b/2)`, `D = E h³ / 12(1 − ν²)`.
+fn plate_energy(patch: &Patch) -> f64 {
+    let area: f64 = patch.quads.iter().map(signed_area).sum();
+    let d = YOUNG * H.powi(3) / (12.0 * (1.0 - NU * NU));
+    let (k11, k22, k12) = (B, B, 0.5 * B);
+    0.5 * d * area * (k11 * k11 + k22 * k22 + 2.0 * NU * k11 * k22 + 2.0 * (1.0 - NU) * k12 * k12)
+}
+
 /// Measured errors of one patch test.
 #[derive(Clone, Copy, Debug, Default)]
 struct Errors {
     /// Interior nodal positions, relative to the displacement scale.
     position: f64,
-    /// Interior nodal slopes (`r_z`, or `r_x, r_y, r_xy · L`), relative to the slope scale.
+    /// Interior nodal slopes (`r_z`, `r_x, r_y`; second derivatives `r_xy, r_zz` times the
+    /// patch length 0.24), relative to the slope scale.
     slope: f64,
     /// Sample points: membrane strain (membrane), `w` and `∇w` (bending), relative.
     field: f64,
+    /// Bending: the elastic energy of the solution over the plate energy of the exact field
+    /// ([`plate_energy`]); not part of the verdict (NaN for the membrane patch).
+    energy_ratio: f64,
     /// Newton iterations (0 if the solve failed).
     iterations: usize,
     solved: bool,
@@ -326,7 +378,7 @@ type Maker = dyn Fn(&BilinearQuad, f64, f64) -> Box<dyn Element>;
 
 /// Assemble a patch of elements of interpolation `I`, prescribe the exact field on the
 /// boundary, solve and measure the errors.
-fn run_patch<I: Interpolation>(patch: &Patch, make: &Maker, field: Field) -> Errors {
+fn run_patch<I: Interpolation>(patch: &Patch, make: &Maker, field: Field, kzz: f64) -> Errors {
     let mut points: Vec<[f64; 2]> = Vec::new();
     let mut elements = Vec::new();
     let edges = patch.boundary_edges();
@@ -365,7 +417,7 @@ fn run_patch<I: Interpolation>(patch: &Patch, make: &Maker, field: Field) -> Err
     }
     for &(node, f) in &vectors {
         if on_boundary(&edges, points[node]) {
-            let v = field.nodal_vector(points[node], Functional::new(f.0, f.1, f.2), &patch.axes);
+            let v = field.nodal_vector(points[node], Functional::new(f.0, f.1, f.2), &patch.axes, kzz);
             for a in 0..3 {
                 b.prescribe(node, Functional::new(f.0, f.1, f.2), a, v[a]);
             }
@@ -387,6 +439,10 @@ fn run_patch<I: Interpolation>(patch: &Patch, make: &Maker, field: Field) -> Err
     let mut err = Errors {
         iterations: sol.report.total_iterations,
         solved: true,
+        energy_ratio: match field {
+            Field::Membrane => f64::NAN,
+            Field::Bending => model.energy_of(&q).expect("energy") / plate_energy(patch),
+        },
         ..Errors::default()
     };
     // Interior nodal vectors.
@@ -396,7 +452,7 @@ fn run_patch<I: Interpolation>(patch: &Patch, make: &Maker, field: Field) -> Err
             continue;
         }
         let f = v.functional();
-        let exact = field.nodal_vector(p, f, &patch.axes);
+        let exact = field.nodal_vector(p, f, &patch.axes, kzz);
         let got = Vector3::new(q[3 * k], q[3 * k + 1], q[3 * k + 2]);
         let e = (got - exact).norm();
         match f.dx + f.dy + f.dz {
@@ -435,7 +491,7 @@ fn run_patch<I: Interpolation>(patch: &Patch, make: &Maker, field: Field) -> Err
                     if shear_deformable {
                         // The rotation field: r_z, whose derivatives are the curvature.
                         let rz = transverse_slope(el, &qe, s);
-                        let exact = field.nodal_vector(p, Functional::new(0, 0, 1), &patch.axes);
+                        let exact = field.nodal_vector(p, Functional::new(0, 0, 1), &patch.axes, kzz);
                         err.field = err.field.max((rz - exact).norm() / dg);
                     } else {
                         // Kirchhoff: the rotation is the gradient of w.
@@ -451,8 +507,9 @@ fn run_patch<I: Interpolation>(patch: &Patch, make: &Maker, field: Field) -> Err
     err
 }
 
-/// The transverse slope `r_z` of a shell at `(ξ, η)`: the position is linear in `ζ` with
-/// `∂r/∂ζ = (h/2) r_z`.
+/// The transverse slope `r_z` of a shell at `(ξ, η)` of the midplane: the position is
+/// linear in `ζ` with `∂r/∂ζ = (h/2) r_z`, or quadratic with `r_zz` (the 8-node `r, r_z,
+/// r_zz` element), whose `ζ²` term cancels in the central difference.
 fn transverse_slope(el: &dyn Element, q: &[f64], s: [f64; 2]) -> Vector3<f64> {
     (el.position(q, [s[0], s[1], 1.0]) - el.position(q, [s[0], s[1], -1.0])) / H
 }
@@ -482,6 +539,13 @@ fn shell_maker<I: Interpolation>(options: ShellOptions) -> Box<Maker> {
     })
 }
 
+fn continuum_maker<I: Interpolation>(options: ContinuumOptions) -> Box<Maker> {
+    Box::new(move |g, l, w| {
+        let q0 = nodal_coordinates::<I, _>(g, [0.5 * l, 0.5 * w, 0.5 * H]);
+        continuum::<I>(material(), H, l, w, q0, options).expect("continuum element")
+    })
+}
+
 fn thin_maker<I: Interpolation>() -> Box<Maker> {
     Box::new(move |g, l, w| {
         let q0 = nodal_coordinates::<I, _>(g, [0.5 * l, 0.5 * w, 0.5 * H]);
@@ -489,13 +553,62 @@ fn thin_maker<I: Interpolation>() -> Box<Maker> {
     })
 }
 
+/// The energy of a variant.
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    /// The elastic midplane energy of the shells (eq. 17.49).
+    Midplane(ShellOptions),
+    /// The continuum-mechanics energy (`ancf_elements::continuum`).
+    Continuum(ContinuumOptions),
+    /// The Kirchhoff energy of the thin plates.
+    Thin,
+}
+
+/// The thickness response `k` of an energy: the thickness strain of a state of vanishing
+/// transverse normal stress is `E₃₃ = −k (E₁₁ + E₂₂)`. The Saint Venant–Kirchhoff continuum
+/// couples it through the Poisson ratio, `k = λ / (λ + 2μ) = ν / (1 − ν)`; the midplane
+/// energy (eq. 17.49), the decoupled continuum law and the thin plates do not (`k = 0`).
+fn thickness_response(kind: &Kind) -> f64 {
+    match kind {
+        Kind::Continuum(ContinuumOptions {
+            law: ContinuumLaw::Svk,
+            ..
+        }) => NU / (1.0 - NU),
+        _ => 0.0,
+    }
+}
+
 /// One variant and its expected outcomes, per test of [`TESTS`]; `None` where the test
 /// does not apply.
 struct Expected {
     element: &'static str,
-    remedy: Option<Remedy>,
-    thickness_ans: bool,
+    kind: Kind,
+    /// The peer element of Project Chrono the variant corresponds to (empty: none).
+    peer: &'static str,
     pass: [Option<bool>; 6],
+}
+
+const fn all_patches(pass: [bool; 6]) -> [Option<bool>; 6] {
+    [
+        Some(pass[0]),
+        Some(pass[1]),
+        Some(pass[2]),
+        Some(pass[3]),
+        Some(pass[4]),
+        Some(pass[5]),
+    ]
+}
+
+/// The rectangular and skewed patches only (elements with nodal in-plane slopes).
+const fn affine_patches(pass: [bool; 4]) -> [Option<bool>; 6] {
+    [
+        None,
+        None,
+        Some(pass[0]),
+        Some(pass[1]),
+        Some(pass[2]),
+        Some(pass[3]),
+    ]
 }
 
 const fn shell_variant(
@@ -506,16 +619,12 @@ const fn shell_variant(
 ) -> Expected {
     Expected {
         element,
-        remedy: Some(remedy),
-        thickness_ans,
-        pass: [
-            Some(pass[0]),
-            Some(pass[1]),
-            Some(pass[2]),
-            Some(pass[3]),
-            Some(pass[4]),
-            Some(pass[5]),
-        ],
+        kind: Kind::Midplane(ShellOptions {
+            remedy,
+            thickness_ans,
+        }),
+        peer: "",
+        pass: all_patches(pass),
     }
 }
 
@@ -523,26 +632,59 @@ const fn shell_variant(
 const fn thin_variant(element: &'static str, pass: [bool; 4]) -> Expected {
     Expected {
         element,
-        remedy: None,
-        thickness_ans: false,
-        pass: [
-            None,
-            None,
-            Some(pass[0]),
-            Some(pass[1]),
-            Some(pass[2]),
-            Some(pass[3]),
-        ],
+        kind: Kind::Thin,
+        peer: "",
+        pass: affine_patches(pass),
     }
 }
+
+/// Continuum options with the default rule.
+const fn solid(law: ContinuumLaw, ans_shear: bool, thickness_ans: bool, eas: EasSpace) -> ContinuumOptions {
+    ContinuumOptions {
+        law,
+        ans_shear,
+        thickness_ans,
+        eas,
+        rule: None,
+    }
+}
+
+const fn continuum_variant(
+    element: &'static str,
+    peer: &'static str,
+    options: ContinuumOptions,
+    pass: [bool; 6],
+) -> Expected {
+    Expected {
+        element,
+        kind: Kind::Continuum(options),
+        peer,
+        pass: all_patches(pass),
+    }
+}
+
+/// The fully parameterized element: no distorted patch, like the thin elements (its nodal
+/// `r_x, r_y` are derivatives along each element's own axes).
+const fn fp48_variant(peer: &'static str, options: ContinuumOptions, pass: [bool; 4]) -> Expected {
+    Expected {
+        element: "fp48",
+        kind: Kind::Continuum(options),
+        peer,
+        pass: affine_patches(pass),
+    }
+}
+
+use ContinuumLaw::{Decoupled, Svk};
+use EasSpace::{SolidShell9, ThicknessLinear, Yamashita5};
 
 const P: bool = true;
 const F: bool = false;
 
 /// The asserted outcomes: `[membrane, bending]` on the distorted, rectangular and skewed
-/// patch (P = passes, F = fails). The membrane patch passes everywhere: every space
-/// contains the linear field on bilinear maps, and the reduced rules are consistent for it.
-const EXPECTED: [Expected; 14] = [
+/// patch (P = passes, F = fails). The membrane patch passes everywhere (every space
+/// contains the linear field on bilinear maps, the reduced rules are consistent for it,
+/// and every EAS space satisfies the patch condition eq. 18.60).
+const EXPECTED: [Expected; 29] = [
     // Bending fails on every patch: shear locking of the bilinear transverse shear field
     // with the full 2 × 2 rule (L_e / h ≈ 50 … 240); measured 3e-2 … 3e-1.
     shell_variant("shell4", Remedy::Unmodified, false, [P, F, P, F, P, F]),
@@ -576,36 +718,173 @@ const EXPECTED: [Expected; 14] = [
     // shrink under refinement, see B1 in docs/benchmarks/README.md).
     thin_variant("thin36-c1", [P, F, P, F]),
     thin_variant("thin36-c0", [P, P, P, P]),
+    // The continuum energy (SVK unless marked decoupled). The exact fields include the
+    // thickness response of the law (see `thickness_response`). The bending *displacement*
+    // patch cannot see Poisson thickness locking: with a through-thickness field linear in ζ
+    // (`r_z` independent of ζ) the thickness strain is constant through the thickness, so the
+    // SVK stress σ₃₃ = λ (ε₁₁ + ε₂₂) of the bending field is odd in ζ and does no work on any
+    // admissible variation: the constant-curvature field stays an exact discrete equilibrium,
+    // only with too stiff moments (ε₃₃ = 0 instead of σ₃₃ = 0) — measured in the energy,
+    // W / W_plate = 1.174 = (2.5 μ + 2 λ) / (E (2.5 + 1.5 ν) / (2 (1 − ν²))) for this
+    // curvature, asserted by `bending_energy_shows_poisson_thickness_locking`.
+    //
+    // 3423-like (Dvorkin–Bathe shear, corner-tied thickness strain, 5-parameter EAS). The
+    // enhanced strain is built in the local frame of the element centre (T₀) and rotated
+    // into the frame of each point before it is added to the compatible strain; without the
+    // rotation the in-plane modes broke the distorted membrane patch (2.3e-2, the regression
+    // test `yamashita5_membrane_follows_the_frame`). The distorted *bending* failure
+    // (3.6e-3) is the ζ E₃₃ mode, as with the one-parameter space alone (diagnostic rows
+    // below): see the eas-thickness-linear diagnostic.
+    continuum_variant(
+        "shell4",
+        "3423",
+        solid(Svk, true, true, Yamashita5),
+        [P, F, P, P, P, P],
+    ),
+    // 3443-like: the quartic midplane field contains the quadratic w; bending passes on the
+    // affine patches (4e-6), Poisson-locked in the energy (1.174).
+    fp48_variant("3443", solid(Svk, false, false, EasSpace::None), [P, P, P, P]),
+    // 3833-like: the r_zz field makes the thickness strain linear in ζ: no Poisson locking
+    // (energy 1.00003), interior r_zz = k (w_xx + w_yy) reproduced. On the distorted patch it
+    // fails like the 8-node element (the serendipity space lacks x², xy, y² on non-affine
+    // maps): 1.6e-1, the largest error in the interior r_zz.
+    continuum_variant(
+        "shell8q",
+        "3833",
+        solid(Svk, false, false, EasSpace::None),
+        [P, F, P, P, P, P],
+    ),
+    // Full 2×2×2 rule: shear locking of the bilinear element, the same errors as the
+    // midplane `shell4 unmodified` (2.7e-1, 3.7e-2, 3.0e-2) with or without the
+    // thickness enhancement.
+    continuum_variant(
+        "shell4",
+        "",
+        solid(Svk, false, false, EasSpace::None),
+        [P, F, P, F, P, F],
+    ),
+    continuum_variant(
+        "shell4",
+        "",
+        solid(Svk, false, false, ThicknessLinear),
+        [P, F, P, F, P, F],
+    ),
+    // Like the midplane 8-node element: fails the distorted bending patch (3.8e-2, the
+    // serendipity space on non-affine maps), passes on the affine ones (Poisson-locked
+    // energy 1.174); the decoupled law removes the locking (energy 1.00003), not the
+    // distortion failure (3.7e-2).
+    continuum_variant(
+        "shell8",
+        "",
+        solid(Svk, false, false, EasSpace::None),
+        [P, F, P, P, P, P],
+    ),
+    // MITC8 shear passes the distorted patch (4.1e-6); the ζ (1, ξ, η, …, ξ²η²) space
+    // contains the exact thickness strain ζ c det J₀(ξ)/det J₀(0) (det J₀ of a bilinear map
+    // is linear in ξ, η): no locking on any patch (energy 1.00003).
+    continuum_variant(
+        "shell8",
+        "",
+        solid(Svk, true, true, SolidShell9),
+        [P, P, P, P, P, P],
+    ),
+    // The biquadratic space passes every patch (4.3e-6), Poisson-locked (1.174) without
+    // EAS, unlocked (1.00003) with the 9-parameter thickness space.
+    continuum_variant(
+        "shell9",
+        "",
+        solid(Svk, false, false, EasSpace::None),
+        [P, P, P, P, P, P],
+    ),
+    continuum_variant(
+        "shell9",
+        "",
+        solid(Svk, false, true, SolidShell9),
+        [P, P, P, P, P, P],
+    ),
+    continuum_variant(
+        "shell8",
+        "",
+        solid(Decoupled, false, false, EasSpace::None),
+        [P, F, P, P, P, P],
+    ),
+    // Affine patches only: the one-parameter thickness space represents E₃₃ = c ζ exactly
+    // there (det J₀ constant), energy 1.00003.
+    fp48_variant("", solid(Svk, false, false, ThicknessLinear), [P, P, P, P]),
+    // Diagnostics of the 3423-like row. Without EAS it passes every patch (distorted bending
+    // 5.4e-6: Dvorkin–Bathe shear removes the locking that fails the full-rule element and
+    // the RI midplane element there), Poisson-locked (1.174).
+    continuum_variant(
+        "shell4",
+        "",
+        solid(Svk, true, true, EasSpace::None),
+        [P, P, P, P, P, P],
+    ),
+    // The one-parameter thickness space E₃₃ = ζ α det J₀(0)/det J₀(ξ) (the Simo–Rifai
+    // scaling) cannot hold the exact E₃₃ = c ζ where det J₀ varies (non-affine elements):
+    // the residual σ₃₃ couples through λ into non-constant moments, distorted bending fails
+    // (3.6e-3 4-node, 2.2e-3 8-node; energy 1.011). On the affine patches det J₀ is
+    // constant: pass, energy 1.00003.
+    continuum_variant(
+        "shell4",
+        "",
+        solid(Svk, true, false, ThicknessLinear),
+        [P, F, P, P, P, P],
+    ),
+    continuum_variant(
+        "shell8",
+        "",
+        solid(Svk, true, false, ThicknessLinear),
+        [P, F, P, P, P, P],
+    ),
+    // The decoupled law does not couple E₃₃ into the in-plane stress: the 3423-like options
+    // then pass the distorted bending patch (4.2e-6) as well.
+    continuum_variant(
+        "shell4",
+        "",
+        solid(Decoupled, true, true, Yamashita5),
+        [P, P, P, P, P, P],
+    ),
 ];
 
 impl Expected {
     fn label(&self) -> String {
-        match self.remedy {
-            Some(r) => {
-                let ans = if self.thickness_ans {
-                    " + thickness ANS"
-                } else {
-                    ""
-                };
-                format!("{} {}{ans}", self.element, r.name())
+        match &self.kind {
+            Kind::Midplane(o) => {
+                let ans = if o.thickness_ans { " + thickness ANS" } else { "" };
+                format!("{} {}{ans}", self.element, o.remedy.name())
             }
-            None => self.element.to_string(),
+            Kind::Continuum(o) if self.peer.is_empty() => format!("{} {}", self.element, o.name()),
+            Kind::Continuum(o) => format!("{} {} ({}-like)", self.element, o.name(), self.peer),
+            Kind::Thin => self.element.to_string(),
         }
     }
 
     fn run(&self, patch: &Patch, field: Field) -> Errors {
-        let options = self.remedy.map(|remedy| ShellOptions {
-            remedy,
-            thickness_ans: self.thickness_ans,
-        });
-        match (self.element, options) {
-            ("shell4", Some(o)) => run_patch::<Shell4>(patch, &*shell_maker::<Shell4>(o), field),
-            ("shell8", Some(o)) => run_patch::<Shell8>(patch, &*shell_maker::<Shell8>(o), field),
-            ("shell9", Some(o)) => run_patch::<Shell9>(patch, &*shell_maker::<Shell9>(o), field),
-            ("thin48-c1", None) => run_patch::<Thin48C1>(patch, &*thin_maker::<Thin48C1>(), field),
-            ("thin36-c1", None) => run_patch::<Thin36C1>(patch, &*thin_maker::<Thin36C1>(), field),
-            ("thin36-c0", None) => run_patch::<Thin36C0>(patch, &*thin_maker::<Thin36C0>(), field),
-            other => panic!("unknown variant {other:?}"),
+        let k = thickness_response(&self.kind);
+        match (self.element, self.kind) {
+            ("shell4", Kind::Midplane(o)) => run_patch::<Shell4>(patch, &*shell_maker::<Shell4>(o), field, k),
+            ("shell8", Kind::Midplane(o)) => run_patch::<Shell8>(patch, &*shell_maker::<Shell8>(o), field, k),
+            ("shell9", Kind::Midplane(o)) => run_patch::<Shell9>(patch, &*shell_maker::<Shell9>(o), field, k),
+            ("shell4", Kind::Continuum(o)) => {
+                run_patch::<Shell4>(patch, &*continuum_maker::<Shell4>(o), field, k)
+            }
+            ("shell8", Kind::Continuum(o)) => {
+                run_patch::<Shell8>(patch, &*continuum_maker::<Shell8>(o), field, k)
+            }
+            ("shell9", Kind::Continuum(o)) => {
+                run_patch::<Shell9>(patch, &*continuum_maker::<Shell9>(o), field, k)
+            }
+            ("shell8q", Kind::Continuum(o)) => {
+                run_patch::<Shell8Q>(patch, &*continuum_maker::<Shell8Q>(o), field, k)
+            }
+            ("fp48", Kind::Continuum(o)) => {
+                run_patch::<ShellFp48>(patch, &*continuum_maker::<ShellFp48>(o), field, k)
+            }
+            ("thin48-c1", Kind::Thin) => run_patch::<Thin48C1>(patch, &*thin_maker::<Thin48C1>(), field, k),
+            ("thin36-c1", Kind::Thin) => run_patch::<Thin36C1>(patch, &*thin_maker::<Thin36C1>(), field, k),
+            ("thin36-c0", Kind::Thin) => run_patch::<Thin36C0>(patch, &*thin_maker::<Thin36C0>(), field, k),
+            (element, kind) => panic!("unknown variant {element} {kind:?}"),
         }
     }
 }
@@ -678,12 +957,129 @@ fn distorted_bending_patch_shells() {
 
 #[test]
 fn rectangular_and_skewed_bending_patch_shells() {
-    check(|v, t| (t == 3 || t == 5) && v.remedy.is_some());
+    check(|v, t| (t == 3 || t == 5) && matches!(v.kind, Kind::Midplane(_)));
 }
 
 #[test]
 fn rectangular_and_skewed_bending_patch_thin() {
-    check(|v, t| (t == 3 || t == 5) && v.remedy.is_none());
+    check(|v, t| (t == 3 || t == 5) && matches!(v.kind, Kind::Thin));
+}
+
+#[test]
+fn rectangular_and_skewed_bending_patch_continuum() {
+    check(|v, t| (t == 3 || t == 5) && matches!(v.kind, Kind::Continuum(_)));
+}
+
+/// Whether a variant's thickness strain is constant through the thickness under the SVK
+/// law: the continuum energy with a field linear in ζ and no E₃₃ enhancement (the `r_zz`
+/// field of the 8-node `r, r_z, r_zz` element makes it linear; ANS of the thickness strain
+/// does not, it only changes the in-plane interpolation).
+fn poisson_locked(v: &Expected) -> bool {
+    matches!(v.kind, Kind::Continuum(o) if o.law == Svk && o.eas == EasSpace::None) && v.element != "shell8q"
+}
+
+/// `W / W_plate` of the exact bending field with the thickness strain held constant through
+/// the thickness (ε₃₃ = 0 for the odd field): `μ (κ₁₁² + κ₂₂² + 2κ₁₂²) + ½ λ (κ₁₁ + κ₂₂)²`
+/// over the plane-stress density, 1.1739 for κ = (b, b, b/2) and ν = 0.25.
+fn locked_energy_ratio() -> f64 {
+    let m = material();
+    let (lambda, mu) = (m.lame_lambda(), m.shear_modulus());
+    let (k11, k22, k12) = (B, B, 0.5 * B);
+    let locked = mu * (k11 * k11 + k22 * k22 + 2.0 * k12 * k12) + 0.5 * lambda * (k11 + k22).powi(2);
+    let plate = YOUNG / (2.0 * (1.0 - NU * NU))
+        * (k11 * k11 + k22 * k22 + 2.0 * NU * k11 * k22 + 2.0 * (1.0 - NU) * k12 * k12);
+    locked / plate
+}
+
+/// Poisson thickness locking shows in the energy, not in the displacements: every variant
+/// that passes the rectangular and skewed bending patches has the plate energy of the field
+/// within 1e-3 (measured 1.00003–1.00005, the geometric nonlinearity), except the SVK
+/// continuum variants with a thickness strain constant through the thickness, which have
+/// the locked ratio 1.1739 (measured 1.17394–1.17397): moments 17 % too stiff, in
+/// equilibrium all the same.
+#[test]
+fn bending_energy_shows_poisson_thickness_locking() {
+    let locked = locked_energy_ratio();
+    assert!((locked - 1.17391).abs() < 1e-5, "{locked}");
+    let mut count = [0, 0];
+    for (v, res) in variants().zip(results()) {
+        for t in [3, 5] {
+            let (Some(true), Some(e)) = (v.pass[t], res[t]) else {
+                continue;
+            };
+            let expect = if poisson_locked(v) { locked } else { 1.0 };
+            count[poisson_locked(v) as usize] += 1;
+            assert!(
+                (e.energy_ratio / expect - 1.0).abs() < 1e-3,
+                "{} {}: W / W_plate = {}, expected {expect}",
+                v.label(),
+                TESTS[t].0,
+                e.energy_ratio
+            );
+        }
+    }
+    assert!(count[0] > 0 && count[1] > 0, "{count:?}");
+}
+
+/// Trapezoids with horizontal ξ-edges (non-affine, but `R_x` keeps its direction, so the
+/// local frame `e₁ = R_x / |R_x|` is the same at every point), and the same transposed
+/// (`x ↔ y`, so the ξ-edges are the slanted ones and `e₁` rotates over each element).
+fn trapezoid_patch(transposed: bool) -> Patch {
+    let rows = [
+        [0.0, 0.06, 0.15, 0.24],
+        [0.0, 0.09, 0.13, 0.24],
+        [0.0, 0.06, 0.15, 0.24],
+    ];
+    let ys = [0.0, 0.05, 0.12];
+    let mut quads = Vec::new();
+    for j in 0..2 {
+        for i in 0..3 {
+            let q = [
+                [rows[j][i], ys[j]],
+                [rows[j][i + 1], ys[j]],
+                [rows[j + 1][i + 1], ys[j + 1]],
+                [rows[j + 1][i], ys[j + 1]],
+            ];
+            quads.push(if transposed {
+                // Transposition reverses the orientation: reorder to counter-clockwise.
+                [3, 2, 1, 0].map(|k: usize| [q[(k + 1) % 4][1], q[(k + 1) % 4][0]])
+            } else {
+                q
+            });
+        }
+    }
+    Patch {
+        quads,
+        axes: [[f64::NAN; 2]; 2],
+    }
+}
+
+/// Regression test of the frame of the enhanced strains: the in-plane modes of the
+/// 5-parameter EAS space are defined in the local frame of the element centre and must be
+/// rotated into the frame of each point. On trapezoids whose ξ-edges are parallel the
+/// local frame is constant over the element, on the transposed trapezoids it rotates; the
+/// membrane patch passes on both (before the rotation was added the second failed, 4.4e-2),
+/// as it does without EAS.
+#[test]
+fn yamashita5_membrane_follows_the_frame() {
+    let k = NU / (1.0 - NU);
+    let y5 = solid(Svk, false, false, Yamashita5);
+    let plain = solid(Svk, false, false, EasSpace::None);
+    let run = |o, transposed| {
+        let e = run_patch::<Shell4>(
+            &trapezoid_patch(transposed),
+            &*continuum_maker::<Shell4>(o),
+            Field::Membrane,
+            k,
+        );
+        assert!(e.solved);
+        e.max()
+    };
+    let (fixed, rotating) = (run(y5, false), run(y5, true));
+    eprintln!("shell4 eas-yamashita5 membrane: constant frame {fixed:.1e}, rotating frame {rotating:.1e}");
+    assert!(fixed < MEMBRANE_TOL, "{fixed:e}");
+    assert!(rotating < MEMBRANE_TOL, "{rotating:e}");
+    assert!(run(plain, false) < MEMBRANE_TOL && run(plain, true) < MEMBRANE_TOL);
 }
 
 /// The thin elements cannot use the distorted patch: neighbours disagree on the in-plane
@@ -725,23 +1121,35 @@ fn patch_test_table() {
          0, 0.05, 0.12; skewed patch: the same sheared by x ↦ x + y/2 (parallelograms). The \
          thin elements only run on these two: their slopes r_x, r_y are taken along each \
          element's own axes, which distorted neighbours do not share (the model builder \
-         rejects the distorted patch).\n\
+         rejects the distorted patch); so does the fully parameterized continuum element fp48 \
+         (nodal r, r_x, r_y, r_z).\n\
+         * Midplane rows: the elastic midplane energy (thesis eq. 17.49) with its remedies; \
+         continuum rows: the continuum-mechanics energy (Saint Venant–Kirchhoff unless marked \
+         decoupled) with the default full rule (in-plane nodes per side, 4 for fp48; 2 \
+         through the thickness); \"(3423-like)\" etc. mark the options equivalent to Chrono's \
+         ChElementShellANCF_3423/3443/3833. The last four continuum rows are diagnostics of \
+         the 3423-like row.\n\
          * h = 0.001, E = 1e6, ν = 0.25. Every nodal vector of the boundary nodes prescribed \
          with the exact field, the interior ones solved for (Newton, 2–3 iterations).\n\
-         * Membrane: u = 1e-3 (x + y/2), v = 1e-3 (y + x/2). A homogeneous deformation is an \
-         exact solution of the nonlinear problem, so the Green–Lagrange quadratic terms cause \
-         no error: pass = max error < 1e-9.\n\
-         * Bending: w = 1e-4 (x² + xy + y²)/2, r_z the unit normal of the deformed surface \
-         (thin: r_x, r_y, r_xy of w). Exact in the linear limit (constant moments, no shear \
-         force); the geometric nonlinearity is ≈ 1e-5: pass = max error < 1e-3.\n\n\
+         * Membrane: u = 1e-3 (x + y/2), v = 1e-3 (y + x/2); the SVK continuum with the \
+         exact thickness stretch of vanishing σ₃₃, E₃₃ = −ν/(1 − ν) (E₁₁ + E₂₂) (r_z = λ₃ e_z). \
+         A homogeneous deformation is an exact solution of the nonlinear problem, so the \
+         Green–Lagrange quadratic terms cause no error: pass = max error < 1e-9.\n\
+         * Bending: w = 1e-4 (x² + xy + y²)/2, r_z the unit normal n of the deformed surface \
+         (thin: r_x, r_y, r_xy of w), and for the SVK continuum r_zz = ν/(1 − ν) (w_xx + w_yy) n \
+         (the thickness strain linear through the thickness). Exact in the linear limit \
+         (constant moments, no shear force); the geometric nonlinearity is ≈ 1e-5: pass = max \
+         error < 1e-3.\n\n\
          Error: the maximum of the interior nodal positions (relative to the displacement \
-         scale), the interior slopes (r_z; thin: r_x, r_y, 0.24 r_xy; relative to max |∇w|, \
-         membrane: to 1e-3) and the fields at 5 points per element (membrane: Green–Lagrange \
-         strain; bending: r_z for the shells, w and ∇w for the thin elements), each relative \
-         to its scale.\n\n\
+         scale), the interior slopes (r_z; thin: r_x, r_y, 0.24 r_xy; fp48: r_x, r_y, r_z; \
+         shell8q: r_z, 0.24 r_zz; relative to max |∇w|, membrane: to 1e-3) and the fields at \
+         5 points per element (membrane: Green–Lagrange strain; bending: r_z for the shells, \
+         w and ∇w for the thin elements), each relative to its scale. W / W_plate: the \
+         elastic energy of the bending solution over the plate energy of the exact field \
+         (distorted / rectangular / skewed; not part of the verdict, see below).\n\n\
          | element | distorted membrane | distorted bending | rectangular membrane | rectangular bending \
-         | skewed membrane | skewed bending |\n\
-         |---|---|---|---|---|---|---|\n",
+         | skewed membrane | skewed bending | bending W / W_plate |\n\
+         |---|---|---|---|---|---|---|---|\n",
     );
     for (v, res) in variants().zip(results()) {
         md.push_str(&format!("| {} |", v.label()));
@@ -755,11 +1163,23 @@ fn patch_test_table() {
                 }
             }
         }
-        md.push('\n');
+        let ratios: Vec<String> = [1, 3, 5]
+            .iter()
+            .map(|&t| match res[t] {
+                Some(e) if e.solved && e.energy_ratio < 10.0 => format!("{:.4}", e.energy_ratio),
+                Some(e) if e.solved => format!("{:.0}", e.energy_ratio),
+                Some(_) => "?".to_string(),
+                None => "—".to_string(),
+            })
+            .collect();
+        md.push_str(&format!(" {} |\n", ratios.join(" / ")));
     }
     md.push_str(
         "\n## What the numbers say\n\n\
-         * **Membrane**: every variant passes on every patch, at round-off (≤ 1e-11).\n\
+         * **Membrane**: every variant passes on every patch, at round-off (≤ 3e-11), the EAS \
+         variants included (the enhanced strains are rotated from the frame of the element \
+         centre into the frame of each point; without it the 5-parameter space failed the \
+         distorted patch, 2.3e-2 — regression test `yamashita5_membrane_follows_the_frame`).\n\
          * **Bending, 4-node**: unmodified fails everywhere (shear locking, L_e/h ≈ 50–240); \
          the one-point shear (RI ε_m + γ_t) passes on rectangles and parallelograms and fails \
          on the distorted patch.\n\
@@ -774,7 +1194,35 @@ fn patch_test_table() {
          r_xy forces zero nodal twist while the field has w_xy = 1e-4/2.\n\
          * The thickness ANS changes nothing here (the tests have no curvature thickness \
          locking to remove); the passing bending errors (2e-6 … 3e-5) are of the order of the \
-         estimated geometric nonlinearity, far below the threshold.\n",
+         estimated geometric nonlinearity, far below the threshold.\n\
+         * **Continuum, shear and distortion**: the continuum rows follow their midplane \
+         counterparts: the full-rule 4-node element shear-locks (the same errors as shell4 \
+         unmodified, with or without the thickness EAS), the 8-node serendipity element \
+         (also with r_zz, 3833-like, and with the decoupled law) fails only the distorted \
+         bending patch, the 9-node element and the MITC8 shear pass everywhere. The \
+         Dvorkin–Bathe shear of the 4-node continuum element passes the distorted bending \
+         patch too (5.4e-6 without EAS).\n\
+         * **Continuum, Poisson thickness locking**: it does *not* fail the displacement \
+         patch test. With a through-thickness field linear in ζ the thickness strain is \
+         constant through the thickness, the SVK stress σ₃₃ = λ (ε₁₁ + ε₂₂) of the bending \
+         field is odd in ζ and does no work on any admissible variation, so the \
+         constant-curvature field remains an exact discrete equilibrium — with moments that \
+         are too stiff. The energy shows it: W / W_plate = 1.1739 = (2.5 μ + 2 λ) / (E (2.5 + \
+         1.5 ν) / (2 (1 − ν²))) for this curvature (the locked ε₃₃ = 0 plate), measured 1.1739 for \
+         every SVK variant without an E₃₃ enhancement or r_zz (shell8, shell9, fp48 / \
+         3443-like, shell4 + ANS; the thickness ANS does not help). The cures all give \
+         1.0000: the decoupled law, the thickness-linear EAS (on affine elements), the \
+         5- and 9-parameter spaces, the r_zz field (3833-like). Asserted by \
+         `bending_energy_shows_poisson_thickness_locking`.\n\
+         * **Continuum, EAS on distorted elements**: the thickness modes E₃₃ = ζ α det J₀(0) / \
+         det J₀(ξ) (Simo–Rifai scaling) of the 1- and 5-parameter spaces cannot represent the \
+         exact E₃₃ = c ζ where det J₀ varies: on the distorted patch the residual σ₃₃ couples \
+         through λ into non-constant moments and bending fails (shell4 + ANS shear + \
+         thickness-linear 3.6e-3, the 3423-like row 3.6e-3, shell8 + MITC8 + thickness-linear \
+         2.2e-3; energy 1.011). \
+         The 9-parameter space ζ (1, ξ, η, …, ξ²η²) contains ζ det J₀(ξ) (linear in ξ, η \
+         on a bilinear map) and passes; so does the decoupled law (σ₃₃ does not enter the \
+         in-plane stress: the decoupled 3423-like diagnostic passes distorted bending).\n",
     );
     eprintln!("{md}");
     for (v, res) in variants().zip(results()) {
