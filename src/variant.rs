@@ -147,9 +147,11 @@ impl Variant {
                     self.name()
                 ));
             }
-            if o.remedy == Some(Remedy::AnsShear) && *self != Variant::Shell8 {
+            if matches!(o.remedy, Some(Remedy::AnsShear | Remedy::AnsShearFull))
+                && !matches!(self, Variant::Shell8 | Variant::Shell9)
+            {
                 return Err(format!(
-                    "remedy \"ans-shear\" (MITC8, thesis eq. 18.56) applies to shell8 only, not {}",
+                    "remedy \"ans-shear\" (MITC8, thesis eq. 18.56, or MITC9) applies to shell8 and shell9, not {}",
                     self.name()
                 ));
             }

@@ -25,8 +25,9 @@
 //!
 //! Locking remedies, all options of one density:
 //! * **ANS transverse shear** ([`ContinuumOptions::ans_shear`]): `C_xz, C_yz` tied at the
-//!   edge midpoints (Dvorkin–Bathe, 4-node) or the six MITC8 points of thesis eq. 18.56
-//!   (8-node), in the layer `ζ` of the integration point (`Site::Layer`);
+//!   edge midpoints (Dvorkin–Bathe, 4-node) or the six points of thesis Fig. 28a with the
+//!   MITC8 (eq. 18.56, 8-node) or MITC9 (9-node) interpolation, in the layer `ζ` of the
+//!   integration point (`Site::Layer`);
 //! * **ANS thickness strain** ([`ContinuumOptions::thickness_ans`]): `C_zz` sampled at the
 //!   nodes and interpolated with the element's shape functions (4-node: corner tying as in
 //!   Chrono's 3423; 8/9-node: thesis Section 19.3);
@@ -36,7 +37,7 @@
 //!   to `∫ M̂ dξ = 0` — checked for every space when an element is built. The parameters are
 //!   condensed on the element ([`ancf_core::eas`]).
 
-use crate::shell::{ans_functions_xz, tying_points_xz, SHEAR_CORRECTION};
+use crate::shell::{tying_points_xz, ShearTyingScheme, SHEAR_CORRECTION};
 use ancf_core::density::{Density, KinematicVector, Measure, Prepared, Site};
 use ancf_core::eas::EasTerm;
 use ancf_core::element::{AncfElement, Element};
@@ -212,8 +213,9 @@ enum ShearTying {
     None,
     /// `C_xz` at `(0, ∓1)`, `C_yz` at `(∓1, 0)`, linear in between.
     DvorkinBathe,
-    /// Six points per component (thesis Fig. 28a, eq. 18.56–18.57).
-    Mitc8,
+    /// Six points per component (thesis Fig. 28a) with the MITC8 (eq. 18.56–18.57) or
+    /// MITC9 interpolation.
+    Quadratic(ShearTyingScheme),
 }
 
 /// Reference data of the continuum density at a point.
@@ -300,11 +302,13 @@ impl Continuum {
         } else {
             match I::N_NODES {
                 4 => ShearTying::DvorkinBathe,
-                8 => ShearTying::Mitc8,
+                8 | 9 => {
+                    ShearTying::Quadratic(ShearTyingScheme::for_nodes(I::N_NODES).expect("8 or 9 nodes"))
+                }
                 n => {
                     return Err(format!(
-                        "{}: ANS transverse shear is defined for 4-node (Dvorkin–Bathe) and 8-node (MITC8) \
-                         elements, not {n}-node ones",
+                        "{}: ANS transverse shear is defined for 4-node (Dvorkin–Bathe), 8-node (MITC8) and \
+                         9-node (MITC9) elements, not {n}-node ones",
                         I::NAME
                     ))
                 }
@@ -352,7 +356,7 @@ impl Continuum {
         match self.shear {
             ShearTying::None => vec![],
             ShearTying::DvorkinBathe => vec![([0.0, -1.0], [-1.0, 0.0]), ([0.0, 1.0], [1.0, 0.0])],
-            ShearTying::Mitc8 => tying_points_xz().iter().map(|p| (*p, [p[1], p[0]])).collect(),
+            ShearTying::Quadratic(_) => tying_points_xz().iter().map(|p| (*p, [p[1], p[0]])).collect(),
         }
     }
 
@@ -361,10 +365,7 @@ impl Continuum {
         match self.shear {
             ShearTying::None => vec![],
             ShearTying::DvorkinBathe => vec![0.5 * (1.0 - eta), 0.5 * (1.0 + eta)],
-            ShearTying::Mitc8 => {
-                let h = ans_functions_xz(xi, eta);
-                vec![h[0], h[1], h[2], h[3], 0.5 * h[4], 0.5 * h[4]]
-            }
+            ShearTying::Quadratic(scheme) => scheme.weights(xi, eta).to_vec(),
         }
     }
 }

@@ -269,6 +269,45 @@ fn ans_weights(h: [f64; 5]) -> [f64; 6] {
     [h[0], h[1], h[2], h[3], 0.5 * h[4], 0.5 * h[4]]
 }
 
+/// The shear tying schemes of the quadratic elements: the same six points per component
+/// (thesis Fig. 28a, [`tying_points_xz`]), different interpolations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShearTyingScheme {
+    /// MITC8 (eq. 18.56–18.57): bilinear in `(ξ/a, η)` through the four edge points plus
+    /// the bubble `h⁵` carried by the two centre-line points.
+    Mitc8,
+    /// MITC9 (Bucalem and Bathe 1993): `γ_xz` linear in `ξ` through `ξ = ±a` and quadratic
+    /// in `η` through `η = −1, 0, 1` (Lagrange interpolation on the 2 × 3 points); `γ_yz` by
+    /// symmetry.
+    Mitc9,
+}
+
+impl ShearTyingScheme {
+    /// The scheme of an element with `n` nodes.
+    pub fn for_nodes(n: usize) -> Option<Self> {
+        match n {
+            8 => Some(Self::Mitc8),
+            9 => Some(Self::Mitc9),
+            _ => None,
+        }
+    }
+
+    /// Weights of the six tying values of `γ_xz` (order of [`tying_points_xz`]) at
+    /// `(ξ, η)`; those of `γ_yz` are `weights(η, ξ)`.
+    pub fn weights(&self, xi: f64, eta: f64) -> [f64; 6] {
+        match self {
+            Self::Mitc8 => ans_weights(ans_functions_xz(xi, eta)),
+            Self::Mitc9 => {
+                let a = tying_distance();
+                let (lm, lp) = (0.5 * (1.0 - xi / a), 0.5 * (1.0 + xi / a));
+                let (qm, q0, qp) = (0.5 * eta * (eta - 1.0), 1.0 - eta * eta, 0.5 * eta * (eta + 1.0));
+                // (−a,−1), (a,−1), (a,1), (−a,1), (−a,0), (a,0)
+                [lm * qm, lp * qm, lp * qp, lm * qp, lm * q0, lp * q0]
+            }
+        }
+    }
+}
+
 /// Reference data of the ANS shear density at an integration point.
 #[derive(Clone, Debug)]
 pub struct AnsPoint {
@@ -290,6 +329,7 @@ pub struct AnsPoint {
 pub struct AnsShear {
     pub material: Elastic,
     pub thickness: f64,
+    pub scheme: ShearTyingScheme,
 }
 
 impl Density<2> for AnsShear {
@@ -336,8 +376,8 @@ impl Density<2> for AnsShear {
         if !(rz0.is_finite() && rz0 > 0.0) {
             return Err("vanishing reference transverse slope r_z".into());
         }
-        let wxz = ans_weights(ans_functions_xz(xi[0], xi[1]));
-        let wyz = ans_weights(ans_functions_xz(xi[1], xi[0]));
+        let wxz = self.scheme.weights(xi[0], xi[1]);
+        let wyz = self.scheme.weights(xi[1], xi[0]);
         let terms = |w: [f64; 6], offset: usize| -> Vec<InvariantTerm> {
             (0..6)
                 .map(|i| InvariantTerm {
@@ -376,17 +416,23 @@ pub enum Remedy {
     RiMembrane,
     /// Membrane and transverse shear terms with the reduced rule ("ANCF RI ε_m + γ_t").
     RiMembraneShear,
-    /// Membrane with the reduced rule, transverse shear by the MITC8 assumed natural
-    /// strains of eq. 18.56 ("ANCF RI ε_m + ANS γ_t"; 8-node element only).
+    /// Membrane with the reduced rule, transverse shear by assumed natural strains
+    /// ("ANCF RI ε_m + ANS γ_t"): the MITC8 scheme of eq. 18.56 for the 8-node element, the
+    /// MITC9 scheme for the 9-node element ([`ShearTyingScheme`]).
     AnsShear,
+    /// Transverse shear by the assumed natural strains of [`Remedy::AnsShear`], every other
+    /// part with the full rule: for the 9-node element, whose reduced membrane rule leaves
+    /// three spurious membrane modes that communicate between elements.
+    AnsShearFull,
 }
 
 impl Remedy {
-    pub const ALL: [Remedy; 4] = [
+    pub const ALL: [Remedy; 5] = [
         Remedy::Unmodified,
         Remedy::RiMembrane,
         Remedy::RiMembraneShear,
         Remedy::AnsShear,
+        Remedy::AnsShearFull,
     ];
 
     pub fn name(&self) -> &'static str {
@@ -395,6 +441,7 @@ impl Remedy {
             Remedy::RiMembrane => "ri-membrane",
             Remedy::RiMembraneShear => "ri-membrane-shear",
             Remedy::AnsShear => "ans-shear",
+            Remedy::AnsShearFull => "ans-shear-full",
         }
     }
 
@@ -714,19 +761,27 @@ pub fn shell<I: Interpolation>(
             shear: true,
             ..ShellParts::NONE
         })?,
-        Remedy::AnsShear => {
-            if I::N_NODES != 8 || full != 3 {
-                return Err(format!(
-                    "{}: remedy \"ans-shear\" is the MITC8 scheme of the 8-node element (thesis eq. 18.56)",
-                    I::NAME
-                ));
-            }
+        Remedy::AnsShear | Remedy::AnsShearFull => {
+            let scheme = match ShearTyingScheme::for_nodes(I::N_NODES) {
+                Some(s) if full == 3 => s,
+                _ => {
+                    return Err(format!(
+                        "{}: remedy \"ans-shear\" is the MITC8 (8-node, thesis eq. 18.56) or MITC9 (9-node) \
+                         scheme of the quadratic elements",
+                        I::NAME
+                    ))
+                }
+            };
             let a = Term::new(
                 midplane(ShellParts {
                     membrane: true,
                     ..ShellParts::NONE
                 }),
-                rule(reduced),
+                rule(if options.remedy == Remedy::AnsShearFull {
+                    full
+                } else {
+                    reduced
+                }),
                 half,
                 &q0,
             )?;
@@ -741,7 +796,11 @@ pub fn shell<I: Interpolation>(
                 &q0,
             )?;
             ans_shear = Some(Term::new(
-                AnsShear { material, thickness },
+                AnsShear {
+                    material,
+                    thickness,
+                    scheme,
+                },
                 rule(full),
                 half,
                 &q0,
@@ -819,6 +878,26 @@ mod tests {
         for (xi, eta) in [(0.3, -0.7), (-0.9, 0.2), (0.77, 0.77)] {
             let w = ans_weights(ans_functions_xz(xi, eta));
             assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn mitc9_weights_interpolate_the_tying_points_and_reproduce_their_space() {
+        let pts = tying_points_xz();
+        let s = ShearTyingScheme::Mitc9;
+        for (i, p) in pts.iter().enumerate() {
+            let w = s.weights(p[0], p[1]);
+            for (j, wj) in w.iter().enumerate() {
+                let expect = if i == j { 1.0 } else { 0.0 };
+                assert!((wj - expect).abs() < 1e-14, "w{j} at point {i}: {wj}");
+            }
+        }
+        // Every field a(ξ) b(η) with a linear and b quadratic is reproduced.
+        let f = |x: f64, y: f64| (0.3 + 1.7 * x) * (0.5 - 0.2 * y + 0.9 * y * y);
+        for (xi, eta) in [(0.3, -0.7), (-0.9, 0.2), (0.77, 0.77), (1.0, -1.0)] {
+            let w = s.weights(xi, eta);
+            let interp: f64 = w.iter().zip(&pts).map(|(wk, p)| wk * f(p[0], p[1])).sum();
+            assert!((interp - f(xi, eta)).abs() < 1e-13, "{interp} vs {}", f(xi, eta));
         }
     }
 

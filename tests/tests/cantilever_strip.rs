@@ -62,7 +62,7 @@ const fn v(variant: &'static str, options: &'static str, label: &'static str) ->
     }
 }
 
-const VARIANTS: [Variant; 18] = [
+const VARIANTS: [Variant; 20] = [
     v(
         "shell8",
         "remedy = \"ri-membrane-shear\"",
@@ -76,6 +76,11 @@ const VARIANTS: [Variant; 18] = [
     ),
     v("shell8", "remedy = \"unmodified\"", "shell8 unmodified"),
     v("shell9", "remedy = \"unmodified\"", "shell9 unmodified"),
+    v(
+        "shell9",
+        "remedy = \"ans-shear-full\"",
+        "shell9 MITC9 shear, full rule",
+    ),
     v("shell4", "remedy = \"unmodified\"", "shell4 unmodified"),
     v("shell4", "remedy = \"ri-membrane\"", "shell4 ri-membrane"),
     v(
@@ -125,6 +130,11 @@ const VARIANTS: [Variant; 18] = [
         "shell8",
         "energy = \"continuum\"\nlaw = \"decoupled\"",
         "shell8 continuum decoupled",
+    ),
+    v(
+        "shell9",
+        "energy = \"continuum\"\nans_shear = true\nthickness_ans = true\neas = \"solid-shell9\"",
+        "shell9 continuum MITC9 + thickness ANS + EAS-9",
     ),
 ];
 
@@ -229,6 +239,7 @@ fn locking_free_continuum_variants_match_beam_theory() {
         "shell8q continuum 3×3×2 (3833-like)",
         "shell8 continuum ANS + EAS-9",
         "shell9 continuum thickness ANS + EAS-9",
+        "shell9 continuum MITC9 + thickness ANS + EAS-9",
         "shell8 continuum decoupled",
     ];
     for label in recommended {
@@ -272,8 +283,7 @@ fn linear_through_thickness_svk_shows_poisson_thickness_locking() {
 /// The unmodified 4-node element locks in bending; in tension it is fine.
 #[test]
 fn bilinear_unmodified_locks_in_bending() {
-    let v = &VARIANTS[5];
-    assert_eq!(v.label, "shell4 unmodified");
+    let v = VARIANTS.iter().find(|v| v.label == "shell4 unmodified").unwrap();
     let b = tip(v, 2);
     assert!(b > 0.0 && b < 0.25 * bending_closed_form(), "transverse {b:e}");
     assert!(rel(tip(v, 0), axial_closed_form()).abs() < 0.01);

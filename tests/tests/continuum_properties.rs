@@ -149,16 +149,10 @@ continuum_properties!(shell8_plain, Shell8, 16, false, |m, h, l, w, q0, law| {
 continuum_properties!(shell8_ans_eas9, Shell8, 12, false, |m, h, l, w, q0, law| {
     continuum_eas::<Shell8, 9>(m, h, l, w, q0, options(law, true, true, EasSpace::SolidShell9))
 });
-// 9-node r, r_z
-continuum_properties!(
-    shell9_ans_thickness_eas9,
-    Shell9,
-    12,
-    false,
-    |m, h, l, w, q0, law| {
-        continuum_eas::<Shell9, 9>(m, h, l, w, q0, options(law, false, true, EasSpace::SolidShell9))
-    }
-);
+// 9-node r, r_z with MITC9 shear
+continuum_properties!(shell9_ans_eas9, Shell9, 12, false, |m, h, l, w, q0, law| {
+    continuum_eas::<Shell9, 9>(m, h, l, w, q0, options(law, true, true, EasSpace::SolidShell9))
+});
 // 3833-like: 8-node r, r_z, r_zz, 3×3×2
 continuum_properties!(shell8q_3833_like, Shell8Q, 12, false, |m, h, l, w, q0, law| {
     continuum_plain::<Shell8Q>(m, h, l, w, q0, options(law, false, false, EasSpace::None))

@@ -684,7 +684,7 @@ const F: bool = false;
 /// patch (P = passes, F = fails). The membrane patch passes everywhere (every space
 /// contains the linear field on bilinear maps, the reduced rules are consistent for it,
 /// and every EAS space satisfies the patch condition eq. 18.60).
-const EXPECTED: [Expected; 29] = [
+const EXPECTED: [Expected; 33] = [
     // Bending fails on every patch: shear locking of the bilinear transverse shear field
     // with the full 2 × 2 rule (L_e / h ≈ 50 … 240); measured 3e-2 … 3e-1.
     shell_variant("shell4", Remedy::Unmodified, false, [P, F, P, F, P, F]),
@@ -710,6 +710,10 @@ const EXPECTED: [Expected; 29] = [
     shell_variant("shell9", Remedy::Unmodified, false, [P, P, P, P, P, P]),
     shell_variant("shell9", Remedy::RiMembraneShear, false, [P, P, P, P, P, P]),
     shell_variant("shell9", Remedy::Unmodified, true, [P, P, P, P, P, P]),
+    // MITC9 shear (with the reduced or the full membrane rule).
+    shell_variant("shell9", Remedy::AnsShear, false, [P, P, P, P, P, P]),
+    shell_variant("shell9", Remedy::AnsShearFull, false, [P, P, P, P, P, P]),
+    shell_variant("shell8", Remedy::AnsShearFull, false, [P, P, P, P, P, P]),
     // Thin elements: rectangular and skewed patch only. The bicubic 48-dof element and the
     // incomplete quartic 36-dof C0 element contain the quadratic field.
     thin_variant("thin48-c1", [P, P, P, P]),
@@ -800,6 +804,12 @@ const EXPECTED: [Expected; 29] = [
         "shell9",
         "",
         solid(Svk, false, true, SolidShell9),
+        [P, P, P, P, P, P],
+    ),
+    continuum_variant(
+        "shell9",
+        "",
+        solid(Svk, true, true, SolidShell9),
         [P, P, P, P, P, P],
     ),
     continuum_variant(

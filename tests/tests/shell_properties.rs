@@ -80,6 +80,7 @@ const RI_ANS: &[Remedy] = &[
     Remedy::RiMembrane,
     Remedy::RiMembraneShear,
     Remedy::AnsShear,
+    Remedy::AnsShearFull,
 ];
 
 /// Build the element of a case; returns it with its thickness and characteristic length.
@@ -184,7 +185,7 @@ macro_rules! shell_properties {
 
 shell_properties!(shell4, Shell4, RI);
 shell_properties!(shell8, Shell8, RI_ANS);
-shell_properties!(shell9, Shell9, RI);
+shell_properties!(shell9, Shell9, RI_ANS);
 shell_properties!(shell8q, Shell8Q, RI);
 
 /// The cylindrical fixture really has the unit normal as `∂r/∂z`.
