@@ -97,9 +97,19 @@ pub trait Density<const N: usize>: Send + Sync + Clone + std::fmt::Debug + 'stat
     }
 
     /// The enhancement `G` at a point, row-major `A × N`: the density is evaluated on
-    /// `args_k = I_k + Σ_j G[j·N + k] α_j`. Empty without enhanced parameters.
+    /// `args_k = (L I)_k + Σ_j G[j·N + k] α_j` ([`Density::linear_map`]). Empty without
+    /// enhanced parameters.
     fn enhancement<'a>(&self, _point: &'a Self::Point) -> &'a [f64] {
         &[]
+    }
+
+    /// An optional linear map `L` at a point (`args = L I`, then the enhancement): a density
+    /// whose natural arguments are fixed linear combinations of a few simple invariants (local
+    /// strain components of dot products, say) declares the combination here instead of in
+    /// its invariants, so that each invariant keeps few terms; the fast path pulls the
+    /// derivatives back with `Lᵀ` (exact).
+    fn linear_map<'a>(&self, _point: &'a Self::Point) -> Option<&'a [[f64; N]; N]> {
+        None
     }
 
     /// The energy per unit reference measure as a function of the (enhanced) invariants.

@@ -41,7 +41,7 @@ use crate::interpolation::Interpolation;
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
 use crate::smalldual::Hyper;
-use crate::term::{as_vectors, enhance, EnhancedPoint, Term};
+use crate::term::{arguments, as_vectors, Accumulation, EnhancedPoint, EnhancedTotals, Term};
 use nalgebra::{Const, SMatrix, SVector, Vector3};
 use num_dual::Dual2SVec;
 
@@ -79,6 +79,13 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
         })
     }
 
+    /// Use the given tangent accumulation (see [`Term::with_accumulation`]).
+    pub fn with_accumulation(self, a: Accumulation) -> Result<Self, String> {
+        Ok(Self {
+            term: self.term.with_accumulation(a)?,
+        })
+    }
+
     /// The underlying term (energy with explicit `α`, points, rule).
     pub fn term(&self) -> &Term<I, Den, N> {
         &self.term
@@ -95,10 +102,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
         let den = self.term.density();
         for p in self.term.points() {
             self.term.kinematic_vectors(p, qv, &mut g);
-            let mut args = [0.0; N];
-            p.layout.invariants.eval(&g, &mut args);
+            let mut inv = [0.0; N];
+            p.layout.invariants.eval(&g, &mut inv);
             let genh = den.enhancement(&p.point);
-            enhance(&mut args, genh, alpha);
+            let args = arguments(den, &p.point, inv, alpha);
             let psi = den.density(&Hyper::seed(args), &p.point);
             let d2 = psi.hessian();
             // h = G ψ', H = G ψ'' Gᵀ
@@ -207,41 +214,61 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
             };
             let mut ep = EnhancedPoint::new(n, A);
             let with_tangent = k.is_some();
+            let dense = with_tangent && self.term.accumulation() == Accumulation::Dense;
             let kk = if with_tangent { Some(&mut ke[..]) } else { None };
-            let w = self.term.drive(q, &mut fe, kk, |p, g, grad, hess| {
-                let psi = self
+            let w = if dense {
+                let mut totals = EnhancedTotals {
+                    h: vec![0.0; A],
+                    hh: vec![0.0; A * A],
+                    gamma: vec![0.0; ndof * A],
+                };
+                let w = self
                     .term
-                    .density_derivatives_enhanced(p, g, &alpha, grad, hess, Some(&mut ep));
-                let wt = p.weight;
+                    .dense_accumulate(q, &alpha, &mut fe, &mut ke, Some(&mut totals));
                 for i in 0..A {
-                    sys.h[i] += wt * ep.d_alpha[i];
-                }
-                if with_tangent {
-                    for i in 0..A {
-                        for j in 0..A {
-                            sys.hh[(i, j)] += wt * ep.d_aa[i * A + j];
-                        }
+                    sys.h[i] = totals.h[i];
+                    for j in 0..A {
+                        sys.hh[(i, j)] = totals.hh[i * A + j];
                     }
-                    // Γ_{(I,a), j} += w Σ_c b_cI (∂²ψ/∂g_c∂α_j)_a
-                    for c in 0..n {
-                        let bc = &p.b[c * ns..(c + 1) * ns];
-                        for j in 0..A {
-                            let v = ep.d_ga[c * A + j] * wt;
-                            if v == Vector3::zeros() {
-                                continue;
+                }
+                gamma.copy_from_slice(&totals.gamma);
+                w
+            } else {
+                self.term.drive(q, &mut fe, kk, |p, g, grad, hess| {
+                    let psi = self
+                        .term
+                        .density_derivatives_enhanced(p, g, &alpha, grad, hess, Some(&mut ep));
+                    let wt = p.weight;
+                    for i in 0..A {
+                        sys.h[i] += wt * ep.d_alpha[i];
+                    }
+                    if with_tangent {
+                        for i in 0..A {
+                            for j in 0..A {
+                                sys.hh[(i, j)] += wt * ep.d_aa[i * A + j];
                             }
-                            for (i, &bci) in bc.iter().enumerate() {
-                                if bci != 0.0 {
-                                    for a in 0..3 {
-                                        gamma[(3 * i + a) * A + j] += bci * v[a];
+                        }
+                        // Γ_{(I,a), j} += w Σ_c b_cI (∂²ψ/∂g_c∂α_j)_a
+                        for c in 0..n {
+                            let bc = &p.b[c * ns..(c + 1) * ns];
+                            for j in 0..A {
+                                let v = ep.d_ga[c * A + j] * wt;
+                                if v == Vector3::zeros() {
+                                    continue;
+                                }
+                                for (i, &bci) in bc.iter().enumerate() {
+                                    if bci != 0.0 {
+                                        for a in 0..3 {
+                                            gamma[(3 * i + a) * A + j] += bci * v[a];
+                                        }
                                     }
                                 }
                             }
                         }
                     }
-                }
-                psi
-            });
+                    psi
+                })
+            };
             if !with_tangent {
                 // Q only: h at α; H of the first local system (H does not depend on α for
                 // energies quadratic in α), re-evaluated if the local problem needs more steps.
@@ -319,8 +346,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
             self.term.kinematic_vectors_generic(p, q, half, &mut g);
             let mut inv = [D::zero(); N];
             p.layout.invariants.eval(&g, &mut inv);
-            let mut args: [X<D, A>; N] = std::array::from_fn(|k| X::<D, A>::from_re(inv[k]));
-            enhance(&mut args, den.enhancement(&p.point), &alpha_x);
+            let inv_x: [X<D, A>; N] = std::array::from_fn(|k| X::<D, A>::from_re(inv[k]));
+            let args = arguments(den, &p.point, inv_x, &alpha_x);
             let psi = self.term.density().density(&args, &p.point);
             let v1 = psi.v1.unwrap_generic(nalgebra::U1, Const::<A>);
             let v2 = psi.v2.unwrap_generic(Const::<A>, Const::<A>);

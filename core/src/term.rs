@@ -244,7 +244,21 @@ pub struct Term<I: Interpolation, Den: Density<N>, const N: usize> {
     rule: CellRule,
     half: [f64; 3],
     points: Vec<TermPoint<Den::Point>>,
+    /// The tangent accumulation chosen for the term's layouts.
+    accumulation: Accumulation,
     _interp: PhantomData<I>,
+}
+
+/// How the tangent is accumulated from the point kernels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Accumulation {
+    /// Kronecker blocks `b_cI H_cd b_dJ` over the kinematic vectors: cheapest for a few
+    /// vectors (every term of the thin and midplane shell elements).
+    Kronecker,
+    /// Invariant gradients `G_k = ∂I_k/∂q`: `K = Σ w (Gᵀ ψ'' G + Σ_k ψ'_k ∂²I_k/∂q²)`, the
+    /// second part a scalar matrix `⊗ I₃` for dot-product invariants: cheapest when many
+    /// kinematic vectors (tying points) feed few invariants. Dot products only.
+    Dense,
 }
 
 /// Gather `Σ_I b_I q_I` for one kinematic vector.
@@ -392,14 +406,181 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 layout,
             });
         }
+        let accumulation = choose_accumulation(&points, 3 * n_shape);
         Ok(Self {
             density,
             kinematics,
             rule,
             half,
             points,
+            accumulation,
             _interp: PhantomData,
         })
+    }
+
+    /// The tangent accumulation of the term.
+    pub fn accumulation(&self) -> Accumulation {
+        self.accumulation
+    }
+
+    /// Use the given accumulation (for benchmarks and tests; `Dense` needs dot-product
+    /// invariants).
+    pub fn with_accumulation(mut self, a: Accumulation) -> Result<Self, String> {
+        if a == Accumulation::Dense && !self.points.iter().all(|p| all_dots(&p.layout.invariants)) {
+            return Err("the dense accumulation needs dot-product invariants".into());
+        }
+        self.accumulation = a;
+        Ok(self)
+    }
+
+    /// Forces and the upper block triangle of the tangent by the invariant-gradient
+    /// accumulation ([`Accumulation::Dense`]), with the enhanced parameters `alpha`; with
+    /// `enhanced`, also the element sums `h = ∂W/∂α`, `H = ∂²W/∂α²` and
+    /// `Γ = ∂²W/∂q∂α` (row-major `ndof × A`). Returns `W`.
+    pub fn dense_accumulate(
+        &self,
+        q: &[f64],
+        alpha: &[f64],
+        f: &mut [f64],
+        k: &mut [f64],
+        mut enhanced: Option<&mut EnhancedTotals>,
+    ) -> f64 {
+        let ns = I::N_SHAPE;
+        let ndof = 3 * ns;
+        let na = alpha.len();
+        let qv = as_vectors(q);
+        let mut g = vec![Vector3::zeros(); self.n_vec()];
+        let mut gk = vec![0.0; N * ndof]; // G_k at k * ndof
+        let mut pk = vec![0.0; N * ndof]; // (ψ'' G)_k
+        let mut smat = vec![0.0; ns * ns]; // Σ w ψ'_k ∂²I_k/∂q∂q / I₃ (upper)
+        let mut energy = 0.0;
+        for p in &self.points {
+            self.kinematic_vectors(p, &qv, &mut g);
+            let w = p.weight;
+            let lmap = self.density.linear_map(&p.point);
+            let genh = self.density.enhancement(&p.point);
+            let args = arguments(&self.density, &p.point, Self::invariant_values(p, &g), alpha);
+            let psi = self.density.density(&Hyper::seed(args), &p.point);
+            energy += w * psi.re;
+            let d1a = psi.grad;
+            let d2a = psi.hessian();
+            let (d1, d2) = match lmap {
+                None => (d1a, d2a),
+                Some(l) => pull_back(l, &d1a, &d2a),
+            };
+            // G_k and the scalar second-derivative matrix of the dot products.
+            gk.iter_mut().for_each(|x| *x = 0.0);
+            let rows = &p.b_sparse;
+            for (kk, tk) in p.layout.invariants.terms.iter().enumerate() {
+                let gkk = &mut gk[kk * ndof..(kk + 1) * ndof];
+                for t in tk {
+                    let Primitive::Dot(a, b) = t.prim else {
+                        unreachable!("dense accumulation with a non-dot invariant")
+                    };
+                    let (ga, gb) = (g[a] * t.coef, g[b] * t.coef);
+                    for (i, bai) in rows.row(a) {
+                        for x in 0..3 {
+                            gkk[3 * i + x] += bai * gb[x];
+                        }
+                    }
+                    for (i, bbi) in rows.row(b) {
+                        for x in 0..3 {
+                            gkk[3 * i + x] += bbi * ga[x];
+                        }
+                    }
+                    // ∂²(g_a·g_b)/∂q_I∂q_J = (b_aI b_bJ + b_bI b_aJ) I₃, stored for I ≤ J: the
+                    // pair (i ∈ a, j ∈ b) adds to entry (min, max), twice on the diagonal.
+                    let c = w * d1[kk] * t.coef;
+                    if c != 0.0 {
+                        for (i, bai) in rows.row(a) {
+                            for (j, bbj) in rows.row(b) {
+                                let v = c * bai * bbj;
+                                let (lo, hi) = if i <= j { (i, j) } else { (j, i) };
+                                smat[lo * ns + hi] += v;
+                                if i == j {
+                                    smat[lo * ns + hi] += v;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            // Q += w Σ_k ψ'_k G_k
+            for kk in 0..N {
+                let c = w * d1[kk];
+                if c != 0.0 {
+                    for (fi, gi) in f.iter_mut().zip(&gk[kk * ndof..(kk + 1) * ndof]) {
+                        *fi += c * gi;
+                    }
+                }
+            }
+            // P = w ψ'' G, K += Gᵀ P (block upper triangle)
+            for kk in 0..N {
+                let pkk = &mut pk[kk * ndof..(kk + 1) * ndof];
+                pkk.iter_mut().for_each(|x| *x = 0.0);
+                for l in 0..N {
+                    let c = w * d2[kk][l];
+                    if c != 0.0 {
+                        for (pi, gi) in pkk.iter_mut().zip(&gk[l * ndof..(l + 1) * ndof]) {
+                            *pi += c * gi;
+                        }
+                    }
+                }
+            }
+            for r in 0..ndof {
+                let c0 = 3 * (r / 3);
+                let krow = &mut k[r * ndof..(r + 1) * ndof];
+                for kk in 0..N {
+                    let gr = gk[kk * ndof + r];
+                    if gr != 0.0 {
+                        for (kc, pc) in krow[c0..].iter_mut().zip(&pk[kk * ndof + c0..(kk + 1) * ndof]) {
+                            *kc += gr * pc;
+                        }
+                    }
+                }
+            }
+            if let Some(e) = enhanced.as_deref_mut() {
+                // h, H, Γ with args = L I + Gᵀα (ψ', ψ'' over the arguments)
+                let mut ma = vec![0.0; N * na];
+                for r in 0..N {
+                    for j in 0..na {
+                        ma[r * na + j] = (0..N).map(|l| d2a[r][l] * genh[j * N + l]).sum();
+                    }
+                }
+                for j in 0..na {
+                    e.h[j] += w * (0..N).map(|kk| genh[j * N + kk] * d1a[kk]).sum::<f64>();
+                    for i in 0..na {
+                        e.hh[i * na + j] +=
+                            w * (0..N).map(|kk| genh[i * N + kk] * ma[kk * na + j]).sum::<f64>();
+                    }
+                }
+                for kk in 0..N {
+                    for j in 0..na {
+                        let m = w * match lmap {
+                            None => ma[kk * na + j],
+                            Some(l) => (0..N).map(|r| l[r][kk] * ma[r * na + j]).sum::<f64>(),
+                        };
+                        if m != 0.0 {
+                            for (r, gr) in gk[kk * ndof..(kk + 1) * ndof].iter().enumerate() {
+                                e.gamma[r * na + j] += m * gr;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // K_IJ += S_IJ I₃ (J ≥ I)
+        for i in 0..ns {
+            for j in i..ns {
+                let v = smat[i * ns + j];
+                if v != 0.0 {
+                    for x in 0..3 {
+                        k[(3 * i + x) * ndof + 3 * j + x] += v;
+                    }
+                }
+            }
+        }
+        energy
     }
 
     pub fn density(&self) -> &Den {
@@ -478,9 +659,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let mut w = 0.0;
         for p in &self.points {
             self.kinematic_vectors(p, &qv, &mut g);
-            let mut inv = Self::invariant_values(p, &g);
-            enhance(&mut inv, self.density.enhancement(&p.point), alpha);
-            w += p.weight * self.density.density(&inv, &p.point);
+            let args = arguments(&self.density, &p.point, Self::invariant_values(p, &g), alpha);
+            w += p.weight * self.density.density(&args, &p.point);
         }
         w
     }
@@ -516,18 +696,22 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         enhanced: Option<&mut EnhancedPoint>,
     ) -> f64 {
         let na = alpha.len();
-        let mut inv = Self::invariant_values(p, g);
+        let lmap = self.density.linear_map(&p.point);
         let genh = self.density.enhancement(&p.point);
-        enhance(&mut inv, genh, alpha);
+        let inv = arguments(&self.density, &p.point, Self::invariant_values(p, g), alpha);
         let terms = &p.layout.invariants.terms;
         for gr in grad.iter_mut() {
             *gr = Vector3::zeros();
         }
         let Some(h) = hess else {
             let psi = self.density.density(&Grad::seed(inv), &p.point);
+            let d1s = match lmap {
+                None => psi.eps,
+                Some(l) => std::array::from_fn(|c| (0..N).map(|r| l[r][c] * psi.eps[r]).sum()),
+            };
             // ∂ψ/∂g = Σ_k ψ_k ∂I_k/∂g
             for (k, tk) in terms.iter().enumerate() {
-                let d1 = psi.eps[k];
+                let d1 = d1s[k];
                 for t in tk {
                     add_gradient(t.prim, t.coef * d1, g, grad);
                 }
@@ -540,8 +724,13 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             return psi.re;
         };
         let psi = self.density.density(&Hyper::seed(inv), &p.point);
-        let d1 = psi.grad;
-        let d2 = psi.hessian();
+        // derivatives with respect to the arguments, and pulled back to the invariants
+        let d1a = psi.grad;
+        let d2a = psi.hessian();
+        let (d1, d2) = match lmap {
+            None => (d1a, d2a),
+            Some(l) => pull_back(l, &d1a, &d2a),
+        };
         let sup = &p.layout.support;
         let n_slots = sup.n_slots();
         let nu = sup.union.len();
@@ -608,26 +797,35 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
         }
         if let Some(e) = enhanced {
-            // With args = I + Gᵀα: ∂ψ/∂α = G ψ', ∂²ψ/∂α² = G ψ'' Gᵀ and
-            // ∂²ψ/∂g_c∂α_j = Σ_k (ψ'' Gᵀ)_kj ∂I_k/∂g_c.
-            let mut m = vec![0.0; N * na]; // (ψ'' Gᵀ)_kj at k * na + j
-            for k in 0..N {
+            // With args = L I + Gᵀα: ∂ψ/∂α = G ψ', ∂²ψ/∂α² = G ψ'' Gᵀ and
+            // ∂²ψ/∂g_c∂α_j = Σ_k (Lᵀ ψ'' Gᵀ)_kj ∂I_k/∂g_c (ψ', ψ'' over the arguments).
+            let mut ma = vec![0.0; N * na]; // (ψ'' Gᵀ)_rj at r * na + j
+            for r in 0..N {
                 for j in 0..na {
-                    m[k * na + j] = (0..N).map(|l| d2[k][l] * genh[j * N + l]).sum();
+                    ma[r * na + j] = (0..N).map(|l| d2a[r][l] * genh[j * N + l]).sum();
                 }
             }
             for j in 0..na {
-                e.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * d1[k]).sum();
+                e.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * d1a[k]).sum();
                 for i in 0..na {
-                    e.d_aa[i * na + j] = (0..N).map(|k| genh[i * N + k] * m[k * na + j]).sum();
+                    e.d_aa[i * na + j] = (0..N).map(|k| genh[i * N + k] * ma[k * na + j]).sum();
                 }
             }
+            let m: Vec<f64> = match lmap {
+                None => ma,
+                Some(l) => (0..N * na)
+                    .map(|kj| {
+                        let (k, j) = (kj / na, kj % na);
+                        (0..N).map(|r| l[r][k] * ma[r * na + j]).sum()
+                    })
+                    .collect(),
+            };
             e.d_ga.iter_mut().for_each(|v| *v = Vector3::zeros());
-            for s in 0..n_slots {
+            for (s, js) in jac.iter().enumerate() {
                 let k = sup.invariant[s];
                 let c = sup.vector[s];
                 for j in 0..na {
-                    e.d_ga[c * na + j] += jac[s] * m[k * na + j];
+                    e.d_ga[c * na + j] += js * m[k * na + j];
                 }
             }
         }
@@ -684,9 +882,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// Forces and the upper block triangle of the tangent `K = ∂²W/∂q²` by the fast path,
     /// accumulated. Returns `W`.
     pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
-        self.drive(q, f, Some(k), |p, g, grad, h| {
-            self.density_derivatives(p, g, grad, h)
-        })
+        match self.accumulation {
+            Accumulation::Dense => self.dense_accumulate(q, &[], f, k, None),
+            Accumulation::Kronecker => self.drive(q, f, Some(k), |p, g, grad, h| {
+                self.density_derivatives(p, g, grad, h)
+            }),
+        }
     }
 
     /// Energy of the term on any scalar, shape functions re-evaluated from `I` (the oracle).
@@ -703,10 +904,109 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         for p in &self.points {
             self.kinematic_vectors_generic(p, q, half, &mut g);
             p.layout.invariants.eval(&g, &mut inv);
-            enhance(&mut inv, self.density.enhancement(&p.point), alpha);
-            w += self.density.density(&inv, &p.point) * p.weight;
+            let args = arguments(&self.density, &p.point, inv, alpha);
+            w += self.density.density(&args, &p.point) * p.weight;
         }
         w
+    }
+}
+
+/// The density's arguments from the invariants: `L I` (if the density declares a linear
+/// map) plus the enhancement `Gᵀ α`.
+#[inline]
+pub fn arguments<D: Scalar, Den: Density<N>, const N: usize>(
+    den: &Den,
+    point: &Den::Point,
+    inv: [D; N],
+    alpha: &[D],
+) -> [D; N] {
+    let mut args = match den.linear_map(point) {
+        None => inv,
+        Some(l) => std::array::from_fn(|r| {
+            let mut s = D::zero();
+            for (c, &lrc) in l[r].iter().enumerate() {
+                if lrc != 0.0 {
+                    s += inv[c] * lrc;
+                }
+            }
+            s
+        }),
+    };
+    enhance(&mut args, den.enhancement(point), alpha);
+    args
+}
+
+/// Pull derivatives with respect to the arguments back to the invariants: `Lᵀ d1`, `Lᵀ d2 L`.
+#[inline]
+pub fn pull_back<const N: usize>(
+    l: &[[f64; N]; N],
+    d1: &[f64; N],
+    d2: &[[f64; N]; N],
+) -> ([f64; N], [[f64; N]; N]) {
+    let mut g1 = [0.0; N];
+    let mut m = [[0.0; N]; N]; // d2 L
+    for r in 0..N {
+        for c in 0..N {
+            if l[r][c] != 0.0 {
+                g1[c] += l[r][c] * d1[r];
+                for k in 0..N {
+                    m[k][c] += d2[k][r] * l[r][c];
+                }
+            }
+        }
+    }
+    let mut g2 = [[0.0; N]; N];
+    for r in 0..N {
+        for c in 0..N {
+            if l[r][c] != 0.0 {
+                for k in 0..N {
+                    g2[c][k] += l[r][c] * m[r][k];
+                }
+            }
+        }
+    }
+    (g1, g2)
+}
+
+/// Element sums of the enhanced-parameter derivatives (see [`Term::dense_accumulate`]).
+#[derive(Clone, Debug)]
+pub struct EnhancedTotals {
+    pub h: Vec<f64>,
+    pub hh: Vec<f64>,
+    pub gamma: Vec<f64>,
+}
+
+fn all_dots(inv: &Invariants) -> bool {
+    inv.terms
+        .iter()
+        .flatten()
+        .all(|t| matches!(t.prim, Primitive::Dot(..)))
+}
+
+/// The cheaper tangent accumulation for the layouts of a term (estimated flop counts of
+/// one point, the first): Kronecker `Σ_I |col I| |union| + Σ_J (J + 1) |col J|` 3×3 blocks
+/// against dense `ndof² N / 2` plus the gradients.
+fn choose_accumulation<P>(points: &[TermPoint<P>], ndof: usize) -> Accumulation {
+    let Some(p) = points.first() else {
+        return Accumulation::Kronecker;
+    };
+    if !points.iter().all(|p| all_dots(&p.layout.invariants)) {
+        return Accumulation::Kronecker;
+    }
+    let ns = ndof / 3;
+    let nu = p.layout.support.union.len();
+    let cols = &p.b_columns;
+    let mut kron = 0usize;
+    for i in 0..ns {
+        let ci = cols.offsets[i + 1] - cols.offsets[i];
+        kron += 9 * ci * nu + 9 * (i + 1) * ci;
+    }
+    let n = p.layout.invariants.len();
+    let dense = ndof * ndof * n / 2 + n * n * ndof + 12 * ns * ns;
+    if dense < kron {
+        Accumulation::Dense
+    } else {
+        Accumulation::Kronecker
     }
 }
 

@@ -13,10 +13,11 @@
 //! E = Aᵀ ½ (C − C₀) A,   A = J₀⁻¹ R          (E = ½ (FᵀF − I) with F = J J₀⁻¹)
 //! ```
 //!
-//! The six invariants are the local strain components `E_r + (T C₀)_r = Σ_c T_rc C_c`, linear
-//! combinations of the dot products `C_c` with the point's coefficients `T` (so the density is
-//! a function of six numbers and the enhanced strains add to them directly); rigid motions
-//! leave them unchanged and the reference is strain-free by construction.
+//! The six invariants are the dot products `C_xx, C_yy, C_zz, C_xy, C_xz, C_yz` (with the
+//! tyings of the ANS options); the map `T` to the local strain is the density's
+//! [`Density::linear_map`], so the density is a function of the six local strain components
+//! and the enhanced strains add to them directly. Rigid motions leave the invariants
+//! unchanged and the reference is strain-free by construction.
 //!
 //! Materials ([`ContinuumLaw`]): Saint Venant–Kirchhoff, `ψ = ½ λ (tr E)² + μ E : E`, or the
 //! *decoupled* law of the elastic midplane approach (plane stress for `E₁₁, E₂₂, E₁₂`,
@@ -221,7 +222,10 @@ enum ShearTying {
 /// Reference data of the continuum density at a point.
 #[derive(Clone, Debug)]
 pub struct ContinuumPoint {
-    /// Reference values of the invariants `T C₀`: the local strain is `E = T C − T C₀`.
+    /// The linear map of the metric `C = [C_xx, C_yy, C_zz, C_xy, C_xz, C_yz]` (the
+    /// invariants) to the local strain: `E = T C − T C₀` ([`Density::linear_map`]).
+    pub t: [[f64; 6]; 6],
+    /// `T C₀`.
     pub c0: [f64; 6],
     /// The enhanced strains `G_j` (local tensor components), row-major `A × 6`.
     pub enhancement: Vec<f64>,
@@ -389,6 +393,10 @@ impl Density<6> for Continuum {
         &point.enhancement
     }
 
+    fn linear_map<'a>(&self, point: &'a ContinuumPoint) -> Option<&'a [[f64; 6]; 6]> {
+        Some(&point.t)
+    }
+
     /// `r_x, r_y, r_z` at the point (0–2); then `r_x, r_z` at the `C_xz` and `r_y, r_z` at the
     /// `C_yz` tying points of the layer; then `r_z` at the nodes of the layer.
     fn kinematics(&self) -> Vec<KinematicVector> {
@@ -417,7 +425,7 @@ impl Density<6> for Continuum {
 
     fn prepare(&self, xi: [f64; 3], g0: &[Vector3<f64>]) -> Result<Prepared<ContinuumPoint>, String> {
         let (a, det, frame) = local_map(g0)?;
-        if !(det > 0.0) {
+        if det.is_nan() || det <= 0.0 {
             return Err(format!(
                 "left-handed or degenerate reference: det [R_x R_y R_z] = {det:.3e} (the transverse slope \
                  points against the normal of the node ordering)"
@@ -471,31 +479,11 @@ impl Density<6> for Continuum {
         ];
         let t = strain_map(&a);
         let invariants = Invariants {
-            terms: t
-                .iter()
-                .map(|tr| {
-                    let mut terms: Vec<InvariantTerm> = Vec::new();
-                    for (c, terms_c) in metric.iter().enumerate() {
-                        if tr[c] == 0.0 {
-                            continue;
-                        }
-                        for term in terms_c {
-                            match terms.iter_mut().find(|x| x.prim == term.prim) {
-                                Some(x) => x.coef += tr[c] * term.coef,
-                                None => terms.push(InvariantTerm {
-                                    coef: tr[c] * term.coef,
-                                    prim: term.prim,
-                                }),
-                            }
-                        }
-                    }
-                    terms.retain(|x| x.coef.abs() > 1e-14 * tr.iter().fold(0.0f64, |m, v| m.max(v.abs())));
-                    terms
-                })
-                .collect(),
+            terms: metric.to_vec(),
         };
-        let mut c0 = [0.0; 6];
-        invariants.eval(g0, &mut c0);
+        let mut cref = [0.0; 6];
+        invariants.eval(g0, &mut cref);
+        let c0 = std::array::from_fn(|r| (0..6).map(|c| t[r][c] * cref[c]).sum());
         let enhancement = match self.centre {
             None => vec![],
             Some((t0, det0, frame0)) => {
@@ -513,11 +501,12 @@ impl Density<6> for Continuum {
             }
         };
         Ok(Prepared {
-            point: ContinuumPoint { c0, enhancement },
+            point: ContinuumPoint { t, c0, enhancement },
             invariants,
         })
     }
 
+    #[inline(always)]
     fn density<D: Scalar>(&self, args: &[D; 6], p: &ContinuumPoint) -> D {
         let e = [
             args[0] - p.c0[0],
@@ -561,7 +550,8 @@ pub type ContinuumElement<I> = AncfElement<I, Term<I, Continuum, 6>>;
 /// A continuum shell element with `A` condensed enhanced parameters.
 pub type ContinuumEasElement<I, const A: usize> = AncfElement<I, EasTerm<I, Continuum, 6, A>>;
 
-fn continuum_rule<I: Interpolation>(options: &ContinuumOptions) -> Result<CellRule, String> {
+/// The Gauss rule of the continuum energy for the options.
+pub fn continuum_rule<I: Interpolation>(options: &ContinuumOptions) -> Result<CellRule, String> {
     let deg = |axis: usize| I::MONOMIALS.iter().map(|m| m[axis] as usize).max().unwrap_or(0);
     let [nx, ny, nz] = options.rule.unwrap_or([deg(0) + 1, deg(1) + 1, 2]);
     if [nx, ny, nz].iter().any(|&n| n == 0 || n > 10) {

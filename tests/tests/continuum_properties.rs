@@ -171,3 +171,51 @@ continuum_properties!(fp48_eas1, ShellFp48, 12, true, |m, h, l, w, q0, law| {
         options(law, false, false, EasSpace::ThicknessLinear),
     )
 });
+
+/// Both tangent accumulations (Kronecker blocks and invariant gradients) give the same
+/// forces and tangent, whichever the term would choose.
+fn accumulations_agree<I: Interpolation>(c: &Case, o: ContinuumOptions) -> Result<(), TestCaseError> {
+    use ancf_core::term::{Accumulation, Term};
+    use ancf_elements::continuum::{continuum_rule, Continuum};
+    let (l, w) = c.reference.size();
+    let thickness = c.thickness_ratio * l.min(w);
+    let q0 = c.reference.nodal_coordinates::<I>(thickness);
+    let half = [0.5 * l, 0.5 * w, 0.5 * thickness];
+    let o = ContinuumOptions { law: c.law, ..o };
+    let make = |a| {
+        let den = Continuum::new::<I>(c.material, &o, half, &q0).unwrap();
+        Term::<I, Continuum, 6>::new(den, continuum_rule::<I>(&o).unwrap(), half, &q0)
+            .unwrap()
+            .with_accumulation(a)
+            .unwrap()
+    };
+    let (kron, dense) = (make(Accumulation::Kronecker), make(Accumulation::Dense));
+    let q: Vec<f64> = q0
+        .iter()
+        .zip(&c.perturbation)
+        .map(|(x, p)| x + c.amplitude * p * l.min(w))
+        .collect();
+    let n = q.len();
+    let (mut f1, mut k1, mut f2, mut k2) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n], vec![0.0; n * n]);
+    kron.add_force_tangent_upper(&q, &mut f1, &mut k1);
+    dense.add_force_tangent_upper(&q, &mut f2, &mut k2);
+    ancf_core::term::mirror_upper_blocks(&mut k1, n / 3);
+    ancf_core::term::mirror_upper_blocks(&mut k2, n / 3);
+    let ef = rel_max_diff(&f1, &f2, 1e-300);
+    let ek = rel_max_diff(&k1, &k2, 1e-300);
+    prop_assert!(ef <= 1e-12 && ek <= 1e-12, "Q differ by {ef:e}, K by {ek:e}");
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+    #[test]
+    fn kronecker_and_dense_accumulations_agree(c in case(3 * Shell8::N_SHAPE, false)) {
+        accumulations_agree::<Shell8>(&c, options(c.law, true, true, EasSpace::None))?;
+        accumulations_agree::<Shell8>(&c, options(c.law, false, false, EasSpace::None))?;
+    }
+    #[test]
+    fn kronecker_and_dense_accumulations_agree_bilinear(c in case(3 * Shell4::N_SHAPE, false)) {
+        accumulations_agree::<Shell4>(&c, options(c.law, true, true, EasSpace::None))?;
+    }
+}

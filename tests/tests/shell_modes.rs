@@ -147,12 +147,10 @@ fn fully_integrated_elements_have_only_the_rigid_modes() {
 ///   communicate, a 2×2 mesh keeps all 4 (the spurious mechanisms that made the thesis
 ///   prefer the 8-node topology);
 /// * 4-node, 1×1 on the membrane: the 2 in-plane hourglass modes, with 1×1 shear too
-///   2 more (transverse hourglass).
-/// 9-node RI ε_m + MITC9 γ_t: the 3 spurious modes are those of the reduced membrane rule
-/// (the same 9 as RI ε_m alone), and they communicate: still 9 on the 2 × 2 mesh. The MITC9
-/// shear itself adds none (see `ans-shear-full`).
-const MITC9_SINGLE: usize = 9;
-const MITC9_MESH: usize = 9;
+///   2 more (transverse hourglass);
+/// * 9-node RI ε_m + MITC9 γ_t: the 3 spurious modes are those of the reduced membrane
+///   rule (the same 9 as RI ε_m alone), and they communicate: still 9 on the 2 × 2 mesh.
+///   The MITC9 shear itself adds none (`ans-shear-full`: 6).
 
 #[test]
 fn reduced_integration_modes_are_as_measured() {
@@ -165,8 +163,8 @@ fn reduced_integration_modes_are_as_measured() {
     assert_eq!(single(midplane::<Shell9>(Remedy::RiMembrane)), 9);
     assert_eq!(single(midplane::<Shell9>(Remedy::RiMembraneShear)), 10);
     assert_eq!(mesh2x2(midplane::<Shell9>(Remedy::RiMembraneShear)), 10);
-    assert_eq!(single(midplane::<Shell9>(Remedy::AnsShear)), MITC9_SINGLE);
-    assert_eq!(mesh2x2(midplane::<Shell9>(Remedy::AnsShear)), MITC9_MESH);
+    assert_eq!(single(midplane::<Shell9>(Remedy::AnsShear)), 9);
+    assert_eq!(mesh2x2(midplane::<Shell9>(Remedy::AnsShear)), 9);
     // With the full membrane rule MITC9 has only the rigid modes.
     assert_eq!(single(midplane::<Shell9>(Remedy::AnsShearFull)), 6);
     assert_eq!(mesh2x2(midplane::<Shell9>(Remedy::AnsShearFull)), 6);
