@@ -633,9 +633,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// Kinematic vectors at a point.
     #[inline]
     pub fn kinematic_vectors(&self, p: &TermPoint<Den::Point>, q: &[Vector3<f64>], g: &mut [Vector3<f64>]) {
-        let n_shape = I::N_SHAPE;
         for (c, gc) in g.iter_mut().enumerate() {
-            *gc = gather(&p.b[c * n_shape..(c + 1) * n_shape], q);
+            let mut acc = Vector3::zeros();
+            for (i, bci) in p.b_sparse.row(c) {
+                acc += q[i] * bci;
+            }
+            *gc = acc;
         }
     }
 
