@@ -41,8 +41,8 @@ use crate::interpolation::Interpolation;
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
 use crate::smalldual::Hyper;
-use crate::term::{arguments, as_vectors, Accumulation, EnhancedPoint, EnhancedTotals, Term};
-use nalgebra::{Const, SMatrix, SVector, Vector3};
+use crate::term::{arguments, as_vectors, Accumulation, EnhancedPoint, EnhancedTotals, Term, TermPoint};
+use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3};
 use num_dual::Dual2SVec;
 
 /// Most local Newton iterations for the enhanced parameters.
@@ -234,7 +234,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
                 gamma.copy_from_slice(&totals.gamma);
                 w
             } else {
-                self.term.drive(q, &mut fe, kk, |p, g, grad, hess| {
+                let mut kernel = |p: &TermPoint<Den::Point>,
+                                  g: &[Vector3<f64>],
+                                  grad: &mut [Vector3<f64>],
+                                  hess: Option<&mut [Matrix3<f64>]>| {
                     let psi = self
                         .term
                         .density_derivatives_enhanced(p, g, &alpha, grad, hess, Some(&mut ep));
@@ -267,7 +270,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
                         }
                     }
                     psi
-                })
+                };
+                self.term.drive(q, &mut fe, kk, &mut kernel)
             };
             if !with_tangent {
                 // Q only: h at α; H of the first local system (H does not depend on α for

@@ -246,6 +246,9 @@ pub struct Term<I: Interpolation, Den: Density<N>, const N: usize> {
     points: Vec<TermPoint<Den::Point>>,
     /// The tangent accumulation chosen for the term's layouts.
     accumulation: Accumulation,
+    /// `B[I, (p, c)]` of [`Accumulation::Gemm`]: all points' rows of `b` side by side
+    /// (at `(p n + c) ns + I`); empty for the other accumulations.
+    b_all: Vec<f64>,
     _interp: PhantomData<I>,
 }
 
@@ -259,6 +262,12 @@ pub enum Accumulation {
     /// second part a scalar matrix `⊗ I₃` for dot-product invariants: cheapest when many
     /// kinematic vectors (tying points) feed few invariants. Dot products only.
     Dense,
+    /// The Kronecker sum over all points at once as six matrix products: with
+    /// `B[I, (p, c)] = b_pc,I` (all points' shape rows side by side) and
+    /// `U_ab[(p, c), J] = w_p Σ_d H_p,cd[a, b] b_pd,J`, `K_ab = B U_ab` for the components
+    /// `a ≤ b` (`K_ba = K_abᵀ` by the symmetry of the kinematic Hessian), by a blocked GEMM
+    /// (`matrixmultiply`). Cheapest for elements with many shape functions.
+    Gemm,
 }
 
 /// Gather `Σ_I b_I q_I` for one kinematic vector.
@@ -407,15 +416,18 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             });
         }
         let accumulation = choose_accumulation(&points, 3 * n_shape);
-        Ok(Self {
+        let mut term = Self {
             density,
             kinematics,
             rule,
             half,
             points,
-            accumulation,
+            accumulation: Accumulation::Kronecker,
+            b_all: Vec::new(),
             _interp: PhantomData,
-        })
+        };
+        term.set_accumulation(accumulation);
+        Ok(term)
     }
 
     /// The tangent accumulation of the term.
@@ -429,8 +441,17 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         if a == Accumulation::Dense && !self.points.iter().all(|p| all_dots(&p.layout.invariants)) {
             return Err("the dense accumulation needs dot-product invariants".into());
         }
-        self.accumulation = a;
+        self.set_accumulation(a);
         Ok(self)
+    }
+
+    fn set_accumulation(&mut self, a: Accumulation) {
+        self.accumulation = a;
+        self.b_all = if a == Accumulation::Gemm {
+            self.points.iter().flat_map(|p| p.b.iter().copied()).collect()
+        } else {
+            Vec::new()
+        };
     }
 
     /// Forces and the upper block triangle of the tangent by the invariant-gradient
@@ -835,7 +856,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         psi.re
     }
 
-    /// Kronecker accumulation of forces (and tangent, if `k` is given) from any kernel that
+    /// Accumulation of forces (and tangent, if `k` is given; Kronecker blocks, or one GEMM per
+    /// component for [`Accumulation::Gemm`] terms) from any kernel that
     /// supplies `ψ, ∂ψ/∂g, ∂²ψ/∂g²` at a point. `f` has length `ndof`; `k` is row-major
     /// `ndof × ndof` and receives only its upper block triangle (blocks `J ≥ I`); call
     /// [`mirror_upper_blocks`] once after all terms. Returns the energy.
@@ -848,6 +870,11 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             Option<&mut [Matrix3<f64>]>,
         ) -> f64,
     {
+        if self.accumulation == Accumulation::Gemm {
+            if let Some(kk) = k {
+                return self.gemm_accumulate(q, f, kk, kernel);
+            }
+        }
         let n = self.n_vec();
         let ns = I::N_SHAPE;
         let qv = as_vectors(q);
@@ -875,6 +902,94 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         energy
     }
 
+    /// [`Term::drive`] with the tangent by [`Accumulation::Gemm`] (any kernel).
+    pub fn gemm_accumulate<F>(&self, q: &[f64], f: &mut [f64], k: &mut [f64], mut kernel: F) -> f64
+    where
+        F: FnMut(
+            &TermPoint<Den::Point>,
+            &[Vector3<f64>],
+            &mut [Vector3<f64>],
+            Option<&mut [Matrix3<f64>]>,
+        ) -> f64,
+    {
+        const COMPONENTS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+        let n = self.n_vec();
+        let ns = I::N_SHAPE;
+        let ndof = 3 * ns;
+        let np = self.points.len();
+        let rows = np * n; // rows (p, c) of U, columns (p, c) of B
+        let qv = as_vectors(q);
+        let mut g = vec![Vector3::zeros(); n];
+        let mut grad = vec![Vector3::zeros(); n];
+        let mut hess = vec![Matrix3::zeros(); n * n];
+        let mut u = vec![0.0; 6 * rows * ns]; // U_ab[r, J] at (ab · rows + r) ns + J
+        let bcat = &self.b_all; // B[I, r] at r ns + I
+        assert_eq!(bcat.len(), rows * ns, "gemm accumulation without its B matrix");
+        let mut energy = 0.0;
+        for (pi, p) in self.points.iter().enumerate() {
+            self.kinematic_vectors(p, &qv, &mut g);
+            let w = p.weight;
+            let union = &p.layout.support.union;
+            energy += w * kernel(p, &g, &mut grad, Some(&mut hess));
+            accumulate_force(&p.b_sparse, union, w, &grad, f);
+            for &c in union {
+                let r = pi * n + c;
+                for &d in union {
+                    let h = hess[c * n + d] * w;
+                    let bd = &p.b[d * ns..(d + 1) * ns];
+                    for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
+                        let v = h[(a, b)];
+                        if v != 0.0 {
+                            let dst = &mut u[(ab * rows + r) * ns..(ab * rows + r + 1) * ns];
+                            for (x, &y) in dst.iter_mut().zip(bd) {
+                                *x += v * y;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mut kab = vec![0.0; 6 * ns * ns]; // K_ab[I, J] at (ab · ns + I) ns + J
+        for ab in 0..6 {
+            let uab = &u[ab * rows * ns..(ab + 1) * rows * ns];
+            let out = &mut kab[ab * ns * ns..(ab + 1) * ns * ns];
+            // SAFETY: `bcat` is ns × rows with strides (1, ns), `uab` rows × ns with strides
+            // (ns, 1) and `out` ns × ns with strides (ns, 1): every index the GEMM touches is
+            // inside the three slices, which do not overlap.
+            unsafe {
+                matrixmultiply::dgemm(
+                    ns,
+                    rows,
+                    ns,
+                    1.0,
+                    bcat.as_ptr(),
+                    1,
+                    ns as isize,
+                    uab.as_ptr(),
+                    ns as isize,
+                    1,
+                    0.0,
+                    out.as_mut_ptr(),
+                    ns as isize,
+                    1,
+                );
+            }
+        }
+        // Scatter the upper block triangle: K[3I + a, 3J + b] = K_ab[I, J] (a ≤ b), K_ba[J, I].
+        for i in 0..ns {
+            for j in i..ns {
+                for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
+                    let kij = &kab[(ab * ns + i) * ns + j];
+                    k[(3 * i + a) * ndof + 3 * j + b] += kij;
+                    if a != b {
+                        k[(3 * i + b) * ndof + 3 * j + a] += kab[(ab * ns + j) * ns + i];
+                    }
+                }
+            }
+        }
+        energy
+    }
+
     /// Internal forces `Q = ∂W/∂q` by the fast path, accumulated into `f`. Returns `W`.
     pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
         self.drive(q, f, None, |p, g, grad, _| {
@@ -887,7 +1002,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         match self.accumulation {
             Accumulation::Dense => self.dense_accumulate(q, &[], f, k, None),
-            Accumulation::Kronecker => self.drive(q, f, Some(k), |p, g, grad, h| {
+            Accumulation::Kronecker | Accumulation::Gemm => self.drive(q, f, Some(k), |p, g, grad, h| {
                 self.density_derivatives(p, g, grad, h)
             }),
         }
@@ -1008,6 +1123,11 @@ fn choose_accumulation<P>(points: &[TermPoint<P>], ndof: usize) -> Accumulation 
     let dense = ndof * ndof * n / 2 + n * n * ndof + 12 * ns * ns;
     if dense < kron {
         Accumulation::Dense
+    } else if ns * points.len() * p.b_sparse.offsets.len().saturating_sub(1) >= 1000 {
+        // many shape functions and many (point, vector) rows: the blocked GEMM wins (the
+        // 48-dof fully parameterized 4×4×2 and the 72-dof 3×3×2 continuum elements); the
+        // thin and midplane elements (ns · rows ≤ 810) stay with the Kronecker blocks
+        Accumulation::Gemm
     } else {
         Accumulation::Kronecker
     }

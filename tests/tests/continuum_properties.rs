@@ -172,8 +172,8 @@ continuum_properties!(fp48_eas1, ShellFp48, 12, true, |m, h, l, w, q0, law| {
     )
 });
 
-/// Both tangent accumulations (Kronecker blocks and invariant gradients) give the same
-/// forces and tangent, whichever the term would choose.
+/// The three tangent accumulations (Kronecker blocks, invariant gradients, one GEMM per
+/// component) give the same forces and tangent, whichever the term would choose.
 fn accumulations_agree<I: Interpolation>(c: &Case, o: ContinuumOptions) -> Result<(), TestCaseError> {
     use ancf_core::term::{Accumulation, Term};
     use ancf_elements::continuum::{continuum_rule, Continuum};
@@ -189,7 +189,11 @@ fn accumulations_agree<I: Interpolation>(c: &Case, o: ContinuumOptions) -> Resul
             .with_accumulation(a)
             .unwrap()
     };
-    let (kron, dense) = (make(Accumulation::Kronecker), make(Accumulation::Dense));
+    let (kron, dense, gemm) = (
+        make(Accumulation::Kronecker),
+        make(Accumulation::Dense),
+        make(Accumulation::Gemm),
+    );
     let q: Vec<f64> = q0
         .iter()
         .zip(&c.perturbation)
@@ -198,12 +202,20 @@ fn accumulations_agree<I: Interpolation>(c: &Case, o: ContinuumOptions) -> Resul
     let n = q.len();
     let (mut f1, mut k1, mut f2, mut k2) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n], vec![0.0; n * n]);
     kron.add_force_tangent_upper(&q, &mut f1, &mut k1);
-    dense.add_force_tangent_upper(&q, &mut f2, &mut k2);
     ancf_core::term::mirror_upper_blocks(&mut k1, n / 3);
-    ancf_core::term::mirror_upper_blocks(&mut k2, n / 3);
-    let ef = rel_max_diff(&f1, &f2, 1e-300);
-    let ek = rel_max_diff(&k1, &k2, 1e-300);
-    prop_assert!(ef <= 1e-12 && ek <= 1e-12, "Q differ by {ef:e}, K by {ek:e}");
+    for other in [&dense, &gemm] {
+        f2.iter_mut().for_each(|x| *x = 0.0);
+        k2.iter_mut().for_each(|x| *x = 0.0);
+        other.add_force_tangent_upper(&q, &mut f2, &mut k2);
+        ancf_core::term::mirror_upper_blocks(&mut k2, n / 3);
+        let ef = rel_max_diff(&f1, &f2, 1e-300);
+        let ek = rel_max_diff(&k1, &k2, 1e-300);
+        prop_assert!(
+            ef <= 1e-12 && ek <= 1e-12,
+            "{:?}: Q differ by {ef:e}, K by {ek:e}",
+            other.accumulation()
+        );
+    }
     Ok(())
 }
 
