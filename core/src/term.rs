@@ -195,8 +195,8 @@ impl InvariantSupport {
 }
 
 /// Stack capacity (3-vectors) of the chain-rule scratch; larger supports use the heap.
-const STACK_SLOTS: usize = 128;
-const STACK_UNION: usize = 32;
+const STACK_SLOTS: usize = 32;
+const STACK_UNION: usize = 16;
 
 /// `a bᵀ`.
 #[inline(always)]

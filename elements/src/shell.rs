@@ -118,6 +118,46 @@ pub struct ShellPoint {
     pub inv0: [f64; 9],
     /// `|R_z|`.
     pub rz0: f64,
+    /// The linear map of the nine invariants to the Cartesian strains
+    /// `[E₁₁, E₂₂, E₁₂, γ₁, γ₂, ε_zz, K₁₁, K₂₂, K₁₂]` ([`Density::linear_map`]): the frame
+    /// maps of eq. 17.51–17.54, exact and fixed per point.
+    pub strain_map: [[f64; 9]; 9],
+    /// `strain_map · inv0`, the strains of the reference invariants (subtracted).
+    pub strain0: [f64; 9],
+}
+
+impl ShellPoint {
+    fn new(frame: ShellFrame, inv0: [f64; 9], rz0: f64) -> Self {
+        let t = &frame.surface.to_cartesian;
+        let pm = &frame.p;
+        let mut l = [[0.0; 9]; 9];
+        for r in 0..3 {
+            // membrane: E = cartesian(½ Δ[r_x·r_x, r_y·r_y, r_x·r_y])
+            for c in 0..3 {
+                l[r][c] = 0.5 * t[r][c];
+            }
+            // curvature: K = cartesian(−Δ[r_zx·r_x, r_zy·r_y, ½ (r_zx·r_y + r_zy·r_x)])
+            l[6 + r][6] = -t[r][0];
+            l[6 + r][7] = -t[r][1];
+            l[6 + r][8] = -0.5 * t[r][2];
+        }
+        // transverse shear: γ = P Δ[r_x·r_z, r_y·r_z] / |R_z|
+        for r in 0..2 {
+            for c in 0..2 {
+                l[3 + r][3 + c] = pm[r][c] / rz0;
+            }
+        }
+        // thickness: ε_zz = ½ Δ(r_z·r_z) / |R_z|²
+        l[5][5] = 0.5 / (rz0 * rz0);
+        let strain0 = std::array::from_fn(|r| (0..9).map(|c| l[r][c] * inv0[c]).sum());
+        Self {
+            frame,
+            inv0,
+            rz0,
+            strain_map: l,
+            strain0,
+        }
+    }
 }
 
 /// The elastic midplane density of eq. 17.49 (any subset of its parts).
@@ -205,32 +245,34 @@ impl Density<9> for ShellMidplane {
         let mut inv0 = [0.0; 9];
         invariants.eval(g0, &mut inv0);
         Ok(Prepared {
-            point: ShellPoint { frame, inv0, rz0 },
+            point: ShellPoint::new(frame, inv0, rz0),
             invariants,
         })
     }
 
-    fn density<D: Scalar>(&self, inv: &[D; 9], p: &ShellPoint) -> D {
-        let d = |k: usize| inv[k] - p.inv0[k];
+    fn linear_map<'a>(&self, p: &'a ShellPoint) -> Option<&'a [[f64; 9]; 9]> {
+        Some(&p.strain_map)
+    }
+
+    /// The density of eq. 17.49 over the Cartesian strains `args = L I` (see
+    /// [`ShellPoint::strain_map`]).
+    fn density<D: Scalar>(&self, args: &[D; 9], p: &ShellPoint) -> D {
+        let e = |k: usize| args[k] - p.strain0[k];
         let h = self.thickness;
         let m = &self.material;
         let mut psi = D::zero();
         if self.parts.membrane {
-            let e = p.frame.surface.cartesian([d(0) * 0.5, d(1) * 0.5, d(2) * 0.5]);
-            psi += plane_stress_energy([e[0], e[1], e[2] * 2.0], m) * h;
+            psi += plane_stress_energy([e(0), e(1), e(2) * 2.0], m) * h;
         }
         if self.parts.shear {
-            let g = p.frame.vector([d(3), d(4)]);
-            let s = 1.0 / p.rz0;
-            psi += shear_energy([g[0] * s, g[1] * s], m) * h;
+            psi += shear_energy([e(3), e(4)], m) * h;
         }
         if self.parts.thickness {
-            let ezz = d(5) * (0.5 / (p.rz0 * p.rz0));
+            let ezz = e(5);
             psi += ezz * ezz * (0.5 * m.young * h);
         }
         if self.parts.bending {
-            let k = p.frame.surface.cartesian([-d(6), -d(7), d(8) * -0.5]);
-            psi += plane_stress_energy([k[0], k[1], k[2] * 2.0], m) * (h * h * h / 12.0);
+            psi += plane_stress_energy([e(6), e(7), e(8) * 2.0], m) * (h * h * h / 12.0);
         }
         psi
     }
