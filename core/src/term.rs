@@ -1121,12 +1121,16 @@ fn choose_accumulation<P>(points: &[TermPoint<P>], ndof: usize) -> Accumulation 
     }
     let n = p.layout.invariants.len();
     let dense = ndof * ndof * n / 2 + n * n * ndof + 12 * ns * ns;
-    if dense < kron {
+    // GEMM: the U rows (|union|² axpys of length ns per component, vectorized) plus the
+    // point's share of the six products; it needs many shape functions and (point, vector)
+    // rows to beat the blocks (measured: the 48-dof 4×4×2 and 72-dof 3×3×2 continuum
+    // elements gain 35–40 %, the thin and midplane elements with ns · rows ≤ 810 do not).
+    let nv = p.b_sparse.offsets.len().saturating_sub(1);
+    let gemm = 3 * nu * nu * ns + 3 * ns * ns * nv / 2;
+    let gemm_pays = ns * points.len() * nv >= 1000;
+    if all_dots(&p.layout.invariants) && dense < kron && (dense < gemm || !gemm_pays) {
         Accumulation::Dense
-    } else if ns * points.len() * p.b_sparse.offsets.len().saturating_sub(1) >= 1000 {
-        // many shape functions and many (point, vector) rows: the blocked GEMM wins (the
-        // 48-dof fully parameterized 4×4×2 and the 72-dof 3×3×2 continuum elements); the
-        // thin and midplane elements (ns · rows ≤ 810) stay with the Kronecker blocks
+    } else if gemm_pays && gemm < kron {
         Accumulation::Gemm
     } else {
         Accumulation::Kronecker

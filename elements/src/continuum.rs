@@ -38,7 +38,7 @@
 //!   to `∫ M̂ dξ = 0` — checked for every space when an element is built. The parameters are
 //!   condensed on the element ([`ancf_core::eas`]).
 
-use crate::shell::{tying_points_xz, ShearTyingScheme, SHEAR_CORRECTION};
+use crate::shell::{position_dofs, tying_points_xz, ShearTyingScheme, SHEAR_CORRECTION};
 use ancf_core::density::{Density, KinematicVector, Measure, Prepared, Site};
 use ancf_core::eas::EasTerm;
 use ancf_core::element::{AncfElement, Element};
@@ -187,6 +187,17 @@ pub struct ContinuumOptions {
 }
 
 impl ContinuumOptions {
+    /// Options with the default rule.
+    pub const fn new(law: ContinuumLaw, ans_shear: bool, thickness_ans: bool, eas: EasSpace) -> Self {
+        Self {
+            law,
+            ans_shear,
+            thickness_ans,
+            eas,
+            rule: None,
+        }
+    }
+
     pub fn name(&self) -> String {
         let mut s = format!(
             "continuum {}",
@@ -319,17 +330,7 @@ impl Continuum {
             }
         };
         let thickness_nodes = if options.thickness_ans {
-            let mut nodes = Vec::new();
-            let mut dofs = Vec::new();
-            for (node, xi) in I::NODES.iter().enumerate() {
-                let k = I::DOFS
-                    .iter()
-                    .position(|d| d.node == node && d.functional.dx + d.functional.dy + d.functional.dz == 0)
-                    .ok_or_else(|| format!("{}: node {node} has no position coordinates", I::NAME))?;
-                nodes.push([xi[0], xi[1]]);
-                dofs.push(k);
-            }
-            Some((nodes, dofs))
+            Some(position_dofs::<I>()?)
         } else {
             None
         };
@@ -585,6 +586,26 @@ fn half_extents(thickness: f64, length: f64, width: f64) -> Result<[f64; 3], Str
     Ok([0.5 * length, 0.5 * width, 0.5 * thickness])
 }
 
+/// Build the element of a continuum model (`make` turns the density, rule, half extents and
+/// reference coordinates into the term).
+fn continuum_element<I: Interpolation, M: ancf_core::element::EnergyModel<I>>(
+    material: Elastic,
+    [thickness, length, width]: [f64; 3],
+    q0: Vec<f64>,
+    options: ContinuumOptions,
+    make: impl FnOnce(Continuum, CellRule, [f64; 3], &[f64]) -> Result<M, String>,
+) -> Result<AncfElement<I, M>, String> {
+    let half = half_extents(thickness, length, width)?;
+    let density = Continuum::new::<I>(material, &options, half, &q0)?;
+    let model = make(density, continuum_rule::<I>(&options)?, half, &q0)?;
+    Ok(AncfElement::new(
+        format!("{} {}", I::NAME, options.name()),
+        model,
+        half,
+        q0,
+    ))
+}
+
 /// A continuum element without enhanced strains (`options.eas` must be `None`).
 pub fn continuum_plain<I: Interpolation>(
     material: Elastic,
@@ -594,15 +615,7 @@ pub fn continuum_plain<I: Interpolation>(
     q0: Vec<f64>,
     options: ContinuumOptions,
 ) -> Result<ContinuumElement<I>, String> {
-    let half = half_extents(thickness, length, width)?;
-    let density = Continuum::new::<I>(material, &options, half, &q0)?;
-    let term = Term::new(density, continuum_rule::<I>(&options)?, half, &q0)?;
-    Ok(AncfElement::new(
-        format!("{} {}", I::NAME, options.name()),
-        term,
-        half,
-        q0,
-    ))
+    continuum_element(material, [thickness, length, width], q0, options, Term::new)
 }
 
 /// A continuum element with `A` condensed enhanced parameters.
@@ -614,15 +627,7 @@ pub fn continuum_eas<I: Interpolation, const A: usize>(
     q0: Vec<f64>,
     options: ContinuumOptions,
 ) -> Result<ContinuumEasElement<I, A>, String> {
-    let half = half_extents(thickness, length, width)?;
-    let density = Continuum::new::<I>(material, &options, half, &q0)?;
-    let term = EasTerm::new(density, continuum_rule::<I>(&options)?, half, &q0)?;
-    Ok(AncfElement::new(
-        format!("{} {}", I::NAME, options.name()),
-        term,
-        half,
-        q0,
-    ))
+    continuum_element(material, [thickness, length, width], q0, options, EasTerm::new)
 }
 
 /// A continuum element of any EAS space, boxed.

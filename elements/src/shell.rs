@@ -531,6 +531,23 @@ impl ShellOptions {
     }
 }
 
+/// The in-plane node coordinates `(ξ_n, η_n)` of an interpolation and, for each node, the
+/// index of the shape function of its position value `r` (the nodal sampling of the
+/// thickness tyings).
+pub fn position_dofs<I: Interpolation>() -> Result<(Vec<[f64; 2]>, Vec<usize>), String> {
+    let mut nodes = Vec::with_capacity(I::N_NODES);
+    let mut dofs = Vec::with_capacity(I::N_NODES);
+    for (node, xi) in I::NODES.iter().enumerate() {
+        let k = I::DOFS
+            .iter()
+            .position(|d| d.node == node && d.functional.dx + d.functional.dy + d.functional.dz == 0)
+            .ok_or_else(|| format!("{}: node {node} has no position coordinates", I::NAME))?;
+        nodes.push([xi[0], xi[1]]);
+        dofs.push(k);
+    }
+    Ok((nodes, dofs))
+}
+
 /// Reference data of the thickness ANS density at an integration point.
 #[derive(Clone, Debug)]
 pub struct AnsThicknessPoint {
@@ -570,16 +587,7 @@ pub struct AnsThickness {
 impl AnsThickness {
     /// The density for interpolation `I`.
     pub fn new<I: Interpolation>(material: Elastic, thickness: f64) -> Result<Self, String> {
-        let mut nodes = Vec::with_capacity(I::N_NODES);
-        let mut value_dofs = Vec::with_capacity(I::N_NODES);
-        for (node, xi) in I::NODES.iter().enumerate() {
-            let k = I::DOFS
-                .iter()
-                .position(|d| d.node == node && d.functional.dx + d.functional.dy + d.functional.dz == 0)
-                .ok_or_else(|| format!("{}: node {node} has no position coordinates", I::NAME))?;
-            nodes.push([xi[0], xi[1]]);
-            value_dofs.push(k);
-        }
+        let (nodes, value_dofs) = position_dofs::<I>()?;
         Ok(Self {
             material,
             thickness,

@@ -93,16 +93,6 @@ where
     Ok(())
 }
 
-fn options(law: ContinuumLaw, ans_shear: bool, thickness_ans: bool, eas: EasSpace) -> ContinuumOptions {
-    ContinuumOptions {
-        law,
-        ans_shear,
-        thickness_ans,
-        eas,
-        rule: None,
-    }
-}
-
 macro_rules! continuum_properties {
     ($name:ident, $interp:ty, $cases:expr, $flat:expr, |$m:ident, $h:ident, $l:ident, $w:ident, $q0:ident, $law:ident| $make:expr) => {
         proptest! {
@@ -117,10 +107,24 @@ macro_rules! continuum_properties {
 
 // 4-node r, r_z
 continuum_properties!(shell4_plain, Shell4, 32, false, |m, h, l, w, q0, law| {
-    continuum_plain::<Shell4>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
+    continuum_plain::<Shell4>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        ContinuumOptions::new(law, false, false, EasSpace::None),
+    )
 });
 continuum_properties!(shell4_ans, Shell4, 32, false, |m, h, l, w, q0, law| {
-    continuum_plain::<Shell4>(m, h, l, w, q0, options(law, true, true, EasSpace::None))
+    continuum_plain::<Shell4>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        ContinuumOptions::new(law, true, true, EasSpace::None),
+    )
 });
 // 3423-like: ANS shear + corner thickness ANS + 5-parameter EAS
 continuum_properties!(
@@ -129,7 +133,14 @@ continuum_properties!(
     32,
     false,
     |m, h, l, w, q0, law| {
-        continuum_eas::<Shell4, 5>(m, h, l, w, q0, options(law, true, true, EasSpace::Yamashita5))
+        continuum_eas::<Shell4, 5>(
+            m,
+            h,
+            l,
+            w,
+            q0,
+            ContinuumOptions::new(law, true, true, EasSpace::Yamashita5),
+        )
     }
 );
 continuum_properties!(shell4_eas1, Shell4, 16, false, |m, h, l, w, q0, law| {
@@ -139,27 +150,62 @@ continuum_properties!(shell4_eas1, Shell4, 16, false, |m, h, l, w, q0, law| {
         l,
         w,
         q0,
-        options(law, false, false, EasSpace::ThicknessLinear),
+        ContinuumOptions::new(law, false, false, EasSpace::ThicknessLinear),
     )
 });
 // 8-node r, r_z
 continuum_properties!(shell8_plain, Shell8, 16, false, |m, h, l, w, q0, law| {
-    continuum_plain::<Shell8>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
+    continuum_plain::<Shell8>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        ContinuumOptions::new(law, false, false, EasSpace::None),
+    )
 });
 continuum_properties!(shell8_ans_eas9, Shell8, 12, false, |m, h, l, w, q0, law| {
-    continuum_eas::<Shell8, 9>(m, h, l, w, q0, options(law, true, true, EasSpace::SolidShell9))
+    continuum_eas::<Shell8, 9>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        ContinuumOptions::new(law, true, true, EasSpace::SolidShell9),
+    )
 });
 // 9-node r, r_z with MITC9 shear
 continuum_properties!(shell9_ans_eas9, Shell9, 12, false, |m, h, l, w, q0, law| {
-    continuum_eas::<Shell9, 9>(m, h, l, w, q0, options(law, true, true, EasSpace::SolidShell9))
+    continuum_eas::<Shell9, 9>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        ContinuumOptions::new(law, true, true, EasSpace::SolidShell9),
+    )
 });
 // 3833-like: 8-node r, r_z, r_zz, 3×3×2
 continuum_properties!(shell8q_3833_like, Shell8Q, 12, false, |m, h, l, w, q0, law| {
-    continuum_plain::<Shell8Q>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
+    continuum_plain::<Shell8Q>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        ContinuumOptions::new(law, false, false, EasSpace::None),
+    )
 });
 // 3443-like: fully parameterized, 4×4×2 (a single element: its in-plane slopes are its own)
 continuum_properties!(fp48_3443_like, ShellFp48, 16, false, |m, h, l, w, q0, law| {
-    continuum_plain::<ShellFp48>(m, h, l, w, q0, options(law, false, false, EasSpace::None))
+    continuum_plain::<ShellFp48>(
+        m,
+        h,
+        l,
+        w,
+        q0,
+        ContinuumOptions::new(law, false, false, EasSpace::None),
+    )
 });
 continuum_properties!(fp48_eas1, ShellFp48, 12, true, |m, h, l, w, q0, law| {
     continuum_eas::<ShellFp48, 1>(
@@ -168,7 +214,7 @@ continuum_properties!(fp48_eas1, ShellFp48, 12, true, |m, h, l, w, q0, law| {
         l,
         w,
         q0,
-        options(law, false, false, EasSpace::ThicknessLinear),
+        ContinuumOptions::new(law, false, false, EasSpace::ThicknessLinear),
     )
 });
 
@@ -223,11 +269,11 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(16))]
     #[test]
     fn kronecker_and_dense_accumulations_agree(c in case(3 * Shell8::N_SHAPE, false)) {
-        accumulations_agree::<Shell8>(&c, options(c.law, true, true, EasSpace::None))?;
-        accumulations_agree::<Shell8>(&c, options(c.law, false, false, EasSpace::None))?;
+        accumulations_agree::<Shell8>(&c, ContinuumOptions::new(c.law, true, true, EasSpace::None))?;
+        accumulations_agree::<Shell8>(&c, ContinuumOptions::new(c.law, false, false, EasSpace::None))?;
     }
     #[test]
     fn kronecker_and_dense_accumulations_agree_bilinear(c in case(3 * Shell4::N_SHAPE, false)) {
-        accumulations_agree::<Shell4>(&c, options(c.law, true, true, EasSpace::None))?;
+        accumulations_agree::<Shell4>(&c, ContinuumOptions::new(c.law, true, true, EasSpace::None))?;
     }
 }

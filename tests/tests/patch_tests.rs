@@ -640,13 +640,7 @@ const fn thin_variant(element: &'static str, pass: [bool; 4]) -> Expected {
 
 /// Continuum options with the default rule.
 const fn solid(law: ContinuumLaw, ans_shear: bool, thickness_ans: bool, eas: EasSpace) -> ContinuumOptions {
-    ContinuumOptions {
-        law,
-        ans_shear,
-        thickness_ans,
-        eas,
-        rule: None,
-    }
+    ContinuumOptions::new(law, ans_shear, thickness_ans, eas)
 }
 
 const fn continuum_variant(

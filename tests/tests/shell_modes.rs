@@ -180,17 +180,6 @@ fn fully_integrated_meshes_have_only_the_rigid_modes() {
     assert_eq!(mesh2x2(midplane::<Shell9>(Remedy::Unmodified)), 6);
 }
 
-/// Continuum options: law, ANS shear, ANS thickness, EAS space, default rule.
-fn opts(law: ContinuumLaw, ans_shear: bool, thickness_ans: bool, eas: EasSpace) -> ContinuumOptions {
-    ContinuumOptions {
-        law,
-        ans_shear,
-        thickness_ans,
-        eas,
-        rule: None,
-    }
-}
-
 /// The continuum-energy variants: the peer-equivalent ones (thesis Section 17, Chrono's
 /// `ChElementShellANCF_3423/3443/3833`) and the remedies offered for the 4-, 8- and
 /// 9-node elements, each with its default (full) rule: in-plane nodes per side (4 for the
@@ -203,38 +192,53 @@ fn continuum_variants() -> Vec<(&'static str, Box<Builder>)> {
         // 3423-like: Dvorkin–Bathe shear, corner-tied thickness strain, 5-parameter EAS, 2×2×2.
         (
             "shell4 ans-shear + ans-thickness + eas-yamashita5",
-            solid::<Shell4>(opts(Svk, true, true, Yamashita5)),
+            solid::<Shell4>(ContinuumOptions::new(Svk, true, true, Yamashita5)),
         ),
         // 3443-like: fully parameterized 4-node, 4×4×2.
-        ("fp48", solid::<ShellFp48>(opts(Svk, false, false, none))),
+        (
+            "fp48",
+            solid::<ShellFp48>(ContinuumOptions::new(Svk, false, false, none)),
+        ),
         // 3833-like: 8-node r, r_z, r_zz, 3×3×2.
-        ("shell8q", solid::<Shell8Q>(opts(Svk, false, false, none))),
-        ("shell4", solid::<Shell4>(opts(Svk, false, false, none))),
+        (
+            "shell8q",
+            solid::<Shell8Q>(ContinuumOptions::new(Svk, false, false, none)),
+        ),
+        (
+            "shell4",
+            solid::<Shell4>(ContinuumOptions::new(Svk, false, false, none)),
+        ),
         (
             "shell4 eas-thickness-linear",
-            solid::<Shell4>(opts(Svk, false, false, ThicknessLinear)),
+            solid::<Shell4>(ContinuumOptions::new(Svk, false, false, ThicknessLinear)),
         ),
-        ("shell8", solid::<Shell8>(opts(Svk, false, false, none))),
+        (
+            "shell8",
+            solid::<Shell8>(ContinuumOptions::new(Svk, false, false, none)),
+        ),
         (
             "shell8 ans-shear + ans-thickness + eas-solid-shell9",
-            solid::<Shell8>(opts(Svk, true, true, SolidShell9)),
+            solid::<Shell8>(ContinuumOptions::new(Svk, true, true, SolidShell9)),
         ),
-        ("shell9", solid::<Shell9>(opts(Svk, false, false, none))),
+        (
+            "shell9",
+            solid::<Shell9>(ContinuumOptions::new(Svk, false, false, none)),
+        ),
         (
             "shell9 ans-thickness + eas-solid-shell9",
-            solid::<Shell9>(opts(Svk, false, true, SolidShell9)),
+            solid::<Shell9>(ContinuumOptions::new(Svk, false, true, SolidShell9)),
         ),
         (
             "shell9 ans-shear (MITC9) + ans-thickness + eas-solid-shell9",
-            solid::<Shell9>(opts(Svk, true, true, SolidShell9)),
+            solid::<Shell9>(ContinuumOptions::new(Svk, true, true, SolidShell9)),
         ),
         (
             "shell8 decoupled",
-            solid::<Shell8>(opts(Decoupled, false, false, none)),
+            solid::<Shell8>(ContinuumOptions::new(Decoupled, false, false, none)),
         ),
         (
             "fp48 eas-thickness-linear",
-            solid::<ShellFp48>(opts(Svk, false, false, ThicknessLinear)),
+            solid::<ShellFp48>(ContinuumOptions::new(Svk, false, false, ThicknessLinear)),
         ),
     ]
 }
