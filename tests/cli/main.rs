@@ -138,6 +138,52 @@ fn coordinate_kind_the_element_lacks_is_rejected() {
     rejects("kind.toml", &t, &["\"r_xy\" is not a coordinate of thin36-c1"]);
 }
 
+/// The B5 shell scene (8-node midplane element) with its `[element]` lines replaced.
+fn shell_scene(element: &str) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(root.join("scenes/b5-thin-sd.toml"))
+        .unwrap()
+        .replace("nx = 8", "nx = 2")
+        .replace("ny = 8", "ny = 2")
+        .replace("remedy = \"ri-membrane-shear\"", element)
+}
+
+#[test]
+fn continuum_options_on_the_midplane_energy_are_rejected() {
+    rejects(
+        "eas-midplane.toml",
+        &shell_scene("eas = \"yamashita5\""),
+        &["apply to energy = \"continuum\""],
+    );
+}
+
+#[test]
+fn unknown_eas_space_lists_the_known_ones() {
+    rejects(
+        "eas-space.toml",
+        &shell_scene("energy = \"continuum\"\neas = \"bogus\""),
+        &["unknown variant `bogus`", "solid-shell9"],
+    );
+}
+
+#[test]
+fn empty_continuum_rule_is_rejected() {
+    rejects(
+        "rule.toml",
+        &shell_scene("energy = \"continuum\"\nrule = [0, 3, 2]"),
+        &["continuum rule [0, 3, 2]"],
+    );
+}
+
+#[test]
+fn ans_shear_on_the_bilinear_midplane_element_is_rejected() {
+    rejects(
+        "ans-shell4.toml",
+        &shell_scene("remedy = \"ans-shear\"").replace("variant = \"shell8\"", "variant = \"shell4\""),
+        &["applies to shell8 and shell9, not shell4"],
+    );
+}
+
 #[test]
 fn unknown_newton_option_is_named() {
     let t = scene_text().replace(
