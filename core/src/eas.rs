@@ -100,27 +100,18 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
             hh: SMatrix::zeros(),
         };
         let den = self.term.density();
+        let mut ep = EnhancedPoint::new(0, A);
         for p in self.term.points() {
             self.term.kinematic_vectors(p, qv, &mut g);
             let mut inv = [0.0; N];
             p.layout.invariants.eval(&g, &mut inv);
-            let genh = den.enhancement(&p.point);
             let args = arguments(den, &p.point, inv, alpha);
             let psi = den.density(&Hyper::seed(args), &p.point);
-            let d2 = psi.hessian();
-            // h = G ψ', H = G ψ'' Gᵀ
+            ep.from_arguments(&psi.grad, &psi.hessian(), den.enhancement(&p.point), None);
             for i in 0..A {
-                let gi = &genh[i * N..(i + 1) * N];
-                sys.h[i] += p.weight * (0..N).map(|k| gi[k] * psi.grad[k]).sum::<f64>();
+                sys.h[i] += p.weight * ep.d_alpha[i];
                 for j in 0..A {
-                    let gj = &genh[j * N..(j + 1) * N];
-                    let mut v = 0.0;
-                    for k in 0..N {
-                        if gi[k] != 0.0 {
-                            v += gi[k] * (0..N).map(|l| d2[k][l] * gj[l]).sum::<f64>();
-                        }
-                    }
-                    sys.hh[(i, j)] += p.weight * v;
+                    sys.hh[(i, j)] += p.weight * ep.d_aa[i * A + j];
                 }
             }
         }
@@ -199,7 +190,6 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
         let mut first = true;
         alpha.iter_mut().zip(d0.iter()).for_each(|(a, x)| *a += x);
         let ndof = f.len();
-        let ns = I::N_SHAPE;
         let n = self.term.n_vec();
         let mut fe = vec![0.0; ndof];
         let mut ke = vec![0.0; if k.is_some() { ndof * ndof } else { 0 }];
@@ -251,19 +241,16 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
                                 sys.hh[(i, j)] += wt * ep.d_aa[i * A + j];
                             }
                         }
-                        // Γ_{(I,a), j} += w Σ_c b_cI (∂²ψ/∂g_c∂α_j)_a
-                        for c in 0..n {
-                            let bc = &p.b[c * ns..(c + 1) * ns];
+                        // Γ_{(I,a), j} += w Σ_c b_cI (∂²ψ/∂g_c∂α_j)_a over the nonzeros of b
+                        for &c in &p.layout.support.union {
                             for j in 0..A {
                                 let v = ep.d_ga[c * A + j] * wt;
                                 if v == Vector3::zeros() {
                                     continue;
                                 }
-                                for (i, &bci) in bc.iter().enumerate() {
-                                    if bci != 0.0 {
-                                        for a in 0..3 {
-                                            gamma[(3 * i + a) * A + j] += bci * v[a];
-                                        }
+                                for (i, bci) in p.b_sparse.row(c) {
+                                    for a in 0..3 {
+                                        gamma[(3 * i + a) * A + j] += bci * v[a];
                                     }
                                 }
                             }

@@ -224,6 +224,10 @@ pub struct EnhancedPoint {
     pub d_aa: Vec<f64>,
     /// `∂²ψ/∂g_c∂α_j` at index `c · A + j`.
     pub d_ga: Vec<Vector3<f64>>,
+    /// `∂²ψ/∂I_k∂α_j` over the invariants, row-major `N × A`.
+    pub d_ia: Vec<f64>,
+    /// Scratch: `ψ'' Gᵀ` over the arguments, row-major `N × A`.
+    args_alpha: Vec<f64>,
 }
 
 impl EnhancedPoint {
@@ -232,6 +236,46 @@ impl EnhancedPoint {
             d_alpha: vec![0.0; n_alpha],
             d_aa: vec![0.0; n_alpha * n_alpha],
             d_ga: vec![Vector3::zeros(); n_vec * n_alpha],
+            d_ia: Vec::new(),
+            args_alpha: Vec::new(),
+        }
+    }
+
+    /// The `α` derivatives at a point from `ψ'`, `ψ''` over the arguments
+    /// `args = L I + Gᵀα` (thesis eq. 18.58–18.59 in the density's arguments):
+    /// `∂ψ/∂α = G ψ'`, `∂²ψ/∂α² = G ψ'' Gᵀ` and `∂²ψ/∂I∂α = Lᵀ ψ'' Gᵀ` (into
+    /// [`EnhancedPoint::d_ia`]); `d_ga` is left to the caller.
+    pub fn from_arguments<const N: usize>(
+        &mut self,
+        d1a: &[f64; N],
+        d2a: &[[f64; N]; N],
+        genh: &[f64],
+        lmap: Option<&[[f64; N]; N]>,
+    ) {
+        let na = self.d_alpha.len();
+        self.args_alpha.resize(N * na, 0.0);
+        self.d_ia.resize(N * na, 0.0);
+        let ma = &mut self.args_alpha;
+        for r in 0..N {
+            for j in 0..na {
+                ma[r * na + j] = (0..N).map(|l| d2a[r][l] * genh[j * N + l]).sum();
+            }
+        }
+        for j in 0..na {
+            self.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * d1a[k]).sum();
+            for i in 0..na {
+                self.d_aa[i * na + j] = (0..N).map(|k| genh[i * N + k] * ma[k * na + j]).sum();
+            }
+        }
+        match lmap {
+            None => self.d_ia.copy_from_slice(ma),
+            Some(l) => {
+                for (k, row) in self.d_ia.chunks_exact_mut(na.max(1)).enumerate().take(N) {
+                    for (j, x) in row.iter_mut().enumerate() {
+                        *x = (0..N).map(|r| l[r][k] * ma[r * na + j]).sum();
+                    }
+                }
+            }
         }
     }
 }
@@ -474,6 +518,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let mut gk = vec![0.0; N * ndof]; // G_k at k * ndof
         let mut pk = vec![0.0; N * ndof]; // (ψ'' G)_k
         let mut smat = vec![0.0; ns * ns]; // Σ w ψ'_k ∂²I_k/∂q∂q / I₃ (upper)
+        let mut ep = EnhancedPoint::new(0, na);
         let mut energy = 0.0;
         for p in &self.points {
             self.kinematic_vectors(p, &qv, &mut g);
@@ -562,25 +607,16 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
             if let Some(e) = enhanced.as_deref_mut() {
                 // h, H, Γ with args = L I + Gᵀα (ψ', ψ'' over the arguments)
-                let mut ma = vec![0.0; N * na];
-                for r in 0..N {
-                    for j in 0..na {
-                        ma[r * na + j] = (0..N).map(|l| d2a[r][l] * genh[j * N + l]).sum();
-                    }
-                }
+                ep.from_arguments(&d1a, &d2a, genh, lmap);
                 for j in 0..na {
-                    e.h[j] += w * (0..N).map(|kk| genh[j * N + kk] * d1a[kk]).sum::<f64>();
+                    e.h[j] += w * ep.d_alpha[j];
                     for i in 0..na {
-                        e.hh[i * na + j] +=
-                            w * (0..N).map(|kk| genh[i * N + kk] * ma[kk * na + j]).sum::<f64>();
+                        e.hh[i * na + j] += w * ep.d_aa[i * na + j];
                     }
                 }
                 for kk in 0..N {
                     for j in 0..na {
-                        let m = w * match lmap {
-                            None => ma[kk * na + j],
-                            Some(l) => (0..N).map(|r| l[r][kk] * ma[r * na + j]).sum::<f64>(),
-                        };
+                        let m = w * ep.d_ia[kk * na + j];
                         if m != 0.0 {
                             for (r, gr) in gk[kk * ndof..(kk + 1) * ndof].iter().enumerate() {
                                 e.gamma[r * na + j] += m * gr;
@@ -821,35 +857,13 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
         }
         if let Some(e) = enhanced {
-            // With args = L I + Gᵀα: ∂ψ/∂α = G ψ', ∂²ψ/∂α² = G ψ'' Gᵀ and
-            // ∂²ψ/∂g_c∂α_j = Σ_k (Lᵀ ψ'' Gᵀ)_kj ∂I_k/∂g_c (ψ', ψ'' over the arguments).
-            let mut ma = vec![0.0; N * na]; // (ψ'' Gᵀ)_rj at r * na + j
-            for r in 0..N {
-                for j in 0..na {
-                    ma[r * na + j] = (0..N).map(|l| d2a[r][l] * genh[j * N + l]).sum();
-                }
-            }
-            for j in 0..na {
-                e.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * d1a[k]).sum();
-                for i in 0..na {
-                    e.d_aa[i * na + j] = (0..N).map(|k| genh[i * N + k] * ma[k * na + j]).sum();
-                }
-            }
-            let m: Vec<f64> = match lmap {
-                None => ma,
-                Some(l) => (0..N * na)
-                    .map(|kj| {
-                        let (k, j) = (kj / na, kj % na);
-                        (0..N).map(|r| l[r][k] * ma[r * na + j]).sum()
-                    })
-                    .collect(),
-            };
+            e.from_arguments(&d1a, &d2a, genh, lmap);
             e.d_ga.iter_mut().for_each(|v| *v = Vector3::zeros());
             for (s, js) in jac.iter().enumerate() {
                 let k = sup.invariant[s];
                 let c = sup.vector[s];
                 for j in 0..na {
-                    e.d_ga[c * na + j] += js * m[k * na + j];
+                    e.d_ga[c * na + j] += js * e.d_ia[k * na + j];
                 }
             }
         }
@@ -1128,7 +1142,7 @@ fn choose_accumulation<P>(points: &[TermPoint<P>], ndof: usize) -> Accumulation 
     let nv = p.b_sparse.offsets.len().saturating_sub(1);
     let gemm = 3 * nu * nu * ns + 3 * ns * ns * nv / 2;
     let gemm_pays = ns * points.len() * nv >= 1000;
-    if all_dots(&p.layout.invariants) && dense < kron && (dense < gemm || !gemm_pays) {
+    if dense < kron && (dense < gemm || !gemm_pays) {
         Accumulation::Dense
     } else if gemm_pays && gemm < kron {
         Accumulation::Gemm
