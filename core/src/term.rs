@@ -280,6 +280,18 @@ impl EnhancedPoint {
     }
 }
 
+/// A point kernel of [`Term::drive`]: from the reference data of a point and its kinematic
+/// vectors `g`, the density `ψ`, writing `∂ψ/∂g` and (if asked) the blocks of `∂²ψ/∂g∂g`.
+pub trait PointKernel<P>:
+    FnMut(&TermPoint<P>, &[Vector3<f64>], &mut [Vector3<f64>], Option<&mut [Matrix3<f64>]>) -> f64
+{
+}
+
+impl<P, F> PointKernel<P> for F where
+    F: FnMut(&TermPoint<P>, &[Vector3<f64>], &mut [Vector3<f64>], Option<&mut [Matrix3<f64>]>) -> f64
+{
+}
+
 /// A density `Den` with `N` invariants integrated over an element of interpolation `I`.
 #[derive(Clone, Debug)]
 pub struct Term<I: Interpolation, Den: Density<N>, const N: usize> {
@@ -877,12 +889,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// [`mirror_upper_blocks`] once after all terms. Returns the energy.
     pub fn drive<F>(&self, q: &[f64], f: &mut [f64], mut k: Option<&mut [f64]>, mut kernel: F) -> f64
     where
-        F: FnMut(
-            &TermPoint<Den::Point>,
-            &[Vector3<f64>],
-            &mut [Vector3<f64>],
-            Option<&mut [Matrix3<f64>]>,
-        ) -> f64,
+        F: PointKernel<Den::Point>,
     {
         if self.accumulation == Accumulation::Gemm {
             if let Some(kk) = k {
@@ -919,12 +926,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// [`Term::drive`] with the tangent by [`Accumulation::Gemm`] (any kernel).
     pub fn gemm_accumulate<F>(&self, q: &[f64], f: &mut [f64], k: &mut [f64], mut kernel: F) -> f64
     where
-        F: FnMut(
-            &TermPoint<Den::Point>,
-            &[Vector3<f64>],
-            &mut [Vector3<f64>],
-            Option<&mut [Matrix3<f64>]>,
-        ) -> f64,
+        F: PointKernel<Den::Point>,
     {
         const COMPONENTS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
         let n = self.n_vec();
