@@ -248,7 +248,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
                                 if v == Vector3::zeros() {
                                     continue;
                                 }
-                                for (i, bci) in p.b_sparse.row(c) {
+                                for (i, bci) in p.b_sparse.row(c, &p.b) {
                                     for a in 0..3 {
                                         gamma[(3 * i + a) * A + j] += bci * v[a];
                                     }

@@ -53,52 +53,76 @@ pub struct TermPoint<P> {
     pub layout: Arc<InvariantLayout>,
 }
 
-/// The nonzero entries of a row-major matrix, row by row.
+/// The nonzero pattern of a row-major matrix `b` (`rows × cols`), row by row or column by
+/// column; the values stay in `b` (compact: two bytes per nonzero).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SparseRows {
-    /// Row `c` is `index[offsets[c]..offsets[c + 1]]`, `value[...]`.
-    pub offsets: Vec<usize>,
-    pub index: Vec<usize>,
-    pub value: Vec<f64>,
+    /// Line `c` (a row, or a column if `transposed`) is `index[offsets[c]..offsets[c + 1]]`.
+    pub offsets: Vec<u32>,
+    pub index: Vec<u16>,
+    /// Lines are the columns of `b`.
+    transposed: bool,
+    /// `cols` of `b`.
+    stride: usize,
 }
 
 impl SparseRows {
-    /// The nonzeros of the `rows × cols` row-major matrix `m`.
-    pub fn new(m: &[f64], cols: usize) -> Self {
-        let mut s = Self {
-            offsets: vec![0],
-            ..Default::default()
-        };
-        for row in m.chunks_exact(cols) {
-            for (j, &v) in row.iter().enumerate() {
-                if v != 0.0 {
-                    s.index.push(j);
-                    s.value.push(v);
-                }
-            }
-            s.offsets.push(s.index.len());
+    fn pattern(lines: usize, len: usize, nonzero: impl Fn(usize, usize) -> bool) -> (Vec<u32>, Vec<u16>) {
+        let mut offsets = vec![0];
+        let mut index = Vec::new();
+        for c in 0..lines {
+            index.extend((0..len).filter(|&j| nonzero(c, j)).map(|j| j as u16));
+            offsets.push(index.len() as u32);
         }
-        s
+        (offsets, index)
     }
 
-    /// The nonzeros of the columns of the row-major matrix `m` with `cols` columns (the
-    /// rows of its transpose).
+    /// The nonzeros of the rows of the row-major matrix `m` with `cols` columns.
+    pub fn new(m: &[f64], cols: usize) -> Self {
+        let rows = m.len() / cols;
+        let (offsets, index) = Self::pattern(rows, cols, |c, j| m[c * cols + j] != 0.0);
+        Self {
+            offsets,
+            index,
+            transposed: false,
+            stride: cols,
+        }
+    }
+
+    /// The nonzeros of the columns of the row-major matrix `m` with `cols` columns (line
+    /// `i` lists the rows `c` with `m[c, i] ≠ 0`).
     pub fn columns(m: &[f64], cols: usize) -> Self {
         let rows = m.len() / cols;
-        let t: Vec<f64> = (0..cols * rows)
-            .map(|k| m[(k % rows) * cols + k / rows])
-            .collect();
-        Self::new(&t, rows)
+        let (offsets, index) = Self::pattern(cols, rows, |i, c| m[c * cols + i] != 0.0);
+        Self {
+            offsets,
+            index,
+            transposed: true,
+            stride: cols,
+        }
     }
 
-    /// The nonzeros `(column, value)` of row `c`.
+    /// Number of nonzeros of line `c`.
     #[inline(always)]
-    pub fn row(&self, c: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
-        let r = self.offsets[c]..self.offsets[c + 1];
-        self.index[r.clone()]
-            .iter()
-            .copied()
-            .zip(self.value[r].iter().copied())
+    pub fn len_of(&self, c: usize) -> usize {
+        (self.offsets[c + 1] - self.offsets[c]) as usize
+    }
+
+    /// The nonzeros `(index, value)` of line `c`, values read from `m` (the matrix the
+    /// pattern was built from).
+    #[inline(always)]
+    pub fn row<'a>(&'a self, c: usize, m: &'a [f64]) -> impl Iterator<Item = (usize, f64)> + 'a {
+        let r = self.offsets[c] as usize..self.offsets[c + 1] as usize;
+        let (stride, transposed) = (self.stride, self.transposed);
+        self.index[r].iter().map(move |&j| {
+            let j = j as usize;
+            let v = if transposed {
+                m[j * stride + c]
+            } else {
+                m[c * stride + j]
+            };
+            (j, v)
+        })
     }
 }
 
@@ -556,12 +580,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                         unreachable!("dense accumulation with a non-dot invariant")
                     };
                     let (ga, gb) = (g[a] * t.coef, g[b] * t.coef);
-                    for (i, bai) in rows.row(a) {
+                    for (i, bai) in rows.row(a, &p.b) {
                         for x in 0..3 {
                             gkk[3 * i + x] += bai * gb[x];
                         }
                     }
-                    for (i, bbi) in rows.row(b) {
+                    for (i, bbi) in rows.row(b, &p.b) {
                         for x in 0..3 {
                             gkk[3 * i + x] += bbi * ga[x];
                         }
@@ -570,8 +594,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                     // pair (i ∈ a, j ∈ b) adds to entry (min, max), twice on the diagonal.
                     let c = w * d1[kk] * t.coef;
                     if c != 0.0 {
-                        for (i, bai) in rows.row(a) {
-                            for (j, bbj) in rows.row(b) {
+                        for (i, bai) in rows.row(a, &p.b) {
+                            for (j, bbj) in rows.row(b, &p.b) {
                                 let v = c * bai * bbj;
                                 let (lo, hi) = if i <= j { (i, j) } else { (j, i) };
                                 smat[lo * ns + hi] += v;
@@ -704,7 +728,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     pub fn kinematic_vectors(&self, p: &TermPoint<Den::Point>, q: &[Vector3<f64>], g: &mut [Vector3<f64>]) {
         for (c, gc) in g.iter_mut().enumerate() {
             let mut acc = Vector3::zeros();
-            for (i, bci) in p.b_sparse.row(c) {
+            for (i, bci) in p.b_sparse.row(c, &p.b) {
                 acc += q[i] * bci;
             }
             *gc = acc;
@@ -911,12 +935,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             match k.as_deref_mut() {
                 None => {
                     energy += w * kernel(p, &g, &mut grad, None);
-                    accumulate_force(&p.b_sparse, union, w, &grad, f);
+                    accumulate_force(&p.b_sparse, &p.b, union, w, &grad, f);
                 }
                 Some(kk) => {
                     energy += w * kernel(p, &g, &mut grad, Some(&mut hess));
-                    accumulate_force(&p.b_sparse, union, w, &grad, f);
-                    accumulate_tangent_upper(&p.b_columns, union, w, n, ns, &hess, &mut t, kk);
+                    accumulate_force(&p.b_sparse, &p.b, union, w, &grad, f);
+                    accumulate_tangent_upper(&p.b_columns, &p.b, union, w, n, ns, &hess, &mut t, kk);
                 }
             }
         }
@@ -947,7 +971,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             let w = p.weight;
             let union = &p.layout.support.union;
             energy += w * kernel(p, &g, &mut grad, Some(&mut hess));
-            accumulate_force(&p.b_sparse, union, w, &grad, f);
+            accumulate_force(&p.b_sparse, &p.b, union, w, &grad, f);
             for &c in union {
                 let r = pi * n + c;
                 for &d in union {
@@ -1132,7 +1156,7 @@ fn choose_accumulation<P>(points: &[TermPoint<P>], ndof: usize) -> Accumulation 
     let cols = &p.b_columns;
     let mut kron = 0usize;
     for i in 0..ns {
-        let ci = cols.offsets[i + 1] - cols.offsets[i];
+        let ci = cols.len_of(i);
         kron += 9 * ci * nu + 9 * (i + 1) * ci;
     }
     let n = p.layout.invariants.len();
@@ -1170,10 +1194,17 @@ pub fn enhance<D: Scalar>(args: &mut [D], g: &[f64], alpha: &[D]) {
 /// `Q_I += w Σ_c b_cI ∂ψ/∂g_c` for one point, over the kinematic vectors `union` the
 /// invariants touch (the others have zero `∂ψ/∂g_c`) and the nonzeros of `b`.
 #[inline]
-pub fn accumulate_force(b: &SparseRows, union: &[usize], w: f64, grad: &[Vector3<f64>], f: &mut [f64]) {
+pub fn accumulate_force(
+    b: &SparseRows,
+    bvals: &[f64],
+    union: &[usize],
+    w: f64,
+    grad: &[Vector3<f64>],
+    f: &mut [f64],
+) {
     for &c in union {
         let gc = grad[c] * w;
-        for (i, bci) in b.row(c) {
+        for (i, bci) in b.row(c, bvals) {
             f[3 * i] += bci * gc[0];
             f[3 * i + 1] += bci * gc[1];
             f[3 * i + 2] += bci * gc[2];
@@ -1188,6 +1219,7 @@ pub fn accumulate_force(b: &SparseRows, union: &[usize], w: f64, grad: &[Vector3
 #[inline]
 pub fn accumulate_tangent_upper(
     b_columns: &SparseRows,
+    bvals: &[f64],
     union: &[usize],
     w: f64,
     n: usize,
@@ -1205,7 +1237,7 @@ pub fn accumulate_tangent_upper(
         let row = &mut t[i * n..(i + 1) * n];
         for &d in union {
             let mut acc = Matrix3::zeros();
-            for (c, bci) in b_columns.row(i) {
+            for (c, bci) in b_columns.row(i, bvals) {
                 acc += hess[c * n + d] * bci;
             }
             row[d] = acc * w;
@@ -1214,7 +1246,7 @@ pub fn accumulate_tangent_upper(
     for j in 0..ns {
         for i in 0..=j {
             let mut acc = Matrix3::zeros();
-            for (d, bdj) in b_columns.row(j) {
+            for (d, bdj) in b_columns.row(j, bvals) {
                 acc += t[i * n + d] * bdj;
             }
             for a in 0..3 {
