@@ -112,6 +112,14 @@ pub trait Density<const N: usize>: Send + Sync + Clone + std::fmt::Debug + 'stat
         None
     }
 
+    /// Whether `ψ` is a polynomial of degree at most two in its arguments (linear
+    /// elasticity in a strain measure). The fast path then expands it exactly once per
+    /// integration point and evaluates the expansion instead of second-order duals
+    /// ([`crate::quadratic`]); the declaration is checked when the term is built.
+    fn quadratic(&self) -> bool {
+        false
+    }
+
     /// The energy per unit reference measure as a function of the (enhanced) invariants.
     fn density<D: Scalar>(&self, args: &[D; N], point: &Self::Point) -> D;
 }

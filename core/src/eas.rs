@@ -40,7 +40,6 @@ use crate::density::Density;
 use crate::interpolation::Interpolation;
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
-use crate::smalldual::Hyper;
 use crate::term::{arguments, as_vectors, Accumulation, EnhancedPoint, EnhancedTotals, Term, TermPoint};
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3};
 use num_dual::Dual2SVec;
@@ -106,8 +105,11 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
             let mut inv = [0.0; N];
             p.layout.invariants.eval(&g, &mut inv);
             let args = arguments(den, &p.point, inv, alpha);
-            let psi = den.density(&Hyper::seed(args), &p.point);
-            ep.from_arguments(&psi.grad, &psi.hessian(), den.enhancement(&p.point), None);
+            let (_, d1a, d2a) = self.term.argument_hessian(p, args);
+            match self.term.expansion(p) {
+                Some(x) => ep.from_constants(&d1a, den.enhancement(&p.point), &x.alpha_alpha, &[]),
+                None => ep.from_arguments(&d1a, &d2a, den.enhancement(&p.point), None),
+            }
             for i in 0..A {
                 sys.h[i] += p.weight * ep.d_alpha[i];
                 for j in 0..A {

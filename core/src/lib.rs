@@ -16,6 +16,7 @@ pub mod material;
 pub mod mesh;
 pub mod model;
 pub mod oracle;
+pub mod quadratic;
 pub mod quadrature;
 pub mod scalar;
 pub mod smalldual;

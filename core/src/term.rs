@@ -25,6 +25,7 @@
 use crate::density::{Density, KinematicVector, Measure, Prepared, Site};
 use crate::interpolation::{shape_derivatives, Interpolation, ShapeDerivatives};
 use crate::invariant::{add_gradient, add_gradient_slots, add_hessian_upper, Invariants, Primitive};
+use crate::quadratic::Expansion;
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
 use crate::smalldual::{Grad, Hyper};
@@ -35,6 +36,8 @@ use std::sync::Arc;
 /// Reference data of a term at one integration point.
 #[derive(Clone, Debug)]
 pub struct TermPoint<P> {
+    /// Index of the point in its term.
+    pub index: usize,
     /// Reference coordinates of the point.
     pub xi: [f64; 3],
     /// Quadrature weight times the reference measure (`dA` or `dV` per `dξ dη (dζ)`).
@@ -265,6 +268,25 @@ impl EnhancedPoint {
         }
     }
 
+    /// The `α` derivatives at a point from `ψ'` over the arguments and the constant blocks
+    /// `G ψ'' Gᵀ` (`d_aa`), `Lᵀ ψ'' Gᵀ` (`d_ia`) of a quadratic density
+    /// ([`crate::quadratic::Expansion`]).
+    pub fn from_constants<const N: usize>(
+        &mut self,
+        d1a: &[f64; N],
+        genh: &[f64],
+        d_aa: &[f64],
+        d_ia: &[f64],
+    ) {
+        let na = self.d_alpha.len();
+        for j in 0..na {
+            self.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * d1a[k]).sum();
+        }
+        self.d_aa.copy_from_slice(d_aa);
+        self.d_ia.clear();
+        self.d_ia.extend_from_slice(d_ia);
+    }
+
     /// The `α` derivatives at a point from `ψ'`, `ψ''` over the arguments
     /// `args = L I + Gᵀα` (thesis eq. 18.58–18.59 in the density's arguments):
     /// `∂ψ/∂α = G ψ'`, `∂²ψ/∂α² = G ψ'' Gᵀ` and `∂²ψ/∂I∂α = Lᵀ ψ'' Gᵀ` (into
@@ -329,6 +351,9 @@ pub struct Term<I: Interpolation, Den: Density<N>, const N: usize> {
     /// `B[I, (p, c)]` of [`Accumulation::Gemm`]: all points' rows of `b` side by side
     /// (at `(p n + c) ns + I`); empty for the other accumulations.
     b_all: Vec<f64>,
+    /// The exact expansion of a quadratic density at every point ([`Density::quadratic`]);
+    /// empty for other densities.
+    expansions: Vec<Expansion<N>>,
     _interp: PhantomData<I>,
 }
 
@@ -339,8 +364,9 @@ pub enum Accumulation {
     /// vectors (every term of the thin and midplane shell elements).
     Kronecker,
     /// Invariant gradients `G_k = ∂I_k/∂q`: `K = Σ w (Gᵀ ψ'' G + Σ_k ψ'_k ∂²I_k/∂q²)`, the
-    /// second part a scalar matrix `⊗ I₃` for dot-product invariants: cheapest when many
-    /// kinematic vectors (tying points) feed few invariants. Dot products only.
+    /// first part one matrix product over all points, the second a scalar matrix `⊗ I₃` for
+    /// dot-product invariants: cheapest when many kinematic vectors (tying points) feed few
+    /// invariants. Dot products only.
     Dense,
     /// The Kronecker sum over all points at once as six matrix products: with
     /// `B[I, (p, c)] = b_pc,I` (all points' shape rows side by side) and
@@ -424,6 +450,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let q0v = as_vectors(q0);
         let kinematics = density.kinematics();
         let mut points: Vec<TermPoint<Den::Point>> = Vec::with_capacity(rule.len());
+        let mut expansions = Vec::new();
         for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
             let at_point = shape_derivatives::<I, f64>(xi, half);
             let mut b = Vec::with_capacity(kinematics.len() * n_shape);
@@ -485,7 +512,14 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                     ));
                 }
             }
+            if density.quadratic() {
+                let inv = Self::invariant_values_of(&layout.invariants, &g0);
+                let center = arguments(&density, &point, inv, &vec![0.0; na]);
+                expansions
+                    .push(Expansion::new(&density, &point, center).map_err(|e| format!("{} {e}", I::NAME))?);
+            }
             points.push(TermPoint {
+                index: points.len(),
                 xi,
                 weight: w * measure,
                 b_sparse: SparseRows::new(&b, n_shape),
@@ -504,6 +538,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             points,
             accumulation: Accumulation::Kronecker,
             b_all: Vec::new(),
+            expansions,
             _interp: PhantomData,
         };
         term.set_accumulation(accumulation);
@@ -549,29 +584,25 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let ns = I::N_SHAPE;
         let ndof = 3 * ns;
         let na = alpha.len();
+        let np = self.points.len();
         let qv = as_vectors(q);
         let mut g = vec![Vector3::zeros(); self.n_vec()];
-        let mut gk = vec![0.0; N * ndof]; // G_k at k * ndof
-        let mut pk = vec![0.0; N * ndof]; // (ψ'' G)_k
-        let mut smat = vec![0.0; ns * ns]; // Σ w ψ'_k ∂²I_k/∂q∂q / I₃ (upper)
+        // G_k of every point, rows (p, k): G[(p N + k) ndof + r]; P = w ψ'' G likewise.
+        let mut g_all = vec![0.0; np * N * ndof];
+        let mut p_all = vec![0.0; np * N * ndof];
+        let mut smat = vec![0.0; ns * ns]; // Σ w ψ'_k ∂²I_k/∂q∂q / I₃, both triangles
+        let mut d_all = vec![0.0; if enhanced.is_some() { np * N * na } else { 0 }];
         let mut ep = EnhancedPoint::new(0, na);
         let mut energy = 0.0;
-        for p in &self.points {
+        for (pi, p) in self.points.iter().enumerate() {
             self.kinematic_vectors(p, &qv, &mut g);
             let w = p.weight;
-            let lmap = self.density.linear_map(&p.point);
-            let genh = self.density.enhancement(&p.point);
             let args = arguments(&self.density, &p.point, Self::invariant_values(p, &g), alpha);
-            let psi = self.density.density(&Hyper::seed(args), &p.point);
-            energy += w * psi.re;
-            let d1a = psi.grad;
-            let d2a = psi.hessian();
-            let (d1, d2) = match lmap {
-                None => (d1a, d2a),
-                Some(l) => pull_back(l, &d1a, &d2a),
-            };
+            let (psi, d1a, d2a) = self.argument_hessian(p, args);
+            energy += w * psi;
+            let (d1, d2) = self.invariant_derivatives(p, &d1a, &d2a);
+            let gk = &mut g_all[pi * N * ndof..(pi + 1) * N * ndof];
             // G_k and the scalar second-derivative matrix of the dot products.
-            gk.iter_mut().for_each(|x| *x = 0.0);
             let rows = &p.b_sparse;
             for (kk, tk) in p.layout.invariants.terms.iter().enumerate() {
                 let gkk = &mut gk[kk * ndof..(kk + 1) * ndof];
@@ -590,18 +621,16 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                             gkk[3 * i + x] += bbi * ga[x];
                         }
                     }
-                    // ∂²(g_a·g_b)/∂q_I∂q_J = (b_aI b_bJ + b_bI b_aJ) I₃, stored for I ≤ J: the
-                    // pair (i ∈ a, j ∈ b) adds to entry (min, max), twice on the diagonal.
+                    // ∂²(g_a·g_b)/∂q_I∂q_J = (b_aI b_bJ + b_bI b_aJ) I₃ (tying vectors have
+                    // few nonzeros: over the sparse rows)
                     let c = w * d1[kk] * t.coef;
                     if c != 0.0 {
                         for (i, bai) in rows.row(a, &p.b) {
+                            let cai = c * bai;
                             for (j, bbj) in rows.row(b, &p.b) {
-                                let v = c * bai * bbj;
-                                let (lo, hi) = if i <= j { (i, j) } else { (j, i) };
-                                smat[lo * ns + hi] += v;
-                                if i == j {
-                                    smat[lo * ns + hi] += v;
-                                }
+                                let v = cai * bbj;
+                                smat[i * ns + j] += v;
+                                smat[j * ns + i] += v;
                             }
                         }
                     }
@@ -610,16 +639,14 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             // Q += w Σ_k ψ'_k G_k
             for kk in 0..N {
                 let c = w * d1[kk];
-                if c != 0.0 {
-                    for (fi, gi) in f.iter_mut().zip(&gk[kk * ndof..(kk + 1) * ndof]) {
-                        *fi += c * gi;
-                    }
+                for (fi, gi) in f.iter_mut().zip(&gk[kk * ndof..(kk + 1) * ndof]) {
+                    *fi += c * gi;
                 }
             }
-            // P = w ψ'' G, K += Gᵀ P (block upper triangle)
+            // P = w ψ'' G
+            let pk = &mut p_all[pi * N * ndof..(pi + 1) * N * ndof];
             for kk in 0..N {
                 let pkk = &mut pk[kk * ndof..(kk + 1) * ndof];
-                pkk.iter_mut().for_each(|x| *x = 0.0);
                 for l in 0..N {
                     let c = w * d2[kk][l];
                     if c != 0.0 {
@@ -629,47 +656,85 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                     }
                 }
             }
-            for r in 0..ndof {
-                let c0 = 3 * (r / 3);
-                let krow = &mut k[r * ndof..(r + 1) * ndof];
-                for kk in 0..N {
-                    let gr = gk[kk * ndof + r];
-                    if gr != 0.0 {
-                        for (kc, pc) in krow[c0..].iter_mut().zip(&pk[kk * ndof + c0..(kk + 1) * ndof]) {
-                            *kc += gr * pc;
-                        }
-                    }
-                }
-            }
             if let Some(e) = enhanced.as_deref_mut() {
                 // h, H, Γ with args = L I + Gᵀα (ψ', ψ'' over the arguments)
-                ep.from_arguments(&d1a, &d2a, genh, lmap);
+                self.enhanced_derivatives(p, &mut ep, &d1a, &d2a);
                 for j in 0..na {
                     e.h[j] += w * ep.d_alpha[j];
                     for i in 0..na {
                         e.hh[i * na + j] += w * ep.d_aa[i * na + j];
                     }
                 }
-                for kk in 0..N {
-                    for j in 0..na {
-                        let m = w * ep.d_ia[kk * na + j];
-                        if m != 0.0 {
-                            for (r, gr) in gk[kk * ndof..(kk + 1) * ndof].iter().enumerate() {
-                                e.gamma[r * na + j] += m * gr;
-                            }
-                        }
-                    }
+                // Γ = Σ_p G_pᵀ (w ∂²ψ/∂I∂α)_p: its right factor, rows (p, k)
+                for (x, y) in d_all[pi * N * na..(pi + 1) * N * na].iter_mut().zip(&ep.d_ia) {
+                    *x = w * y;
                 }
             }
         }
-        // K_IJ += S_IJ I₃ (J ≥ I)
+        // K = Σ_p G_pᵀ P_p = G_allᵀ P_all, one matrix product over all points.
+        let mut kfull = vec![0.0; ndof * ndof];
+        let rows = np * N;
+        // SAFETY: `g_all` is rows × ndof (strides ndof, 1), read as its transpose ndof × rows
+        // (strides 1, ndof); `p_all` is rows × ndof (ndof, 1); `kfull` ndof × ndof (ndof, 1):
+        // every index the GEMM touches is inside the three slices, which do not overlap.
+        unsafe {
+            matrixmultiply::dgemm(
+                ndof,
+                rows,
+                ndof,
+                1.0,
+                g_all.as_ptr(),
+                1,
+                ndof as isize,
+                p_all.as_ptr(),
+                ndof as isize,
+                1,
+                0.0,
+                kfull.as_mut_ptr(),
+                ndof as isize,
+                1,
+            );
+        }
+        if let Some(e) = enhanced {
+            if na > 0 {
+                // SAFETY: as above, with `d_all` rows × na (na, 1) and `e.gamma` ndof × na
+                // (na, 1), beta = 1 accumulating into it.
+                assert_eq!(e.gamma.len(), ndof * na, "Γ has the wrong size");
+                unsafe {
+                    matrixmultiply::dgemm(
+                        ndof,
+                        rows,
+                        na,
+                        1.0,
+                        g_all.as_ptr(),
+                        1,
+                        ndof as isize,
+                        d_all.as_ptr(),
+                        na as isize,
+                        1,
+                        1.0,
+                        e.gamma.as_mut_ptr(),
+                        na as isize,
+                        1,
+                    );
+                }
+            }
+        }
+        // the upper block triangle, plus K_IJ += S_IJ I₃ (J ≥ I)
+        for r in 0..ndof {
+            let c0 = 3 * (r / 3);
+            for (kc, v) in k[r * ndof + c0..(r + 1) * ndof]
+                .iter_mut()
+                .zip(&kfull[r * ndof + c0..(r + 1) * ndof])
+            {
+                *kc += v;
+            }
+        }
         for i in 0..ns {
             for j in i..ns {
                 let v = smat[i * ns + j];
-                if v != 0.0 {
-                    for x in 0..3 {
-                        k[(3 * i + x) * ndof + 3 * j + x] += v;
-                    }
+                for x in 0..3 {
+                    k[(3 * i + x) * ndof + 3 * j + x] += v;
                 }
             }
         }
@@ -738,9 +803,88 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// Invariant values at a point.
     #[inline]
     fn invariant_values(p: &TermPoint<Den::Point>, g: &[Vector3<f64>]) -> [f64; N] {
+        Self::invariant_values_of(&p.layout.invariants, g)
+    }
+
+    #[inline]
+    fn invariant_values_of(invariants: &Invariants, g: &[Vector3<f64>]) -> [f64; N] {
         let mut inv = [0.0; N];
-        p.layout.invariants.eval(g, &mut inv);
+        invariants.eval(g, &mut inv);
         inv
+    }
+
+    /// The expansion of a quadratic density at a point, if the density is quadratic.
+    #[inline]
+    pub fn expansion(&self, p: &TermPoint<Den::Point>) -> Option<&Expansion<N>> {
+        self.expansions.get(p.index)
+    }
+
+    /// `ψ` and `ψ'` over the arguments `args` at a point: the expansion of a quadratic
+    /// density, first-order duals otherwise.
+    #[inline]
+    pub fn argument_gradient(&self, p: &TermPoint<Den::Point>, args: [f64; N]) -> (f64, [f64; N]) {
+        match self.expansion(p) {
+            Some(e) => e.value_gradient(&args),
+            None => {
+                let psi = self.density.density(&Grad::seed(args), &p.point);
+                (psi.re, psi.eps)
+            }
+        }
+    }
+
+    /// `ψ`, `ψ'` and `ψ''` over the arguments `args` at a point: the expansion of a
+    /// quadratic density, second-order duals otherwise.
+    #[inline]
+    pub fn argument_hessian(
+        &self,
+        p: &TermPoint<Den::Point>,
+        args: [f64; N],
+    ) -> (f64, [f64; N], [[f64; N]; N]) {
+        match self.expansion(p) {
+            Some(e) => {
+                let (v, g) = e.value_gradient(&args);
+                (v, g, e.hessian)
+            }
+            None => {
+                let psi = self.density.density(&Hyper::seed(args), &p.point);
+                (psi.re, psi.grad, psi.hessian())
+            }
+        }
+    }
+
+    /// The derivatives over the arguments pulled back to the invariants (`Lᵀ ψ'`,
+    /// `Lᵀ ψ'' L`; the expansion's stored `Lᵀ ψ̂'' L` for a quadratic density).
+    #[inline]
+    fn invariant_derivatives(
+        &self,
+        p: &TermPoint<Den::Point>,
+        d1a: &[f64; N],
+        d2a: &[[f64; N]; N],
+    ) -> ([f64; N], [[f64; N]; N]) {
+        match self.density.linear_map(&p.point) {
+            None => (*d1a, *d2a),
+            Some(l) => match self.expansion(p).and_then(|e| e.pulled.as_deref()) {
+                Some(pulled) => (pull_back_gradient(l, d1a), *pulled),
+                None => pull_back(l, d1a, d2a),
+            },
+        }
+    }
+
+    /// The enhanced-parameter derivatives at a point from `ψ'`, `ψ''` over the arguments:
+    /// the expansion's constant blocks for a quadratic density.
+    #[inline]
+    fn enhanced_derivatives(
+        &self,
+        p: &TermPoint<Den::Point>,
+        e: &mut EnhancedPoint,
+        d1a: &[f64; N],
+        d2a: &[[f64; N]; N],
+    ) {
+        let genh = self.density.enhancement(&p.point);
+        match self.expansion(p) {
+            Some(x) => e.from_constants(d1a, genh, &x.alpha_alpha, &x.invariant_alpha),
+            None => e.from_arguments(d1a, d2a, genh, self.density.linear_map(&p.point)),
+        }
     }
 
     /// Total energy of the term.
@@ -767,7 +911,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// row-major block array `hess` (`n_vec × n_vec` blocks of 3×3).
     ///
     /// `ψ` is evaluated on the compact duals of [`crate::smalldual`] seeded with the `N`
-    /// invariants ([`Grad`] without, [`Hyper`] with the Hessian); the chain rule through the
+    /// invariants ([`Grad`] without, [`Hyper`] with the Hessian), or, for a quadratic density,
+    /// by its exact expansion at the point ([`crate::quadratic`]); the chain rule through the
     /// invariants' primitive rules visits only the blocks in the point's [`InvariantSupport`].
     pub fn density_derivatives(
         &self,
@@ -800,10 +945,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             *gr = Vector3::zeros();
         }
         let Some(h) = hess else {
-            let psi = self.density.density(&Grad::seed(inv), &p.point);
+            let (psi, d1a) = self.argument_gradient(p, inv);
             let d1s = match lmap {
-                None => psi.eps,
-                Some(l) => std::array::from_fn(|c| (0..N).map(|r| l[r][c] * psi.eps[r]).sum()),
+                None => d1a,
+                Some(l) => pull_back_gradient(l, &d1a),
             };
             // ∂ψ/∂g = Σ_k ψ_k ∂I_k/∂g
             for (k, tk) in terms.iter().enumerate() {
@@ -814,19 +959,14 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
             if let Some(e) = enhanced {
                 for j in 0..na {
-                    e.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * psi.eps[k]).sum();
+                    e.d_alpha[j] = (0..N).map(|k| genh[j * N + k] * d1a[k]).sum();
                 }
             }
-            return psi.re;
+            return psi;
         };
-        let psi = self.density.density(&Hyper::seed(inv), &p.point);
         // derivatives with respect to the arguments, and pulled back to the invariants
-        let d1a = psi.grad;
-        let d2a = psi.hessian();
-        let (d1, d2) = match lmap {
-            None => (d1a, d2a),
-            Some(l) => pull_back(l, &d1a, &d2a),
-        };
+        let (psi, d1a, d2a) = self.argument_hessian(p, inv);
+        let (d1, d2) = self.invariant_derivatives(p, &d1a, &d2a);
         let sup = &p.layout.support;
         let n_slots = sup.n_slots();
         let nu = sup.union.len();
@@ -893,7 +1033,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
         }
         if let Some(e) = enhanced {
-            e.from_arguments(&d1a, &d2a, genh, lmap);
+            self.enhanced_derivatives(p, e, &d1a, &d2a);
             e.d_ga.iter_mut().for_each(|v| *v = Vector3::zeros());
             for (s, js) in jac.iter().enumerate() {
                 let k = sup.invariant[s];
@@ -903,7 +1043,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 }
             }
         }
-        psi.re
+        psi
     }
 
     /// Accumulation of forces (and tangent, if `k` is given; Kronecker blocks, or one GEMM per
@@ -1092,6 +1232,18 @@ pub fn arguments<D: Scalar, Den: Density<N>, const N: usize>(
     };
     enhance(&mut args, den.enhancement(point), alpha);
     args
+}
+
+/// Pull a gradient with respect to the arguments back to the invariants: `Lᵀ d1`.
+#[inline]
+pub fn pull_back_gradient<const N: usize>(l: &[[f64; N]; N], d1: &[f64; N]) -> [f64; N] {
+    let mut g1 = [0.0; N];
+    for r in 0..N {
+        for c in 0..N {
+            g1[c] += l[r][c] * d1[r];
+        }
+    }
+    g1
 }
 
 /// Pull derivatives with respect to the arguments back to the invariants: `Lᵀ d1`, `Lᵀ d2 L`.

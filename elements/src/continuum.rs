@@ -376,6 +376,11 @@ impl Continuum {
 }
 
 impl Density<6> for Continuum {
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
+    }
+
     type Point = ContinuumPoint;
 
     fn name(&self) -> &'static str {

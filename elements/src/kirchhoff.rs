@@ -201,6 +201,11 @@ pub struct KirchhoffMembrane {
 }
 
 impl Density<3> for KirchhoffMembrane {
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
+    }
+
     type Point = KirchhoffPoint;
 
     fn name(&self) -> &'static str {

@@ -44,6 +44,9 @@ impl ThinPlateOptions {
 
 /// The Kirchhoff energy of a thin plate: one term when membrane and bending share a rule,
 /// two terms otherwise.
+// One model per element, both variants a few hundred bytes: boxing would add an indirection
+// on the element's hot path and save nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum KirchhoffModel<I: Interpolation> {
     Combined(Term<I, Kirchhoff, 6>),

@@ -204,6 +204,11 @@ fn shear_energy<D: Scalar>(gamma: [D; 2], m: &Elastic) -> D {
 }
 
 impl Density<9> for ShellMidplane {
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
+    }
+
     type Point = ShellPoint;
 
     fn name(&self) -> &'static str {
@@ -375,6 +380,11 @@ pub struct AnsShear {
 }
 
 impl Density<2> for AnsShear {
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
+    }
+
     type Point = AnsPoint;
 
     fn name(&self) -> &'static str {
@@ -599,6 +609,11 @@ impl AnsThickness {
 }
 
 impl Density<1> for AnsThickness {
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
+    }
+
     type Point = AnsThicknessPoint;
 
     fn name(&self) -> &'static str {
