@@ -40,7 +40,7 @@ use crate::density::Density;
 use crate::interpolation::Interpolation;
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
-use crate::term::{arguments, as_vectors, Accumulation, EnhancedPoint, EnhancedTotals, Term, TermPoint};
+use crate::term::{arguments, Accumulation, Coordinates, EnhancedPoint, EnhancedTotals, Term, TermPoint};
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3};
 use num_dual::Dual2SVec;
 
@@ -92,7 +92,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
 
     /// `h = ∂W/∂α` and `H = ∂²W/∂α²` at `(q, α)`: the density on second-order duals over all
     /// its arguments, without the chain rule to the kinematic vectors.
-    fn local_system(&self, qv: &[Vector3<f64>], alpha: &[f64; A]) -> LocalSystem<A> {
+    fn local_system(&self, qv: &Coordinates, alpha: &[f64; A]) -> LocalSystem<A> {
         let mut g = vec![Vector3::zeros(); self.term.n_vec()];
         let mut sys = LocalSystem {
             h: SVector::zeros(),
@@ -101,7 +101,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
         let den = self.term.density();
         let mut ep = EnhancedPoint::new(0, A);
         for p in self.term.points() {
-            self.term.kinematic_vectors(p, qv, &mut g);
+            self.term.gather_kinematics(p, qv, &mut g);
             let mut inv = [0.0; N];
             p.layout.invariants.eval(&g, &mut inv);
             let args = arguments(den, &p.point, inv, alpha);
@@ -135,7 +135,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
     /// The condensed enhanced parameters `α*(q)` (`∂W/∂α = 0`), by Newton on the element
     /// from `α = 0`.
     pub fn condensed_parameters(&self, q: &[f64]) -> Result<[f64; A], String> {
-        let qv = as_vectors(q);
+        let qv = Coordinates::new(q);
         let mut alpha = [0.0; A];
         for _ in 0..MAX_LOCAL_ITERATIONS {
             let sys = self.local_system(&qv, &alpha);
@@ -182,7 +182,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
     /// One local solve from `α = 0` (exact for energies quadratic in `α`), then passes that
     /// give `W, Q, (K, Γ)` and `h, H` at `α` until the local step is negligible.
     fn evaluate(&self, q: &[f64], f: &mut [f64], mut k: Option<&mut [f64]>) -> f64 {
-        let qv = as_vectors(q);
+        let qv = Coordinates::new(q);
         let mut alpha = [0.0; A];
         let sys0 = self.local_system(&qv, &alpha);
         let Some(d0) = Self::step(&sys0) else {

@@ -35,6 +35,10 @@ const CHECK_TOLERANCE: f64 = 1e-8;
 /// The exact second-order expansion of a quadratic density at one integration point.
 #[derive(Clone, Debug)]
 pub struct Expansion<const N: usize> {
+    /// The reference invariants `Î` (`â = L Î`).
+    pub invariant_center: [f64; N],
+    /// `Lᵀ ψ̂'`, the gradient over the invariants at `Î`.
+    pub invariant_gradient: [f64; N],
     /// The expansion point `â`: the density's arguments in the reference configuration.
     pub center: [f64; N],
     /// `ψ̂ = ψ(â)`.
@@ -52,13 +56,28 @@ pub struct Expansion<const N: usize> {
 }
 
 impl<const N: usize> Expansion<N> {
-    /// Expand `density` at `point` about the reference arguments `center`, and check that
-    /// the density is quadratic.
-    pub fn new<Den: Density<N>>(density: &Den, point: &Den::Point, center: [f64; N]) -> Result<Self, String> {
+    /// Expand `density` at `point` about the reference invariants `invariant_center` (the
+    /// arguments `â = L Î`, no enhancement), and check that the density is quadratic.
+    pub fn new<Den: Density<N>>(
+        density: &Den,
+        point: &Den::Point,
+        invariant_center: [f64; N],
+    ) -> Result<Self, String> {
+        let lmap = density.linear_map(point);
+        let center = match lmap {
+            None => invariant_center,
+            Some(l) => std::array::from_fn(|r| (0..N).map(|c| l[r][c] * invariant_center[c]).sum()),
+        };
         let at = |a: [f64; N]| density.density(&Hyper::seed(a), point);
         let psi = at(center);
         let hessian = psi.hessian();
+        let invariant_gradient = match lmap {
+            None => psi.grad,
+            Some(l) => std::array::from_fn(|c| (0..N).map(|r| l[r][c] * psi.grad[r]).sum()),
+        };
         let expansion = Self {
+            invariant_center,
+            invariant_gradient,
             center,
             value: psi.re,
             gradient: psi.grad,
@@ -145,28 +164,59 @@ impl<const N: usize> Expansion<N> {
         self
     }
 
+    /// `ψ̂''` over the invariants: `Lᵀ ψ̂'' L`, or `ψ̂''` without a linear map.
+    #[inline]
+    pub fn invariant_hessian(&self) -> &[[f64; N]; N] {
+        self.pulled.as_deref().unwrap_or(&self.hessian)
+    }
+
+    /// `ψ` and `∂ψ/∂I` at the invariants `inv` (no enhancement): one matrix–vector product,
+    /// without the linear map.
+    #[inline]
+    pub fn invariant_value_gradient(&self, inv: &[f64; N]) -> (f64, [f64; N]) {
+        quadratic_at(
+            self.value,
+            &self.invariant_center,
+            &self.invariant_gradient,
+            self.invariant_hessian(),
+            inv,
+        )
+    }
+
     /// `ψ(a)` and `ψ'(a)`: one matrix–vector product.
     #[inline]
     pub fn value_gradient(&self, a: &[f64; N]) -> (f64, [f64; N]) {
-        let mut d = [0.0; N];
-        for k in 0..N {
-            d[k] = a[k] - self.center[k];
-        }
-        let mut g = self.gradient;
-        for r in 0..N {
-            let mut s = 0.0;
-            for c in 0..N {
-                s += self.hessian[r][c] * d[c];
-            }
-            g[r] += s;
-        }
-        // ψ = ψ̂ + ½ (ψ̂' + ψ'(a))·(a − â)
-        let mut v = 0.0;
-        for k in 0..N {
-            v += (self.gradient[k] + g[k]) * d[k];
-        }
-        (self.value + 0.5 * v, g)
+        quadratic_at(self.value, &self.center, &self.gradient, &self.hessian, a)
     }
+}
+
+/// Value and gradient at `x` of the quadratic with value `v`, gradient `g` and Hessian `h`
+/// at `x0`: `ψ' = g + h (x − x0)`, `ψ = v + ½ (g + ψ')·(x − x0)`.
+#[inline(always)]
+fn quadratic_at<const N: usize>(
+    v: f64,
+    x0: &[f64; N],
+    g: &[f64; N],
+    h: &[[f64; N]; N],
+    x: &[f64; N],
+) -> (f64, [f64; N]) {
+    let mut d = [0.0; N];
+    for k in 0..N {
+        d[k] = x[k] - x0[k];
+    }
+    let mut grad = *g;
+    for r in 0..N {
+        let mut s = 0.0;
+        for c in 0..N {
+            s += h[r][c] * d[c];
+        }
+        grad[r] += s;
+    }
+    let mut dv = 0.0;
+    for k in 0..N {
+        dv += (g[k] + grad[k]) * d[k];
+    }
+    (v + 0.5 * dv, grad)
 }
 
 /// `Lᵀ H L`.
@@ -226,6 +276,10 @@ mod tests {
     fn the_expansion_reproduces_a_quadratic_density() {
         let den = Poly { cubic: 0.0 };
         let e = Expansion::new(&den, &(), [0.3, -0.7]).unwrap();
+        assert_eq!(
+            e.invariant_value_gradient(&[1.9, 4.2]),
+            e.value_gradient(&[1.9, 4.2])
+        );
         let a = [1.9, 4.2];
         let (v, g) = e.value_gradient(&a);
         let exact = den.density(&a, &());

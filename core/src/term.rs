@@ -414,6 +414,98 @@ pub fn as_vectors<D: Scalar>(q: &[D]) -> Vec<Vector3<D>> {
         .collect()
 }
 
+/// Element coordinates prepared for the gathers `g_c = Σ_I b_cI q_I`: the nodal vectors,
+/// for sparse shape rows (tying points), and their three components side by side, for
+/// dense rows (three dot products that vectorize).
+#[derive(Clone, Debug)]
+pub struct Coordinates {
+    /// The nodal vectors `q_I`.
+    pub vectors: Vec<Vector3<f64>>,
+    /// `components[x][I] = (q_I)_x`.
+    components: [Vec<f64>; 3],
+}
+
+impl Coordinates {
+    /// From the flat coordinates (`3 · N_SHAPE`).
+    pub fn new(q: &[f64]) -> Self {
+        Self {
+            vectors: as_vectors(q),
+            components: std::array::from_fn(|x| q.iter().skip(x).step_by(3).copied().collect()),
+        }
+    }
+}
+
+/// Whether a shape row with `nonzeros` of `ns` entries is gathered densely.
+#[inline(always)]
+fn dense_row(nonzeros: usize, ns: usize) -> bool {
+    4 * nonzeros >= 3 * ns
+}
+
+/// Forces of the dense shape rows by component (`f_x[I]`, ...), added to the flat force
+/// vector once per evaluation ([`ForceComponents::flush`]).
+struct ForceComponents([Vec<f64>; 3]);
+
+impl ForceComponents {
+    fn new(ns: usize) -> Self {
+        Self(std::array::from_fn(|_| vec![0.0; ns]))
+    }
+
+    /// `Q_I += w Σ_c b_cI ∂ψ/∂g_c` over the touched vectors `union`: dense rows by
+    /// component, sparse rows straight into `f`.
+    fn accumulate(
+        &mut self,
+        p_b: &SparseRows,
+        bvals: &[f64],
+        union: &[usize],
+        w: f64,
+        grad: &[Vector3<f64>],
+        f: &mut [f64],
+    ) {
+        let ns = self.0[0].len();
+        for &c in union {
+            let gc = grad[c] * w;
+            if dense_row(p_b.len_of(c), ns) {
+                let bc = &bvals[c * ns..(c + 1) * ns];
+                for (fx, &gx) in self.0.iter_mut().zip(gc.iter()) {
+                    axpy(fx, gx, bc);
+                }
+            } else {
+                for (i, bci) in p_b.row(c, bvals) {
+                    f[3 * i] += bci * gc[0];
+                    f[3 * i + 1] += bci * gc[1];
+                    f[3 * i + 2] += bci * gc[2];
+                }
+            }
+        }
+    }
+
+    fn flush(&self, f: &mut [f64]) {
+        for (x, fx) in self.0.iter().enumerate() {
+            for (i, v) in fx.iter().enumerate() {
+                f[3 * i + x] += v;
+            }
+        }
+    }
+}
+
+/// `Σ_k a_k b_k` with four partial sums (vectorizes).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ar.iter().zip(br) {
+        s += x * y;
+    }
+    s
+}
+
 impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// Set up the term on the reference configuration `q0` (flat, `3 · N_SHAPE`) of an
     /// element with half extents `half = (L/2, W/2, h/2)`.
@@ -514,9 +606,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
             if density.quadratic() {
                 let inv = Self::invariant_values_of(&layout.invariants, &g0);
-                let center = arguments(&density, &point, inv, &vec![0.0; na]);
                 expansions
-                    .push(Expansion::new(&density, &point, center).map_err(|e| format!("{} {e}", I::NAME))?);
+                    .push(Expansion::new(&density, &point, inv).map_err(|e| format!("{} {e}", I::NAME))?);
             }
             points.push(TermPoint {
                 index: points.len(),
@@ -585,7 +676,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let ndof = 3 * ns;
         let na = alpha.len();
         let np = self.points.len();
-        let qv = as_vectors(q);
+        let qc = Coordinates::new(q);
         let mut g = vec![Vector3::zeros(); self.n_vec()];
         // G_k of every point, rows (p, k): G[(p N + k) ndof + r]; P = w ψ'' G likewise.
         let mut g_all = vec![0.0; np * N * ndof];
@@ -595,7 +686,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let mut ep = EnhancedPoint::new(0, na);
         let mut energy = 0.0;
         for (pi, p) in self.points.iter().enumerate() {
-            self.kinematic_vectors(p, &qv, &mut g);
+            self.gather_kinematics(p, &qc, &mut g);
             let w = p.weight;
             let args = arguments(&self.density, &p.point, Self::invariant_values(p, &g), alpha);
             let (psi, d1a, d2a) = self.argument_hessian(p, args);
@@ -638,10 +729,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
             // Q += w Σ_k ψ'_k G_k
             for kk in 0..N {
-                let c = w * d1[kk];
-                for (fi, gi) in f.iter_mut().zip(&gk[kk * ndof..(kk + 1) * ndof]) {
-                    *fi += c * gi;
-                }
+                axpy(f, w * d1[kk], &gk[kk * ndof..(kk + 1) * ndof]);
             }
             // P = w ψ'' G
             let pk = &mut p_all[pi * N * ndof..(pi + 1) * N * ndof];
@@ -650,9 +738,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 for l in 0..N {
                     let c = w * d2[kk][l];
                     if c != 0.0 {
-                        for (pi, gi) in pkk.iter_mut().zip(&gk[l * ndof..(l + 1) * ndof]) {
-                            *pi += c * gi;
-                        }
+                        axpy(pkk, c, &gk[l * ndof..(l + 1) * ndof]);
                     }
                 }
             }
@@ -800,6 +886,26 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         }
     }
 
+    /// Kinematic vectors at a point from prepared coordinates: dense shape rows by three
+    /// dot products, sparse rows over their nonzeros.
+    #[inline]
+    pub fn gather_kinematics(&self, p: &TermPoint<Den::Point>, q: &Coordinates, g: &mut [Vector3<f64>]) {
+        let ns = I::N_SHAPE;
+        for (c, gc) in g.iter_mut().enumerate() {
+            if dense_row(p.b_sparse.len_of(c), ns) {
+                let bc = &p.b[c * ns..(c + 1) * ns];
+                let [x, y, z] = &q.components;
+                *gc = Vector3::new(dot(bc, x), dot(bc, y), dot(bc, z));
+            } else {
+                let mut acc = Vector3::zeros();
+                for (i, bci) in p.b_sparse.row(c, &p.b) {
+                    acc += q.vectors[i] * bci;
+                }
+                *gc = acc;
+            }
+        }
+    }
+
     /// Invariant values at a point.
     #[inline]
     fn invariant_values(p: &TermPoint<Den::Point>, g: &[Vector3<f64>]) -> [f64; N] {
@@ -939,16 +1045,30 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let na = alpha.len();
         let lmap = self.density.linear_map(&p.point);
         let genh = self.density.enhancement(&p.point);
-        let inv = arguments(&self.density, &p.point, Self::invariant_values(p, g), alpha);
+        let inv = Self::invariant_values(p, g);
+        // A quadratic density without enhanced parameters is evaluated in the invariants
+        // directly (its expansion holds the pulled-back derivatives); otherwise on the
+        // arguments `L I + Gᵀα`.
+        let direct = if na == 0 { self.expansion(p) } else { None };
         let terms = &p.layout.invariants.terms;
         for gr in grad.iter_mut() {
             *gr = Vector3::zeros();
         }
         let Some(h) = hess else {
-            let (psi, d1a) = self.argument_gradient(p, inv);
-            let d1s = match lmap {
-                None => d1a,
-                Some(l) => pull_back_gradient(l, &d1a),
+            let (psi, d1s, d1a) = match direct {
+                Some(e) => {
+                    let (v, d1) = e.invariant_value_gradient(&inv);
+                    (v, d1, d1)
+                }
+                None => {
+                    let args = arguments(&self.density, &p.point, inv, alpha);
+                    let (v, d1a) = self.argument_gradient(p, args);
+                    let d1 = match lmap {
+                        None => d1a,
+                        Some(l) => pull_back_gradient(l, &d1a),
+                    };
+                    (v, d1, d1a)
+                }
             };
             // ∂ψ/∂g = Σ_k ψ_k ∂I_k/∂g
             for (k, tk) in terms.iter().enumerate() {
@@ -965,8 +1085,19 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             return psi;
         };
         // derivatives with respect to the arguments, and pulled back to the invariants
-        let (psi, d1a, d2a) = self.argument_hessian(p, inv);
-        let (d1, d2) = self.invariant_derivatives(p, &d1a, &d2a);
+        let (psi, d1, d2, d1a, d2a) = match direct {
+            Some(e) => {
+                let (v, d1) = e.invariant_value_gradient(&inv);
+                let d2 = *e.invariant_hessian();
+                (v, d1, d2, d1, d2)
+            }
+            None => {
+                let args = arguments(&self.density, &p.point, inv, alpha);
+                let (v, d1a, d2a) = self.argument_hessian(p, args);
+                let (d1, d2) = self.invariant_derivatives(p, &d1a, &d2a);
+                (v, d1, d2, d1a, d2a)
+            }
+        };
         let sup = &p.layout.support;
         let n_slots = sup.n_slots();
         let nu = sup.union.len();
@@ -1062,28 +1193,30 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         }
         let n = self.n_vec();
         let ns = I::N_SHAPE;
-        let qv = as_vectors(q);
+        let qc = Coordinates::new(q);
         let mut g = vec![Vector3::zeros(); n];
         let mut grad = vec![Vector3::zeros(); n];
         let mut hess = vec![Matrix3::zeros(); n * n];
         let mut t = vec![Matrix3::zeros(); ns * n];
+        let mut fc = ForceComponents::new(ns);
         let mut energy = 0.0;
         for p in &self.points {
-            self.kinematic_vectors(p, &qv, &mut g);
+            self.gather_kinematics(p, &qc, &mut g);
             let w = p.weight;
             let union = &p.layout.support.union;
             match k.as_deref_mut() {
                 None => {
                     energy += w * kernel(p, &g, &mut grad, None);
-                    accumulate_force(&p.b_sparse, &p.b, union, w, &grad, f);
+                    fc.accumulate(&p.b_sparse, &p.b, union, w, &grad, f);
                 }
                 Some(kk) => {
                     energy += w * kernel(p, &g, &mut grad, Some(&mut hess));
-                    accumulate_force(&p.b_sparse, &p.b, union, w, &grad, f);
+                    fc.accumulate(&p.b_sparse, &p.b, union, w, &grad, f);
                     accumulate_tangent_upper(&p.b_columns, &p.b, union, w, n, ns, &hess, &mut t, kk);
                 }
             }
         }
+        fc.flush(f);
         energy
     }
 
@@ -1098,71 +1231,67 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let ndof = 3 * ns;
         let np = self.points.len();
         let rows = np * n; // rows (p, c) of U, columns (p, c) of B
-        let qv = as_vectors(q);
+        let qc = Coordinates::new(q);
+        let mut fc = ForceComponents::new(ns);
         let mut g = vec![Vector3::zeros(); n];
         let mut grad = vec![Vector3::zeros(); n];
         let mut hess = vec![Matrix3::zeros(); n * n];
-        let mut u = vec![0.0; 6 * rows * ns]; // U_ab[r, J] at (ab · rows + r) ns + J
+        let width = 6 * ns; // U = [U_00 U_01 U_02 U_11 U_12 U_22]: U[r, (ab, J)] at r · 6ns + ab · ns + J
+        let mut u = vec![0.0; rows * width];
         let bcat = &self.b_all; // B[I, r] at r ns + I
         assert_eq!(bcat.len(), rows * ns, "gemm accumulation without its B matrix");
         let mut energy = 0.0;
         for (pi, p) in self.points.iter().enumerate() {
-            self.kinematic_vectors(p, &qv, &mut g);
+            self.gather_kinematics(p, &qc, &mut g);
             let w = p.weight;
             let union = &p.layout.support.union;
             energy += w * kernel(p, &g, &mut grad, Some(&mut hess));
-            accumulate_force(&p.b_sparse, &p.b, union, w, &grad, f);
+            fc.accumulate(&p.b_sparse, &p.b, union, w, &grad, f);
+            // U_ab[(p, c), :] = w Σ_d H_cd[a, b] b_d, one row segment at a time
             for &c in union {
                 let r = pi * n + c;
-                for &d in union {
-                    let h = hess[c * n + d] * w;
-                    let bd = &p.b[d * ns..(d + 1) * ns];
-                    for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
-                        let v = h[(a, b)];
+                let row = &mut u[r * width..(r + 1) * width];
+                for (seg, &(a, b)) in row.chunks_exact_mut(ns).zip(&COMPONENTS) {
+                    for &d in union {
+                        let v = w * hess[c * n + d][(a, b)];
                         if v != 0.0 {
-                            let dst = &mut u[(ab * rows + r) * ns..(ab * rows + r + 1) * ns];
-                            for (x, &y) in dst.iter_mut().zip(bd) {
-                                *x += v * y;
-                            }
+                            axpy(seg, v, &p.b[d * ns..(d + 1) * ns]);
                         }
                     }
                 }
             }
         }
-        let mut kab = vec![0.0; 6 * ns * ns]; // K_ab[I, J] at (ab · ns + I) ns + J
-        for ab in 0..6 {
-            let uab = &u[ab * rows * ns..(ab + 1) * rows * ns];
-            let out = &mut kab[ab * ns * ns..(ab + 1) * ns * ns];
-            // SAFETY: `bcat` is ns × rows with strides (1, ns), `uab` rows × ns with strides
-            // (ns, 1) and `out` ns × ns with strides (ns, 1): every index the GEMM touches is
-            // inside the three slices, which do not overlap.
-            unsafe {
-                matrixmultiply::dgemm(
-                    ns,
-                    rows,
-                    ns,
-                    1.0,
-                    bcat.as_ptr(),
-                    1,
-                    ns as isize,
-                    uab.as_ptr(),
-                    ns as isize,
-                    1,
-                    0.0,
-                    out.as_mut_ptr(),
-                    ns as isize,
-                    1,
-                );
-            }
+        fc.flush(f);
+        // K_all = B U: all six components in one product, K_ab[I, J] at I · 6ns + ab · ns + J
+        let mut kall = vec![0.0; ns * width];
+        // SAFETY: `bcat` is ns × rows with strides (1, ns), `u` rows × 6ns with strides
+        // (6ns, 1) and `kall` ns × 6ns with strides (6ns, 1): every index the GEMM touches is
+        // inside the three slices, which do not overlap.
+        unsafe {
+            matrixmultiply::dgemm(
+                ns,
+                rows,
+                width,
+                1.0,
+                bcat.as_ptr(),
+                1,
+                ns as isize,
+                u.as_ptr(),
+                width as isize,
+                1,
+                0.0,
+                kall.as_mut_ptr(),
+                width as isize,
+                1,
+            );
         }
         // Scatter the upper block triangle: K[3I + a, 3J + b] = K_ab[I, J] (a ≤ b), K_ba[J, I].
         for i in 0..ns {
             for j in i..ns {
                 for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
-                    let kij = &kab[(ab * ns + i) * ns + j];
-                    k[(3 * i + a) * ndof + 3 * j + b] += kij;
+                    k[(3 * i + a) * ndof + 3 * j + b] += kall[i * width + ab * ns + j];
                     if a != b {
-                        k[(3 * i + b) * ndof + 3 * j + a] += kab[(ab * ns + j) * ns + i];
+                        k[(3 * i + b) * ndof + 3 * j + a] += kall[j * width + ab * ns + i];
                     }
                 }
             }
@@ -1326,6 +1455,27 @@ fn choose_accumulation<P>(points: &[TermPoint<P>], ndof: usize) -> Accumulation 
         Accumulation::Gemm
     } else {
         Accumulation::Kronecker
+    }
+}
+
+/// `y += a x` in blocks of four (the shape-function rows have a constant length, which makes
+/// the compiler unroll a plain loop into scalar code instead of vectorizing it).
+#[inline(always)]
+pub fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    let mut yc = y.chunks_exact_mut(4);
+    let mut xc = x.chunks_exact(4);
+    for (yb, xb) in (&mut yc).zip(&mut xc) {
+        // whole blocks loaded before the store: vectorizes whether or not the compiler can
+        // prove that `x` and `y` do not overlap
+        let xv: [f64; 4] = xb.try_into().expect("a block of four");
+        let mut yv: [f64; 4] = (&*yb).try_into().expect("a block of four");
+        for k in 0..4 {
+            yv[k] += a * xv[k];
+        }
+        yb.copy_from_slice(&yv);
+    }
+    for (yi, xi) in yc.into_remainder().iter_mut().zip(xc.remainder()) {
+        *yi += a * xi;
     }
 }
 
