@@ -33,10 +33,18 @@
 //!   nodes and interpolated with the element's shape functions (4-node: corner tying as in
 //!   Chrono's 3423; 8/9-node: thesis Section 19.3);
 //! * **EAS** ([`EasSpace`]): enhanced strains `G α` added to `E` (eq. 18.58–18.59) with
-//!   `G = (det J₀(0)/det J₀(ξ)) T₀ M̂(ξ)`, `T₀` the covariant-to-local map at the element
-//!   centre, so that the patch condition eq. 18.60, `∫ G dV = det J₀(0) T₀ ∫ M̂ dξ = 0`, reduces
-//!   to `∫ M̂ dξ = 0` — checked for every space when an element is built. The parameters are
-//!   condensed on the element ([`ancf_core::eas`]).
+//!   `G = s T₀ M̂(ξ)`, `T₀` the covariant-to-local map at the element centre. For the modes
+//!   even in `ζ` (the in-plane modes), `s = det J₀(0)/det J₀(ξ)` (Simo–Rifai), so that the
+//!   patch condition eq. 18.60, `∫ G dV = det J₀(0) T₀ ∫ M̂ dξ = 0`, reduces to
+//!   `∫ M̂ dξ = 0` — checked for every space when an element is built. For the modes odd in
+//!   `ζ` (the thickness modes `ζ p(ξ, η)`), `s = det J₀(ξ, η, 0)/det J₀(ξ)`: the patch
+//!   condition holds as well, `∫ G dV = T₀ ∫ det J₀(ξ, η, 0) p dξ dη · ∫ ζ dζ = 0`, on any
+//!   geometry, and on a flat element of constant thickness `s = 1`, so the enhanced `E₃₃ = ζ α`
+//!   is the same at every in-plane point. With the centre factor instead (Yamashita et al.
+//!   2015, Chrono's 3423), `E₃₃` varies with `det J₀` across a distorted element and the
+//!   Poisson thickness strain of pure bending, linear in `ζ` and constant in-plane, is not
+//!   represented: the distorted bending patch fails (by 3.6e-3 in `docs/benchmarks/patch-tests.md`
+//!   before this choice). The parameters are condensed on the element ([`ancf_core::eas`]).
 
 use crate::shell::{position_dofs, tying_points_xz, ShearTyingScheme, SHEAR_CORRECTION};
 use ancf_core::density::{Density, KinematicVector, Measure, Prepared, Site};
@@ -254,6 +262,9 @@ pub struct Continuum {
     shape_values: fn([f64; 3], [f64; 3]) -> ancf_core::interpolation::ShapeDerivatives<f64>,
     /// `T₀`, `det J₀` and the local frame `R₀ = [e₁ e₂ e₃]` at the element centre (EAS only).
     centre: Option<([[f64; 6]; 6], f64, Matrix3<f64>)>,
+    /// The reference nodal vectors and half extents, for `det J₀` on the midsurface below
+    /// each point (EAS modes odd in `ζ`; empty without EAS).
+    reference: (Vec<Vector3<f64>>, [f64; 3]),
 }
 
 /// `T` with `E_local = T (C − C₀)` for `A = J₀⁻¹ R`: `E_ij = Σ_ab A_ai A_bj ½ ΔC_ab`.
@@ -345,6 +356,11 @@ impl Continuum {
         } else {
             None
         };
+        let reference = if n_alpha > 0 {
+            (as_vectors(q0), half)
+        } else {
+            (Vec::new(), half)
+        };
         Ok(Self {
             material,
             law: options.law,
@@ -353,7 +369,24 @@ impl Continuum {
             thickness_nodes,
             shape_values: shape_derivatives::<I, f64>,
             centre,
+            reference,
         })
+    }
+
+    /// `det J₀` of the reference at `(ξ, η, 0)`, on the midsurface below the point `xi`.
+    fn midsurface_determinant(&self, xi: [f64; 3]) -> Result<f64, String> {
+        let (q0, half) = &self.reference;
+        let sd = (self.shape_values)([xi[0], xi[1], 0.0], *half);
+        let gather = |b: &[f64]| -> Vector3<f64> { b.iter().zip(q0).map(|(bi, qi)| qi * *bi).sum() };
+        let (_, det, _) = local_map(&[gather(&sd.n_x), gather(&sd.n_y), gather(&sd.n_z)])?;
+        if det.is_finite() && det > 0.0 {
+            Ok(det)
+        } else {
+            Err(format!(
+                "degenerate reference midsurface at (ξ, η) = ({:.3}, {:.3})",
+                xi[0], xi[1]
+            ))
+        }
     }
 
     fn shear_sites(&self) -> Vec<([f64; 2], [f64; 2])> {
@@ -493,11 +526,22 @@ impl Density<6> for Continuum {
         let enhancement = match self.centre {
             None => vec![],
             Some((t0, det0, frame0)) => {
-                // G = det J₀(0)/det J₀(ξ) · T₀ M̂(ξ), a tensor in the centre frame, rotated into
-                // the frame of the point (where the compatible strain lives).
-                let s = det0 / det;
+                // G = s · T₀ M̂(ξ), a tensor in the centre frame, rotated into the frame of the
+                // point (where the compatible strain lives); s = det J₀(0)/det J₀(ξ) for modes
+                // even in ζ, det J₀(ξ, η, 0)/det J₀(ξ) for modes odd in ζ (module docs).
+                let columns = self.eas.columns();
+                let det_mid = if columns.iter().any(|c| c.1[2] % 2 == 1) {
+                    self.midsurface_determinant(xi)?
+                } else {
+                    det0
+                };
                 let mut out = Vec::with_capacity(6 * self.eas.len());
-                for m in self.eas.basis(xi) {
+                for (m, column) in self.eas.basis(xi).into_iter().zip(&columns) {
+                    let s = if column.1[2] % 2 == 1 {
+                        det_mid / det
+                    } else {
+                        det0 / det
+                    };
                     let centre: [f64; 6] = std::array::from_fn(|r| {
                         s * (0..6).map(|c| local_from_natural(&t0, m, r, c)).sum::<f64>()
                     });

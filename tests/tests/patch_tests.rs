@@ -730,14 +730,15 @@ const EXPECTED: [Expected; 33] = [
     // enhanced strain is built in the local frame of the element centre (T₀) and rotated
     // into the frame of each point before it is added to the compatible strain; without the
     // rotation the in-plane modes broke the distorted membrane patch (2.3e-2, the regression
-    // test `yamashita5_membrane_follows_the_frame`). The distorted *bending* failure
-    // (3.6e-3) is the ζ E₃₃ mode, as with the one-parameter space alone (diagnostic rows
-    // below): see the eas-thickness-linear diagnostic.
+    // test `yamashita5_membrane_follows_the_frame`). Its ζ E₃₃ mode is scaled by
+    // det J₀(ξ, η, 0)/det J₀(ξ) (1 on a flat element), not by the Simo–Rifai centre factor
+    // of Yamashita et al. and Chrono: with the centre factor the distorted *bending* patch
+    // failed by 3.6e-3 (see the eas-thickness-linear diagnostic below); now it passes.
     continuum_variant(
         "shell4",
         "3423",
         solid(Svk, true, true, Yamashita5),
-        [P, F, P, P, P, P],
+        [P, P, P, P, P, P],
     ),
     // 3443-like: the quartic midplane field contains the quadratic w; bending passes on the
     // affine patches (4e-6), Poisson-locked in the energy (1.174).
@@ -824,22 +825,22 @@ const EXPECTED: [Expected; 33] = [
         solid(Svk, true, true, EasSpace::None),
         [P, P, P, P, P, P],
     ),
-    // The one-parameter thickness space E₃₃ = ζ α det J₀(0)/det J₀(ξ) (the Simo–Rifai
-    // scaling) cannot hold the exact E₃₃ = c ζ where det J₀ varies (non-affine elements):
-    // the residual σ₃₃ couples through λ into non-constant moments, distorted bending fails
-    // (3.6e-3 4-node, 2.2e-3 8-node; energy 1.011). On the affine patches det J₀ is
-    // constant: pass, energy 1.00003.
+    // The one-parameter thickness space. With the Simo–Rifai centre scaling
+    // E₃₃ = ζ α det J₀(0)/det J₀(ξ) it could not hold the exact E₃₃ = c ζ where det J₀ varies
+    // (non-affine elements): the residual σ₃₃ coupled through λ into non-constant moments and
+    // distorted bending failed (3.6e-3 4-node, 2.2e-3 8-node; energy 1.011). Scaled by the
+    // midsurface det J₀(ξ, η, 0)/det J₀(ξ) (1 on a flat element) it holds it on every patch.
     continuum_variant(
         "shell4",
         "",
         solid(Svk, true, false, ThicknessLinear),
-        [P, F, P, P, P, P],
+        [P, P, P, P, P, P],
     ),
     continuum_variant(
         "shell8",
         "",
         solid(Svk, true, false, ThicknessLinear),
-        [P, F, P, P, P, P],
+        [P, P, P, P, P, P],
     ),
     // The decoupled law does not couple E₃₃ into the in-plane stress: the 3423-like options
     // then pass the distorted bending patch (4.2e-6) as well.
@@ -1215,18 +1216,18 @@ fn patch_test_table() {
          1.5 ν) / (2 (1 − ν²))) for this curvature (the locked ε₃₃ = 0 plate), measured 1.1739 for \
          every SVK variant without an E₃₃ enhancement or r_zz (shell8, shell9, fp48 / \
          3443-like, shell4 + ANS; the thickness ANS does not help). The cures all give \
-         1.0000: the decoupled law, the thickness-linear EAS (on affine elements), the \
+         1.0000: the decoupled law, the thickness-linear EAS, the \
          5- and 9-parameter spaces, the r_zz field (3833-like). Asserted by \
          `bending_energy_shows_poisson_thickness_locking`.\n\
-         * **Continuum, EAS on distorted elements**: the thickness modes E₃₃ = ζ α det J₀(0) / \
-         det J₀(ξ) (Simo–Rifai scaling) of the 1- and 5-parameter spaces cannot represent the \
-         exact E₃₃ = c ζ where det J₀ varies: on the distorted patch the residual σ₃₃ couples \
-         through λ into non-constant moments and bending fails (shell4 + ANS shear + \
-         thickness-linear 3.6e-3, the 3423-like row 3.6e-3, shell8 + MITC8 + thickness-linear \
-         2.2e-3; energy 1.011). \
-         The 9-parameter space ζ (1, ξ, η, …, ξ²η²) contains ζ det J₀(ξ) (linear in ξ, η \
-         on a bilinear map) and passes; so does the decoupled law (σ₃₃ does not enter the \
-         in-plane stress: the decoupled 3423-like diagnostic passes distorted bending).\n",
+         * **Continuum, EAS on distorted elements**: the thickness modes (odd in ζ) are scaled \
+         by the midsurface det J₀(ξ, η, 0) / det J₀(ξ), which is 1 on a flat element, so \
+         E₃₃ = c ζ is represented on every patch and the 1-, 5- and 9-parameter spaces all pass. \
+         With the Simo–Rifai centre factor det J₀(0) / det J₀(ξ) of Yamashita et al. (and \
+         Chrono's 3423) they could not hold it where det J₀ varies: the residual σ₃₃ coupled \
+         through λ into non-constant moments and distorted bending failed (shell4 + ANS shear \
+         + thickness-linear 3.6e-3, the 3423-like row 3.6e-3, shell8 + MITC8 + \
+         thickness-linear 2.2e-3; energy 1.011). The patch condition eq. 18.60 holds with \
+         either factor.\n",
     );
     eprintln!("{md}");
     for (v, res) in variants().zip(results()) {
