@@ -496,7 +496,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     let (ar, br) = (ac.remainder(), bc.remainder());
     for (x, y) in ac.zip(bc) {
         for k in 0..4 {
-            acc[k] += x[k] * y[k];
+            acc[k] = fused(x[k], y[k], acc[k]);
         }
     }
     let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
@@ -679,8 +679,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let qc = Coordinates::new(q);
         let mut g = vec![Vector3::zeros(); self.n_vec()];
         // G_k of every point, rows (p, k): G[(p N + k) ndof + r]; P = w ψ'' G likewise.
-        let mut g_all = vec![0.0; np * N * ndof];
-        let mut p_all = vec![0.0; np * N * ndof];
+        let mut g_all = take_zeroed(np * N * ndof);
+        let mut p_all = take_zeroed(np * N * ndof);
         let mut smat = vec![0.0; ns * ns]; // Σ w ψ'_k ∂²I_k/∂q∂q / I₃, both triangles
         let mut d_all = vec![0.0; if enhanced.is_some() { np * N * na } else { 0 }];
         let mut ep = EnhancedPoint::new(0, na);
@@ -758,7 +758,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
         }
         // K = Σ_p G_pᵀ P_p = G_allᵀ P_all, one matrix product over all points.
-        let mut kfull = vec![0.0; ndof * ndof];
+        let mut kfull = take_zeroed(ndof * ndof);
         let rows = np * N;
         // SAFETY: `g_all` is rows × ndof (strides ndof, 1), read as its transpose ndof × rows
         // (strides 1, ndof); `p_all` is rows × ndof (ndof, 1); `kfull` ndof × ndof (ndof, 1):
@@ -824,6 +824,9 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 }
             }
         }
+        give_back(g_all);
+        give_back(p_all);
+        give_back(kfull);
         energy
     }
 
@@ -1237,7 +1240,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let mut grad = vec![Vector3::zeros(); n];
         let mut hess = vec![Matrix3::zeros(); n * n];
         let width = 6 * ns; // U = [U_00 U_01 U_02 U_11 U_12 U_22]: U[r, (ab, J)] at r · 6ns + ab · ns + J
-        let mut u = vec![0.0; rows * width];
+        let mut u = take_zeroed(rows * width);
         let bcat = &self.b_all; // B[I, r] at r ns + I
         assert_eq!(bcat.len(), rows * ns, "gemm accumulation without its B matrix");
         let mut energy = 0.0;
@@ -1263,7 +1266,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         }
         fc.flush(f);
         // K_all = B U: all six components in one product, K_ab[I, J] at I · 6ns + ab · ns + J
-        let mut kall = vec![0.0; ns * width];
+        let mut kall = take_zeroed(ns * width);
         // SAFETY: `bcat` is ns × rows with strides (1, ns), `u` rows × 6ns with strides
         // (6ns, 1) and `kall` ns × 6ns with strides (6ns, 1): every index the GEMM touches is
         // inside the three slices, which do not overlap.
@@ -1296,6 +1299,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 }
             }
         }
+        give_back(u);
+        give_back(kall);
         energy
     }
 
@@ -1458,6 +1463,46 @@ fn choose_accumulation<P>(points: &[TermPoint<P>], ndof: usize) -> Accumulation 
     }
 }
 
+thread_local! {
+    /// Work arrays of the accumulations, reused across evaluations on a thread: a fresh
+    /// allocation of the larger ones (the 48-dof element's GEMM rows are 74 kB) is returned
+    /// to the system when freed, and touching it again page-faults on every evaluation.
+    static SCRATCH: std::cell::RefCell<Vec<Vec<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// A zeroed work array of `len` entries from this thread's pool (see [`give_back`]).
+fn take_zeroed(len: usize) -> Vec<f64> {
+    let mut v = SCRATCH.with(|s| s.borrow_mut().pop()).unwrap_or_default();
+    v.clear();
+    v.resize(len, 0.0);
+    v
+}
+
+/// Return a work array to this thread's pool (at most eight are kept).
+fn give_back(v: Vec<f64>) {
+    SCRATCH.with(|s| {
+        let mut s = s.borrow_mut();
+        if s.len() < 8 {
+            s.push(v);
+        }
+    });
+}
+
+/// `a b + c`: one fused multiply–add where the target has the instruction (built with
+/// `-C target-cpu=native` on any recent x86-64), a multiply and an add otherwise (never
+/// the slow software `fma` of the C library).
+#[inline(always)]
+fn fused(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(target_feature = "fma")]
+    {
+        a.mul_add(b, c)
+    }
+    #[cfg(not(target_feature = "fma"))]
+    {
+        a * b + c
+    }
+}
+
 /// `y += a x` in blocks of four (the shape-function rows have a constant length, which makes
 /// the compiler unroll a plain loop into scalar code instead of vectorizing it).
 #[inline(always)]
@@ -1470,7 +1515,7 @@ pub fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
         let xv: [f64; 4] = xb.try_into().expect("a block of four");
         let mut yv: [f64; 4] = (&*yb).try_into().expect("a block of four");
         for k in 0..4 {
-            yv[k] += a * xv[k];
+            yv[k] = fused(a, xv[k], yv[k]);
         }
         yb.copy_from_slice(&yv);
     }
