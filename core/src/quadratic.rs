@@ -35,10 +35,6 @@ const CHECK_TOLERANCE: f64 = 1e-8;
 /// The exact second-order expansion of a quadratic density at one integration point.
 #[derive(Clone, Debug)]
 pub struct Expansion<const N: usize> {
-    /// The reference invariants `Î` (`â = L Î`).
-    pub invariant_center: [f64; N],
-    /// `Lᵀ ψ̂'`, the gradient over the invariants at `Î`.
-    pub invariant_gradient: [f64; N],
     /// The expansion point `â`: the density's arguments in the reference configuration.
     pub center: [f64; N],
     /// `ψ̂ = ψ(â)`.
@@ -56,28 +52,15 @@ pub struct Expansion<const N: usize> {
 }
 
 impl<const N: usize> Expansion<N> {
-    /// Expand `density` at `point` about the reference invariants `invariant_center` (the
-    /// arguments `â = L Î`, no enhancement), and check that the density is quadratic.
-    pub fn new<Den: Density<N>>(
-        density: &Den,
-        point: &Den::Point,
-        invariant_center: [f64; N],
-    ) -> Result<Self, String> {
-        let lmap = density.linear_map(point);
-        let center = match lmap {
-            None => invariant_center,
-            Some(l) => std::array::from_fn(|r| (0..N).map(|c| l[r][c] * invariant_center[c]).sum()),
-        };
+    /// Expand `density` at `point` about the reference arguments `center` (computed from
+    /// the reference invariants as at every evaluation, so that the expansion's `a − â`
+    /// rounds as the density's own reference strain does), and check that the density is
+    /// quadratic.
+    pub fn new<Den: Density<N>>(density: &Den, point: &Den::Point, center: [f64; N]) -> Result<Self, String> {
         let at = |a: [f64; N]| density.density(&Hyper::seed(a), point);
         let psi = at(center);
         let hessian = psi.hessian();
-        let invariant_gradient = match lmap {
-            None => psi.grad,
-            Some(l) => std::array::from_fn(|c| (0..N).map(|r| l[r][c] * psi.grad[r]).sum()),
-        };
         let expansion = Self {
-            invariant_center,
-            invariant_gradient,
             center,
             value: psi.re,
             gradient: psi.grad,
@@ -162,25 +145,6 @@ impl<const N: usize> Expansion<N> {
                 .collect(),
         };
         self
-    }
-
-    /// `ψ̂''` over the invariants: `Lᵀ ψ̂'' L`, or `ψ̂''` without a linear map.
-    #[inline]
-    pub fn invariant_hessian(&self) -> &[[f64; N]; N] {
-        self.pulled.as_deref().unwrap_or(&self.hessian)
-    }
-
-    /// `ψ` and `∂ψ/∂I` at the invariants `inv` (no enhancement): one matrix–vector product,
-    /// without the linear map.
-    #[inline]
-    pub fn invariant_value_gradient(&self, inv: &[f64; N]) -> (f64, [f64; N]) {
-        quadratic_at(
-            self.value,
-            &self.invariant_center,
-            &self.invariant_gradient,
-            self.invariant_hessian(),
-            inv,
-        )
     }
 
     /// `ψ(a)` and `ψ'(a)`: one matrix–vector product.
@@ -276,10 +240,6 @@ mod tests {
     fn the_expansion_reproduces_a_quadratic_density() {
         let den = Poly { cubic: 0.0 };
         let e = Expansion::new(&den, &(), [0.3, -0.7]).unwrap();
-        assert_eq!(
-            e.invariant_value_gradient(&[1.9, 4.2]),
-            e.value_gradient(&[1.9, 4.2])
-        );
         let a = [1.9, 4.2];
         let (v, g) = e.value_gradient(&a);
         let exact = den.density(&a, &());

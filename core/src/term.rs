@@ -470,11 +470,7 @@ impl ForceComponents {
                     axpy(fx, gx, bc);
                 }
             } else {
-                for (i, bci) in p_b.row(c, bvals) {
-                    f[3 * i] += bci * gc[0];
-                    f[3 * i + 1] += bci * gc[1];
-                    f[3 * i + 2] += bci * gc[2];
-                }
+                add_sparse_row(p_b, bvals, c, &gc, f);
             }
         }
     }
@@ -606,8 +602,9 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             }
             if density.quadratic() {
                 let inv = Self::invariant_values_of(&layout.invariants, &g0);
+                let center = arguments(&density, &point, inv, &vec![0.0; na]);
                 expansions
-                    .push(Expansion::new(&density, &point, inv).map_err(|e| format!("{} {e}", I::NAME))?);
+                    .push(Expansion::new(&density, &point, center).map_err(|e| format!("{} {e}", I::NAME))?);
             }
             points.push(TermPoint {
                 index: points.len(),
@@ -1048,30 +1045,21 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let na = alpha.len();
         let lmap = self.density.linear_map(&p.point);
         let genh = self.density.enhancement(&p.point);
-        let inv = Self::invariant_values(p, g);
-        // A quadratic density without enhanced parameters is evaluated in the invariants
-        // directly (its expansion holds the pulled-back derivatives); otherwise on the
-        // arguments `L I + Gᵀα`.
-        let direct = if na == 0 { self.expansion(p) } else { None };
+        // The density (or its expansion) is evaluated on the arguments `L I + Gᵀα`, computed
+        // as the density's own reference strain was: evaluating a quadratic density in the
+        // invariants directly would skip the linear map, but it rounds the strain `L (I − Î)`
+        // differently from `L I − L Î`, and at strains of 1e-7 that is a 1e-9 relative
+        // difference in Q from the oracle, which computes the latter.
+        let args = arguments(&self.density, &p.point, Self::invariant_values(p, g), alpha);
         let terms = &p.layout.invariants.terms;
         for gr in grad.iter_mut() {
             *gr = Vector3::zeros();
         }
         let Some(h) = hess else {
-            let (psi, d1s, d1a) = match direct {
-                Some(e) => {
-                    let (v, d1) = e.invariant_value_gradient(&inv);
-                    (v, d1, d1)
-                }
-                None => {
-                    let args = arguments(&self.density, &p.point, inv, alpha);
-                    let (v, d1a) = self.argument_gradient(p, args);
-                    let d1 = match lmap {
-                        None => d1a,
-                        Some(l) => pull_back_gradient(l, &d1a),
-                    };
-                    (v, d1, d1a)
-                }
+            let (psi, d1a) = self.argument_gradient(p, args);
+            let d1s = match lmap {
+                None => d1a,
+                Some(l) => pull_back_gradient(l, &d1a),
             };
             // ∂ψ/∂g = Σ_k ψ_k ∂I_k/∂g
             for (k, tk) in terms.iter().enumerate() {
@@ -1088,19 +1076,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             return psi;
         };
         // derivatives with respect to the arguments, and pulled back to the invariants
-        let (psi, d1, d2, d1a, d2a) = match direct {
-            Some(e) => {
-                let (v, d1) = e.invariant_value_gradient(&inv);
-                let d2 = *e.invariant_hessian();
-                (v, d1, d2, d1, d2)
-            }
-            None => {
-                let args = arguments(&self.density, &p.point, inv, alpha);
-                let (v, d1a, d2a) = self.argument_hessian(p, args);
-                let (d1, d2) = self.invariant_derivatives(p, &d1a, &d2a);
-                (v, d1, d2, d1a, d2a)
-            }
-        };
+        let (psi, d1a, d2a) = self.argument_hessian(p, args);
+        let (d1, d2) = self.invariant_derivatives(p, &d1a, &d2a);
         let sup = &p.layout.support;
         let n_slots = sup.n_slots();
         let nu = sup.union.len();
@@ -1550,12 +1527,17 @@ pub fn accumulate_force(
     f: &mut [f64],
 ) {
     for &c in union {
-        let gc = grad[c] * w;
-        for (i, bci) in b.row(c, bvals) {
-            f[3 * i] += bci * gc[0];
-            f[3 * i + 1] += bci * gc[1];
-            f[3 * i + 2] += bci * gc[2];
-        }
+        add_sparse_row(b, bvals, c, &(grad[c] * w), f);
+    }
+}
+
+/// `Q_I += b_cI v` over the nonzeros of row `c` of `b`.
+#[inline(always)]
+fn add_sparse_row(b: &SparseRows, bvals: &[f64], c: usize, v: &Vector3<f64>, f: &mut [f64]) {
+    for (i, bci) in b.row(c, bvals) {
+        f[3 * i] += bci * v[0];
+        f[3 * i + 1] += bci * v[1];
+        f[3 * i + 2] += bci * v[2];
     }
 }
 

@@ -187,7 +187,14 @@ pub fn finite_differences<I: Interpolation, M: EnergyModel<I>>(
     let mut k = vec![0.0; n * n];
     el.force_and_tangent(q, &mut f, &mut k).unwrap();
     let f_fd = fd_gradient(|x| el.model().energy(x), q, &steps);
-    let e_f = rel_max_diff(&f_fd, &f, 1e-300);
+    // The central differences' truncation error in coordinate i is about
+    // K_ii step_i² / scale_i = 1e-12 K_ii scale_i (step_i = 1e-6 scale_i), so agreement to
+    // 1e-6 relative is asked of forces above 1e-6 of the largest K_ii scale_i (the force of a
+    // displacement by the coordinate's own scale; the thickness stretch of a thin shell is
+    // the stiffest). Below it — at the strain-free reference Q is zero up to rounding — the
+    // floor makes it an absolute check at that 1e-12 level.
+    let floor = 1e-6 * (0..n).map(|i| k[i * n + i].abs() * s.scales[i]).fold(0.0, f64::max);
+    let e_f = rel_max_diff(&f_fd, &f, floor);
     prop_assert!(e_f <= 1e-6, "Q vs FD of W: {e_f:e}");
     let k_fd = fd_jacobian(
         |x| {
