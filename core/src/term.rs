@@ -1515,22 +1515,6 @@ pub fn enhance<D: Scalar>(args: &mut [D], g: &[f64], alpha: &[D]) {
     }
 }
 
-/// `Q_I += w Σ_c b_cI ∂ψ/∂g_c` for one point, over the kinematic vectors `union` the
-/// invariants touch (the others have zero `∂ψ/∂g_c`) and the nonzeros of `b`.
-#[inline]
-pub fn accumulate_force(
-    b: &SparseRows,
-    bvals: &[f64],
-    union: &[usize],
-    w: f64,
-    grad: &[Vector3<f64>],
-    f: &mut [f64],
-) {
-    for &c in union {
-        add_sparse_row(b, bvals, c, &(grad[c] * w), f);
-    }
-}
-
 /// `Q_I += b_cI v` over the nonzeros of row `c` of `b`.
 #[inline(always)]
 fn add_sparse_row(b: &SparseRows, bvals: &[f64], c: usize, v: &Vector3<f64>, f: &mut [f64]) {

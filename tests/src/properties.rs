@@ -193,7 +193,10 @@ pub fn finite_differences<I: Interpolation, M: EnergyModel<I>>(
     // displacement by the coordinate's own scale; the thickness stretch of a thin shell is
     // the stiffest). Below it — at the strain-free reference Q is zero up to rounding — the
     // floor makes it an absolute check at that 1e-12 level.
-    let floor = 1e-6 * (0..n).map(|i| k[i * n + i].abs() * s.scales[i]).fold(0.0, f64::max);
+    let floor = 1e-6
+        * (0..n)
+            .map(|i| k[i * n + i].abs() * s.scales[i])
+            .fold(0.0, f64::max);
     let e_f = rel_max_diff(&f_fd, &f, floor);
     prop_assert!(e_f <= 1e-6, "Q vs FD of W: {e_f:e}");
     let k_fd = fd_jacobian(
