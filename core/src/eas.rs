@@ -91,7 +91,8 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
     }
 
     /// `h = ∂W/∂α` and `H = ∂²W/∂α²` at `(q, α)`: the density on second-order duals over all
-    /// its arguments, without the chain rule to the kinematic vectors.
+    /// its arguments (or its exact expansion, for a quadratic density), without the chain
+    /// rule to the kinematic vectors.
     fn local_system(&self, qv: &Coordinates, alpha: &[f64; A]) -> LocalSystem<A> {
         let mut g = vec![Vector3::zeros(); self.term.n_vec()];
         let mut sys = LocalSystem {
@@ -107,7 +108,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
             let args = arguments(den, &p.point, inv, alpha);
             let (_, d1a, d2a) = self.term.argument_hessian(p, args);
             match self.term.expansion(p) {
-                Some(x) => ep.from_constants(&d1a, den.enhancement(&p.point), &x.alpha_alpha, &[]),
+                Some(x) => ep.from_constants(
+                    &d1a,
+                    den.enhancement(&p.point),
+                    &x.alpha_alpha,
+                    &x.invariant_alpha,
+                ),
                 None => ep.from_arguments(&d1a, &d2a, den.enhancement(&p.point), None),
             }
             for i in 0..A {

@@ -409,11 +409,6 @@ impl Continuum {
 }
 
 impl Density<6> for Continuum {
-    /// Linear elasticity in the strain components: exactly quadratic.
-    fn quadratic(&self) -> bool {
-        true
-    }
-
     type Point = ContinuumPoint;
 
     fn name(&self) -> &'static str {
@@ -554,6 +549,11 @@ impl Density<6> for Continuum {
             point: ContinuumPoint { t, c0, enhancement },
             invariants,
         })
+    }
+
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
     }
 
     #[inline(always)]

@@ -201,11 +201,6 @@ pub struct KirchhoffMembrane {
 }
 
 impl Density<3> for KirchhoffMembrane {
-    /// Linear elasticity in the strain components: exactly quadratic.
-    fn quadratic(&self) -> bool {
-        true
-    }
-
     type Point = KirchhoffPoint;
 
     fn name(&self) -> &'static str {
@@ -230,6 +225,11 @@ impl Density<3> for KirchhoffMembrane {
             point: k.prepare_point(g0)?,
             invariants: Invariants::simple(&METRIC),
         })
+    }
+
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
     }
 
     fn density<D: Scalar>(&self, inv: &[D; 3], p: &KirchhoffPoint) -> D {

@@ -204,11 +204,6 @@ fn shear_energy<D: Scalar>(gamma: [D; 2], m: &Elastic) -> D {
 }
 
 impl Density<9> for ShellMidplane {
-    /// Linear elasticity in the strain components: exactly quadratic.
-    fn quadratic(&self) -> bool {
-        true
-    }
-
     type Point = ShellPoint;
 
     fn name(&self) -> &'static str {
@@ -257,6 +252,11 @@ impl Density<9> for ShellMidplane {
 
     fn linear_map<'a>(&self, p: &'a ShellPoint) -> Option<&'a [[f64; 9]; 9]> {
         Some(&p.strain_map)
+    }
+
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
     }
 
     /// The density of eq. 17.49 over the Cartesian strains `args = L I` (see
@@ -380,11 +380,6 @@ pub struct AnsShear {
 }
 
 impl Density<2> for AnsShear {
-    /// Linear elasticity in the strain components: exactly quadratic.
-    fn quadratic(&self) -> bool {
-        true
-    }
-
     type Point = AnsPoint;
 
     fn name(&self) -> &'static str {
@@ -447,6 +442,11 @@ impl Density<2> for AnsShear {
             point: AnsPoint { frame, gamma0, rz0 },
             invariants,
         })
+    }
+
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
     }
 
     fn density<D: Scalar>(&self, inv: &[D; 2], p: &AnsPoint) -> D {
@@ -609,11 +609,6 @@ impl AnsThickness {
 }
 
 impl Density<1> for AnsThickness {
-    /// Linear elasticity in the strain components: exactly quadratic.
-    fn quadratic(&self) -> bool {
-        true
-    }
-
     type Point = AnsThicknessPoint;
 
     fn name(&self) -> &'static str {
@@ -657,6 +652,11 @@ impl Density<1> for AnsThickness {
             point: AnsThicknessPoint { rzz0: rzz0[0] },
             invariants,
         })
+    }
+
+    /// Linear elasticity in the strain components: exactly quadratic.
+    fn quadratic(&self) -> bool {
+        true
     }
 
     fn density<D: Scalar>(&self, inv: &[D; 1], p: &AnsThicknessPoint) -> D {
