@@ -8,12 +8,77 @@ use ancf_core::density::Density;
 use ancf_core::element::{AncfElement, Element, EnergyModel};
 use ancf_core::interpolation::Interpolation;
 use ancf_core::nalgebra::allocator::Allocator;
-use ancf_core::nalgebra::{DefaultAllocator, Matrix3, Rotation3, Vector3, U1};
+use ancf_core::nalgebra::{DefaultAllocator, Matrix3, Rotation3, Unit, Vector3, U1};
 use ancf_core::num_dual::Dual2Vec;
 use ancf_core::oracle::oracle;
 use ancf_core::scalar::Scalar;
 use ancf_core::term::{as_vectors, Term};
 use proptest::prelude::*;
+
+/// The random motion of a property case: the deformation `amplitude · perturbation` (scaled
+/// per coordinate, [`Subject::deformed`]) and a rigid motion.
+#[derive(Clone, Debug)]
+pub struct Motion {
+    /// Random perturbation in [-1, 1] per coordinate.
+    pub perturbation: Vec<f64>,
+    pub amplitude: f64,
+    /// Rotation axis (never zero) and angle.
+    pub rotation: (Vector3<f64>, f64),
+    pub translation: Vector3<f64>,
+}
+
+/// Random motions of an element with `ndof` coordinates: deformation amplitudes up to 0.08,
+/// any rotation, translations up to 10.
+pub fn motion(ndof: usize) -> impl Strategy<Value = Motion> {
+    (
+        prop::collection::vec(-1.0f64..1.0, ndof),
+        0.0f64..0.08,
+        (prop::array::uniform3(-1.0f64..1.0), -3.1f64..3.1),
+        prop::array::uniform3(-10.0f64..10.0),
+    )
+        .prop_map(|(perturbation, amplitude, (axis, angle), t)| Motion {
+            perturbation,
+            amplitude,
+            rotation: (Vector3::from(axis) + Vector3::new(1e-3, 0.0, 0.0), angle),
+            translation: Vector3::from(t),
+        })
+}
+
+impl Motion {
+    /// The deformed coordinates of the subject.
+    pub fn deformed<I: Interpolation, M: EnergyModel<I>>(&self, s: &Subject<I, M>) -> Vec<f64> {
+        s.deformed(&self.perturbation, self.amplitude)
+    }
+
+    /// [`rigid_body`] with this motion's rotation and translation.
+    pub fn rigid_body<I: Interpolation, M: EnergyModel<I>>(
+        &self,
+        s: &Subject<I, M>,
+    ) -> Result<(), TestCaseError> {
+        let rot = Rotation3::from_axis_angle(&Unit::new_normalize(self.rotation.0), self.rotation.1);
+        rigid_body(s, &rot, &self.translation)
+    }
+
+    /// [`fast_equals_oracle`] at the deformed coordinates.
+    pub fn fast_equals_oracle<I: Interpolation, M: EnergyModel<I>>(
+        &self,
+        s: &Subject<I, M>,
+    ) -> Result<(), TestCaseError>
+    where
+        Dual2Vec<f64, I::Dofs>: Scalar,
+        DefaultAllocator: Allocator<U1, I::Dofs> + Allocator<I::Dofs, I::Dofs>,
+    {
+        fast_equals_oracle(s, &self.deformed(s))
+    }
+
+    /// [`finite_differences`] at the deformed coordinates.
+    pub fn finite_differences<I: Interpolation, M: EnergyModel<I>>(
+        &self,
+        s: &Subject<I, M>,
+    ) -> Result<(), TestCaseError> {
+        finite_differences(s, &self.deformed(s))
+    }
+}
 
 /// An element under test with the scales its checks need.
 pub struct Subject<'a, I: Interpolation, M: EnergyModel<I>> {

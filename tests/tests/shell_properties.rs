@@ -14,10 +14,7 @@ use ancf_core::element::AncfElement;
 use ancf_core::geometry::{nodal_coordinates, Geometry};
 use ancf_core::interpolation::Interpolation;
 use ancf_core::material::Elastic;
-use ancf_core::nalgebra::allocator::Allocator;
-use ancf_core::nalgebra::{DefaultAllocator, Rotation3, Unit, Vector3, U1};
-use ancf_core::num_dual::Dual2Vec;
-use ancf_core::scalar::Scalar;
+use ancf_core::nalgebra::Vector3;
 use ancf_elements::shell::{shell, Remedy, ShellModel, ShellOptions};
 use ancf_elements::{Shell4, Shell8, Shell8Q, Shell9};
 use ancf_tests::properties::{self, Subject};
@@ -32,11 +29,7 @@ struct Case {
     remedy: Remedy,
     /// The assumed natural thickness strain of thesis Section 19.3.
     thickness_ans: bool,
-    /// Random perturbation in [-1, 1] per coordinate.
-    perturbation: Vec<f64>,
-    amplitude: f64,
-    rotation: (Vector3<f64>, f64),
-    translation: Vector3<f64>,
+    motion: properties::Motion,
 }
 
 fn case(ndof: usize, remedies: &'static [Remedy]) -> impl Strategy<Value = Case> {
@@ -45,31 +38,16 @@ fn case(ndof: usize, remedies: &'static [Remedy]) -> impl Strategy<Value = Case>
         (1e6f64..1e11, 0.0f64..0.45),
         0.005f64..0.2,
         (prop::sample::select(remedies), any::<bool>()),
-        prop::collection::vec(-1.0f64..1.0, ndof),
-        0.0f64..0.08,
-        (prop::array::uniform3(-1.0f64..1.0), -3.1f64..3.1),
-        prop::array::uniform3(-10.0f64..10.0),
+        properties::motion(ndof),
     )
         .prop_map(
-            |(
-                reference,
-                (e, nu),
-                ratio,
-                (remedy, thickness_ans),
-                perturbation,
-                amplitude,
-                (axis, angle),
-                t,
-            )| Case {
+            |(reference, (e, nu), ratio, (remedy, thickness_ans), motion)| Case {
                 reference,
                 material: Elastic::new(e, nu, 1000.0).unwrap(),
                 thickness_ratio: ratio,
                 remedy,
                 thickness_ans,
-                perturbation,
-                amplitude,
-                rotation: (Vector3::from(axis) + Vector3::new(1e-3, 0.0, 0.0), angle),
-                translation: Vector3::from(t),
+                motion,
             },
         )
 }
@@ -118,24 +96,9 @@ fn with_subject<I: Interpolation>(
     ))
 }
 
-fn rigid_body<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
-    let rot = Rotation3::from_axis_angle(&Unit::new_normalize(c.rotation.0), c.rotation.1);
-    with_subject::<I>(c, |s| properties::rigid_body(s, &rot, &c.translation))
-}
-
-fn fast_equals_oracle<I: Interpolation>(c: &Case) -> Result<(), TestCaseError>
-where
-    Dual2Vec<f64, I::Dofs>: Scalar,
-    DefaultAllocator: Allocator<U1, I::Dofs> + Allocator<I::Dofs, I::Dofs>,
-{
-    with_subject::<I>(c, |s| {
-        properties::fast_equals_oracle(s, &s.deformed(&c.perturbation, c.amplitude))
-    })
-}
-
 fn kinematic_hessian_symmetric<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
     with_subject::<I>(c, |s| {
-        let q = s.deformed(&c.perturbation, c.amplitude);
+        let q = c.motion.deformed(s);
         let model = s.element.model();
         for term in model.midplane_terms() {
             properties::term_hessians_symmetric(term, &q)?;
@@ -150,12 +113,6 @@ fn kinematic_hessian_symmetric<I: Interpolation>(c: &Case) -> Result<(), TestCas
     })
 }
 
-fn finite_differences<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
-    with_subject::<I>(c, |s| {
-        properties::finite_differences(s, &s.deformed(&c.perturbation, c.amplitude))
-    })
-}
-
 macro_rules! shell_properties {
     ($modname:ident, $interp:ty, $remedies:expr) => {
         mod $modname {
@@ -164,11 +121,11 @@ macro_rules! shell_properties {
                 #![proptest_config(ProptestConfig::with_cases(64))]
                 #[test]
                 fn rigid_motion_is_strain_and_force_free(c in case(3 * <$interp>::N_SHAPE, $remedies)) {
-                    rigid_body::<$interp>(&c)?;
+                    with_subject::<$interp>(&c, |s| c.motion.rigid_body(s))?;
                 }
                 #[test]
                 fn fast_path_equals_oracle(c in case(3 * <$interp>::N_SHAPE, $remedies)) {
-                    fast_equals_oracle::<$interp>(&c)?;
+                    with_subject::<$interp>(&c, |s| c.motion.fast_equals_oracle(s))?;
                 }
                 #[test]
                 fn kinematic_hessians_are_symmetric(c in case(3 * <$interp>::N_SHAPE, $remedies)) {
@@ -176,7 +133,7 @@ macro_rules! shell_properties {
                 }
                 #[test]
                 fn forces_and_tangent_match_finite_differences(c in case(3 * <$interp>::N_SHAPE, $remedies)) {
-                    finite_differences::<$interp>(&c)?;
+                    with_subject::<$interp>(&c, |s| c.motion.finite_differences(s))?;
                 }
             }
         }

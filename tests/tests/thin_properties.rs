@@ -11,11 +11,8 @@ use ancf_core::element::AncfElement;
 use ancf_core::geometry::BilinearQuad;
 use ancf_core::interpolation::Interpolation;
 use ancf_core::material::Elastic;
-use ancf_core::nalgebra::allocator::Allocator;
-use ancf_core::nalgebra::{DefaultAllocator, Rotation3, Unit, Vector3, U1};
-use ancf_core::num_dual::Dual2Vec;
+use ancf_core::nalgebra::Vector3;
 use ancf_core::quadrature::RuleKind;
-use ancf_core::scalar::Scalar;
 use ancf_elements::kirchhoff::CurvatureMeasure;
 use ancf_elements::plate::KirchhoffModel;
 use ancf_elements::{thin_plate, Thin36C0, Thin36C1, Thin48C1, ThinPlateOptions};
@@ -75,11 +72,7 @@ struct Case {
     material: Elastic,
     thickness_ratio: f64,
     options: ThinPlateOptions,
-    /// Random perturbation in [-1, 1] per coordinate.
-    perturbation: Vec<f64>,
-    amplitude: f64,
-    rotation: (Vector3<f64>, f64),
-    translation: Vector3<f64>,
+    motion: properties::Motion,
 }
 
 fn case(ndof: usize) -> impl Strategy<Value = Case> {
@@ -92,31 +85,23 @@ fn case(ndof: usize) -> impl Strategy<Value = Case> {
             prop_oneof![Just(2usize), Just(3), Just(5)],
         ),
         any::<bool>(),
-        prop::collection::vec(-1.0f64..1.0, ndof),
-        0.0f64..0.08,
-        (prop::array::uniform3(-1.0f64..1.0), -3.1f64..3.1),
-        prop::array::uniform3(-10.0f64..10.0),
+        properties::motion(ndof),
     )
-        .prop_map(
-            |(reference, (e, nu), ratio, (nm, nb), unit, perturbation, amplitude, (axis, angle), t)| Case {
-                reference,
-                material: Elastic::new(e, nu, 1000.0).unwrap(),
-                thickness_ratio: ratio,
-                options: ThinPlateOptions {
-                    membrane_rule: RuleKind::Gauss(nm),
-                    bending_rule: RuleKind::Gauss(nb),
-                    curvature: if unit {
-                        CurvatureMeasure::UnitNormal
-                    } else {
-                        CurvatureMeasure::Thesis
-                    },
+        .prop_map(|(reference, (e, nu), ratio, (nm, nb), unit, motion)| Case {
+            reference,
+            material: Elastic::new(e, nu, 1000.0).unwrap(),
+            thickness_ratio: ratio,
+            options: ThinPlateOptions {
+                membrane_rule: RuleKind::Gauss(nm),
+                bending_rule: RuleKind::Gauss(nb),
+                curvature: if unit {
+                    CurvatureMeasure::UnitNormal
+                } else {
+                    CurvatureMeasure::Thesis
                 },
-                perturbation,
-                amplitude,
-                rotation: (Vector3::from(axis) + Vector3::new(1e-3, 0.0, 0.0), angle),
-                translation: Vector3::from(t),
             },
-        )
+            motion,
+        })
 }
 
 /// Build the element of a case; returns it with its thickness and characteristic length.
@@ -144,24 +129,9 @@ fn with_subject<I: Interpolation>(
     ))
 }
 
-fn rigid_body<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
-    let rot = Rotation3::from_axis_angle(&Unit::new_normalize(c.rotation.0), c.rotation.1);
-    with_subject::<I>(c, |s| properties::rigid_body(s, &rot, &c.translation))
-}
-
-fn fast_equals_oracle<I: Interpolation>(c: &Case) -> Result<(), TestCaseError>
-where
-    Dual2Vec<f64, I::Dofs>: Scalar,
-    DefaultAllocator: Allocator<U1, I::Dofs> + Allocator<I::Dofs, I::Dofs>,
-{
-    with_subject::<I>(c, |s| {
-        properties::fast_equals_oracle(s, &s.deformed(&c.perturbation, c.amplitude))
-    })
-}
-
 fn kinematic_hessian_symmetric<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
     with_subject::<I>(c, |s| {
-        let q = s.deformed(&c.perturbation, c.amplitude);
+        let q = c.motion.deformed(s);
         match s.element.model() {
             KirchhoffModel::Combined(t) => properties::term_hessians_symmetric(t, &q),
             KirchhoffModel::Split(m, b) => {
@@ -169,12 +139,6 @@ fn kinematic_hessian_symmetric<I: Interpolation>(c: &Case) -> Result<(), TestCas
                 properties::term_hessians_symmetric(b, &q)
             }
         }
-    })
-}
-
-fn finite_differences<I: Interpolation>(c: &Case) -> Result<(), TestCaseError> {
-    with_subject::<I>(c, |s| {
-        properties::finite_differences(s, &s.deformed(&c.perturbation, c.amplitude))
     })
 }
 
@@ -186,11 +150,11 @@ macro_rules! thin_properties {
                 #![proptest_config(ProptestConfig::with_cases(64))]
                 #[test]
                 fn rigid_motion_is_strain_and_force_free(c in case(3 * <$interp>::N_SHAPE)) {
-                    rigid_body::<$interp>(&c)?;
+                    with_subject::<$interp>(&c, |s| c.motion.rigid_body(s))?;
                 }
                 #[test]
                 fn fast_path_equals_oracle(c in case(3 * <$interp>::N_SHAPE)) {
-                    fast_equals_oracle::<$interp>(&c)?;
+                    with_subject::<$interp>(&c, |s| c.motion.fast_equals_oracle(s))?;
                 }
                 #[test]
                 fn kinematic_hessians_are_symmetric(c in case(3 * <$interp>::N_SHAPE)) {
@@ -198,7 +162,7 @@ macro_rules! thin_properties {
                 }
                 #[test]
                 fn forces_and_tangent_match_finite_differences(c in case(3 * <$interp>::N_SHAPE)) {
-                    finite_differences::<$interp>(&c)?;
+                    with_subject::<$interp>(&c, |s| c.motion.finite_differences(s))?;
                 }
             }
         }
