@@ -106,15 +106,21 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
             let mut inv = [0.0; N];
             p.layout.invariants.eval(&g, &mut inv);
             let args = arguments(den, &p.point, inv, alpha);
-            let (_, d1a, d2a) = self.term.argument_hessian(p, args);
+            // A quadratic density needs only ψ' here: its α blocks are constant.
             match self.term.expansion(p) {
-                Some(x) => ep.from_constants(
-                    &d1a,
-                    den.enhancement(&p.point),
-                    &x.alpha_alpha,
-                    &x.invariant_alpha,
-                ),
-                None => ep.from_arguments(&d1a, &d2a, den.enhancement(&p.point), None),
+                Some(x) => {
+                    let (_, d1a) = x.value_gradient(&args);
+                    ep.from_constants(
+                        &d1a,
+                        den.enhancement(&p.point),
+                        &x.alpha_alpha,
+                        &x.invariant_alpha,
+                    )
+                }
+                None => {
+                    let (_, d1a, d2a) = self.term.argument_hessian(p, args);
+                    ep.from_arguments(&d1a, &d2a, den.enhancement(&p.point), None)
+                }
             }
             for i in 0..A {
                 sys.h[i] += p.weight * ep.d_alpha[i];

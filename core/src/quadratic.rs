@@ -28,6 +28,7 @@
 
 use crate::density::Density;
 use crate::smalldual::Hyper;
+use crate::term::{pull_back, EnhancedPoint};
 
 /// Relative tolerance of the check of a density's quadratic declaration.
 const CHECK_TOLERANCE: f64 = 1e-8;
@@ -60,18 +61,21 @@ impl<const N: usize> Expansion<N> {
         let at = |a: [f64; N]| density.density(&Hyper::seed(a), point);
         let psi = at(center);
         let hessian = psi.hessian();
+        let lmap = density.linear_map(point);
+        // The constant blocks of the chain rule, by the same rules as at every evaluation of
+        // a general density: `Lᵀ ψ̂'' L`, and `G ψ̂'' Gᵀ`, `Lᵀ ψ̂'' Gᵀ` for enhanced parameters.
+        let genh = density.enhancement(point);
+        let mut enhanced = EnhancedPoint::new(0, genh.len() / N);
+        enhanced.from_arguments(&psi.grad, &hessian, genh, lmap);
         let expansion = Self {
             center,
             value: psi.re,
             gradient: psi.grad,
             hessian,
-            pulled: density
-                .linear_map(point)
-                .map(|l| Box::new(congruence(l, &hessian))),
-            alpha_alpha: Vec::new(),
-            invariant_alpha: Vec::new(),
-        }
-        .with_enhancement(density.enhancement(point), density.linear_map(point));
+            pulled: lmap.map(|l| Box::new(pull_back(l, &psi.grad, &hessian).1)),
+            alpha_alpha: enhanced.d_aa,
+            invariant_alpha: enhanced.d_ia,
+        };
         // The check at a second argument, away from the centre by more than any strain.
         let probe: [f64; N] =
             std::array::from_fn(|k| center[k] + 0.25 * (1.0 + center[k].abs()) * (1.0 + k as f64));
@@ -115,38 +119,6 @@ impl<const N: usize> Expansion<N> {
         Ok(expansion)
     }
 
-    /// The constant blocks of the enhanced parameters, `G ψ̂'' Gᵀ` and `Lᵀ ψ̂'' Gᵀ`.
-    fn with_enhancement(mut self, genh: &[f64], lmap: Option<&[[f64; N]; N]>) -> Self {
-        let na = genh.len() / N;
-        if na == 0 {
-            return self;
-        }
-        let h = &self.hessian;
-        // ψ̂'' Gᵀ over the arguments, N × A
-        let hg: Vec<f64> = (0..N * na)
-            .map(|i| {
-                let (r, j) = (i / na, i % na);
-                (0..N).map(|l| h[r][l] * genh[j * N + l]).sum()
-            })
-            .collect();
-        self.alpha_alpha = (0..na * na)
-            .map(|i| {
-                let (a, b) = (i / na, i % na);
-                (0..N).map(|k| genh[a * N + k] * hg[k * na + b]).sum()
-            })
-            .collect();
-        self.invariant_alpha = match lmap {
-            None => hg,
-            Some(l) => (0..N * na)
-                .map(|i| {
-                    let (k, j) = (i / na, i % na);
-                    (0..N).map(|r| l[r][k] * hg[r * na + j]).sum()
-                })
-                .collect(),
-        };
-        self
-    }
-
     /// `ψ(a)` and `ψ'(a)`: one matrix–vector product.
     #[inline]
     pub fn value_gradient(&self, a: &[f64; N]) -> (f64, [f64; N]) {
@@ -181,23 +153,6 @@ fn quadratic_at<const N: usize>(
         dv += (g[k] + grad[k]) * d[k];
     }
     (v + 0.5 * dv, grad)
-}
-
-/// `Lᵀ H L`.
-fn congruence<const N: usize>(l: &[[f64; N]; N], h: &[[f64; N]; N]) -> [[f64; N]; N] {
-    let mut hl = [[0.0; N]; N];
-    for r in 0..N {
-        for c in 0..N {
-            hl[r][c] = (0..N).map(|k| h[r][k] * l[k][c]).sum();
-        }
-    }
-    let mut out = [[0.0; N]; N];
-    for r in 0..N {
-        for c in 0..N {
-            out[r][c] = (0..N).map(|k| l[k][r] * hl[k][c]).sum();
-        }
-    }
-    out
 }
 
 fn max_abs<'a>(x: impl Iterator<Item = &'a f64>) -> f64 {

@@ -1449,7 +1449,9 @@ thread_local! {
 
 /// A zeroed work array of `len` entries from this thread's pool (see [`give_back`]).
 fn take_zeroed(len: usize) -> Vec<f64> {
-    let mut v = SCRATCH.with(|s| s.borrow_mut().pop()).unwrap_or_default();
+    let mut v = SCRATCH
+        .with(|s| s.borrow_mut().pop())
+        .unwrap_or_else(|| Vec::with_capacity(len));
     v.clear();
     v.resize(len, 0.0);
     v
