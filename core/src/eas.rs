@@ -182,12 +182,37 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
     }
 
     /// Condensed forces `Q̃` accumulated into `f`; returns `W̃`.
+    ///
+    /// A quadratic density over dot products condenses in closed form, four points at a
+    /// time ([`crate::lanes`]): `α* = −H⁻¹ h(q, 0)` with the constant `H`.
     pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        match self.term.batch().filter(|b| b.condenses()) {
+            Some(batch) => batch.add_force(q, true, f),
+            None => self.evaluate(q, f, None),
+        }
+    }
+
+    /// [`EasTerm::add_force`] by the local Newton iteration, point by point.
+    pub fn add_force_iterated(&self, q: &[f64], f: &mut [f64]) -> f64 {
         self.evaluate(q, f, None)
     }
 
     /// Condensed forces and the upper block triangle of the condensed tangent `K̃`.
     pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        let accumulation = self.term.accumulation();
+        if let Some(w) = self
+            .term
+            .batch()
+            .filter(|b| b.condenses())
+            .and_then(|b| b.add_force_tangent(q, true, accumulation, f, k))
+        {
+            return w;
+        }
+        self.evaluate(q, f, Some(k))
+    }
+
+    /// [`EasTerm::add_force_tangent_upper`] by the local Newton iteration, point by point.
+    pub fn add_force_tangent_iterated(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         self.evaluate(q, f, Some(k))
     }
 

@@ -190,7 +190,24 @@ pub struct AncfElement<I: Interpolation, M: EnergyModel<I>> {
     _interp: std::marker::PhantomData<I>,
 }
 
+/// Whether every entry is finite: `x · 0` is zero for a finite `x` and NaN otherwise, summed
+/// in eight independent lanes (vectorizes; the tangent of a 72-dof element has 5184 entries).
+fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let chunks = v.chunks_exact(8);
+    let rest = chunks.remainder().iter().fold(0.0, |a, x| a + x * 0.0);
+    for c in chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x * 0.0;
+        }
+    }
+    acc.iter().sum::<f64>() + rest == 0.0
+}
+
 fn check_finite(what: &str, name: &str, v: &[f64]) -> Result<(), ElementError> {
+    if all_finite(v) {
+        return Ok(());
+    }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(ElementError {
             message: format!(
@@ -358,5 +375,25 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
             }
         }
         f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_finds_every_non_finite_entry() {
+        let base: Vec<f64> = (0..21).map(|i| (i as f64 - 10.0) * 1e300).collect();
+        assert!(all_finite(&base));
+        assert!(all_finite(&[]));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            // in the vectorized chunks and in the remainder
+            for i in 0..base.len() {
+                let mut v = base.clone();
+                v[i] = bad;
+                assert!(!all_finite(&v), "entry {i} = {bad} not found");
+            }
+        }
     }
 }

@@ -12,6 +12,7 @@ pub mod frame;
 pub mod geometry;
 pub mod interpolation;
 pub mod invariant;
+pub mod lanes;
 pub mod material;
 pub mod mesh;
 pub mod model;

@@ -25,6 +25,7 @@
 use crate::density::{Density, KinematicVector, Measure, Prepared, Site};
 use crate::interpolation::{shape_derivatives, Interpolation, ShapeDerivatives};
 use crate::invariant::{add_gradient, add_gradient_slots, add_hessian_upper, Invariants, Primitive};
+use crate::lanes::Batch;
 use crate::quadratic::Expansion;
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
@@ -354,6 +355,9 @@ pub struct Term<I: Interpolation, Den: Density<N>, const N: usize> {
     /// The exact expansion of a quadratic density at every point ([`Density::quadratic`]);
     /// empty for other densities.
     expansions: Vec<Expansion<N>>,
+    /// The lane-batched force evaluation, for a quadratic density over dot products
+    /// ([`crate::lanes`]).
+    batch: Option<Batch<N>>,
     _interp: PhantomData<I>,
 }
 
@@ -422,7 +426,7 @@ pub struct Coordinates {
     /// The nodal vectors `q_I`.
     pub vectors: Vec<Vector3<f64>>,
     /// `components[x][I] = (q_I)_x`.
-    components: [Vec<f64>; 3],
+    pub(crate) components: [Vec<f64>; 3],
 }
 
 impl Coordinates {
@@ -626,9 +630,17 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
             points,
             accumulation: Accumulation::Kronecker,
             b_all: Vec::new(),
+            batch: None,
             expansions,
             _interp: PhantomData,
         };
+        term.batch = Batch::new(
+            &term.density,
+            &term.points,
+            &term.expansions,
+            term.kinematics.len(),
+            n_shape,
+        );
         term.set_accumulation(accumulation);
         Ok(term)
     }
@@ -1282,15 +1294,43 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     }
 
     /// Internal forces `Q = ∂W/∂q` by the fast path, accumulated into `f`. Returns `W`.
+    ///
+    /// A quadratic density over dot-product invariants is evaluated four points at a time
+    /// ([`crate::lanes`]), any other point by point.
     pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        match &self.batch {
+            Some(batch) => batch.add_force(q, false, f),
+            None => self.add_force_pointwise(q, f),
+        }
+    }
+
+    /// [`Term::add_force`] point by point (the kernel of [`Term::density_derivatives`]).
+    pub fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
         self.drive(q, f, None, |p, g, grad, _| {
             self.density_derivatives(p, g, grad, None)
         })
     }
 
+    /// The lane-batched force evaluation, if the term has one.
+    pub fn batch(&self) -> Option<&Batch<N>> {
+        self.batch.as_ref()
+    }
+
     /// Forces and the upper block triangle of the tangent `K = ∂²W/∂q²` by the fast path,
     /// accumulated. Returns `W`.
     pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        if let Some(w) = self
+            .batch
+            .as_ref()
+            .and_then(|b| b.add_force_tangent(q, false, self.accumulation, f, k))
+        {
+            return w;
+        }
+        self.add_force_tangent_pointwise(q, f, k)
+    }
+
+    /// [`Term::add_force_tangent_upper`] point by point.
+    pub fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         match self.accumulation {
             Accumulation::Dense => self.dense_accumulate(q, &[], f, k, None),
             Accumulation::Kronecker | Accumulation::Gemm => self.drive(q, f, Some(k), |p, g, grad, h| {

@@ -194,10 +194,14 @@ where
     let e_k = rel_max_diff(&k, &k_or, 1e-300);
     prop_assert!(e_k <= 1e-10, "K differs from the oracle by {e_k:e}");
     let mut f2 = vec![0.0; n];
-    el.internal_force(q, &mut f2).unwrap();
+    let w2 = el.internal_force(q, &mut f2).unwrap();
     prop_assert!(
         rel_max_diff(&f2, &q_or, 1e-300) <= 1e-10,
         "force-only path differs from the oracle"
+    );
+    prop_assert!(
+        (w2 - w_or).abs() <= 1e-10 * w_or.abs().max(1e-30 * w_scale),
+        "force-only W {w2:e} vs oracle {w_or:e}"
     );
     let transpose = |m: &[f64]| -> Vec<f64> { (0..n * n).map(|ij| m[(ij % n) * n + ij / n]).collect() };
     prop_assert!(
