@@ -27,7 +27,11 @@
 //! it. The element is then a pure function of `q` — the condensed energy `W̃(q)` is a true
 //! potential, global Newton converges quadratically, results do not depend on the history
 //! of iterates, and the property tests (oracle, finite differences) apply unchanged. The
-//! cost is one extra pass over the integration points for `h` and `H`.
+//! cost is one extra pass over the integration points for `h` and `H`. For a density
+//! declared quadratic over dot products ([`crate::lanes`]) `H` is constant and factored
+//! once; the one exact step is then taken in closed form, `α* = −H⁻¹ h(q, 0)`, with no
+//! confirming evaluation (the iteration here remains for other densities and as the
+//! reference, [`EasTerm::add_force_pointwise`]).
 //!
 //! **Oracle.** [`EasTerm::energy_generic`] evaluates `W̃(q)` on any scalar with the implicit
 //! function taken into account: with `α*` from the value part of `q`, one Newton step in
@@ -183,7 +187,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
 
     /// Condensed forces `Q̃` accumulated into `f`; returns `W̃`.
     ///
-    /// A quadratic density over dot products condenses in closed form, four points at a
+    /// A quadratic density over dot products condenses in closed form, eight points at a
     /// time ([`crate::lanes`]): `α* = −H⁻¹ h(q, 0)` with the constant `H`.
     pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
         match self.term.batch().filter(|b| b.condenses()) {
@@ -193,11 +197,13 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
     }
 
     /// [`EasTerm::add_force`] by the local Newton iteration, point by point.
-    pub fn add_force_iterated(&self, q: &[f64], f: &mut [f64]) -> f64 {
+    pub fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
         self.evaluate(q, f, None)
     }
 
-    /// Condensed forces and the upper block triangle of the condensed tangent `K̃`.
+    /// Condensed forces and the upper block triangle of the condensed tangent `K̃`; batched
+    /// and condensed in closed form like [`EasTerm::add_force`] for the dense and GEMM
+    /// accumulations.
     pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         let accumulation = self.term.accumulation();
         if let Some(w) = self
@@ -212,7 +218,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
     }
 
     /// [`EasTerm::add_force_tangent_upper`] by the local Newton iteration, point by point.
-    pub fn add_force_tangent_iterated(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+    pub fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         self.evaluate(q, f, Some(k))
     }
 

@@ -122,6 +122,17 @@ pub trait EnergyModel<I: Interpolation>: Send + Sync + Clone + fmt::Debug + 'sta
     fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64;
     /// Energy on any scalar (the oracle).
     fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D;
+    /// [`EnergyModel::add_force`] with every term evaluated point by point, without the
+    /// lane batching of [`crate::lanes`] (and, with EAS, by the local Newton iteration):
+    /// the reference for tests and benchmarks of the batched path.
+    fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        self.add_force(q, f)
+    }
+    /// [`EnergyModel::add_force_tangent_upper`] point by point (see
+    /// [`EnergyModel::add_force_pointwise`]).
+    fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        self.add_force_tangent_upper(q, f, k)
+    }
 }
 
 impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EnergyModel<I>
@@ -139,6 +150,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EnergyMo
     fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
         EasTerm::energy_generic(self, q)
     }
+    fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        EasTerm::add_force_pointwise(self, q, f)
+    }
+    fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        EasTerm::add_force_tangent_pointwise(self, q, f, k)
+    }
 }
 
 impl<I: Interpolation, Den: Density<N>, const N: usize> EnergyModel<I> for Term<I, Den, N> {
@@ -153,6 +170,12 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> EnergyModel<I> for Term<
     }
     fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
         Term::energy_generic(self, q)
+    }
+    fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        Term::add_force_pointwise(self, q, f)
+    }
+    fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        Term::add_force_tangent_pointwise(self, q, f, k)
     }
 }
 
@@ -170,6 +193,12 @@ macro_rules! tuple_model {
             }
             fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
                 D::zero() $(+ self.$i.energy_generic(q))+
+            }
+            fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
+                0.0 $(+ self.$i.add_force_pointwise(q, f))+
+            }
+            fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+                0.0 $(+ self.$i.add_force_tangent_pointwise(q, f, k))+
             }
         }
     };

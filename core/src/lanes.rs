@@ -1,4 +1,4 @@
-//! Internal forces of a quadratic dot-product term, four integration points at a time.
+//! Forces and tangents of a quadratic dot-product term, eight integration points at a time.
 //!
 //! For a density that is exactly quadratic in its arguments ([`Density::quadratic`], with
 //! its [`Expansion`] at every point) over invariants that are sums of dot products
@@ -16,18 +16,25 @@
 //!
 //! with the same arithmetic as [`Term::density_derivatives`](crate::term::Term) (the
 //! arguments are formed as `L I`, then the expansion's centre is subtracted, so the strain
-//! is rounded as the oracle rounds it). [`Batch`] lays the points out *across the lanes* of
-//! a four-wide SIMD vector (`wide::f64x4`: one AVX register, or two SSE2 ones): every step
-//! above is the same instruction for four points, and the lane sums are reduced once per
-//! element instead of once per point and vector. (Plain `[f64; 4]` arrays are not enough:
-//! after unrolling the small fixed loops the compiler vectorizes across the matrix
-//! dimensions instead, with gathers.)
+//! is rounded as the oracle rounds it). The tangent needs only the constant `Lᵀψ̂''L` in
+//! addition, by either accumulation of [`crate::term`]: the invariant gradients
+//! (`Accumulation::Dense`, `K = Σ_p G_pᵀ (w Lᵀψ̂''L) G_p + S ⊗ I₃`) or the Kronecker rows of
+//! the kinematic Hessian blocks (`Accumulation::Gemm`, `K_ab = B U_ab`), each finished by
+//! one matrix product over all points (faer).
+//!
+//! [`Batch`] lays the points out *across the lanes* of an eight-wide SIMD vector
+//! (`wide::f64x8`: one AVX-512 register, two AVX or four SSE2 ones): every step above is the
+//! same instruction for eight points, and the lane sums are reduced once per element
+//! instead of once per point and vector. (Plain `[f64; N]` arrays are not enough: after
+//! unrolling the small fixed loops the compiler vectorizes across the matrix dimensions
+//! instead, with gathers.) The last block of a term is padded with zero-weight lanes.
 //!
 //! **Enhanced strains.** With EAS the energy is quadratic in `α` too, so the element-level
 //! condensation (thesis eq. 18.61–18.64, [`crate::eas`]) needs no local iteration: with
 //! `h₀ = ∂W/∂α (q, 0)` and the constant `H = ∂²W/∂α² = Σ_p w G ψ̂'' Gᵀ` (factored once),
-//! `α* = −H⁻¹ h₀` exactly, and `ψ'(α*) = ψ'(0) + ψ̂'' Gᵀ α*` at every point. The forces
-//! `Q̃ = ∂W/∂q (q, α*)` then take one pass to gather and one to accumulate.
+//! `α* = −H⁻¹ h₀` exactly, and `Q̃ = ∂W/∂q (q, α*)`, `K̃ = ∂²W/∂q² − Γ H⁻¹ Γᵀ` with
+//! `Γ = Σ_p G_pᵀ (w Lᵀψ̂''Gᵀ)` from the same pass (one more pass over the points gathers
+//! the kinematic vectors for `h₀`).
 
 #![allow(clippy::needless_range_loop)]
 
@@ -57,6 +64,8 @@ struct Block<const N: usize> {
     weight: Lane,
     /// `b[c · ns + I]`: the shape rows of the kinematic vectors.
     b: Vec<Lane>,
+    /// The shape functions `I` with `b_cI ≠ 0` in some lane, for every vector `c`.
+    support: Vec<Vec<usize>>,
     /// `(k, a, b)` of every invariant term `c_t g_a · g_b` of invariant `k`.
     terms: Vec<(usize, usize, usize)>,
     /// `c_t` by lane.
@@ -76,7 +85,7 @@ struct Block<const N: usize> {
     invariant_alpha: Vec<Lane>,
 }
 
-/// The lane-batched force evaluation of a term (see the module docs).
+/// The lane-batched evaluation of a term (see the module docs).
 #[derive(Clone, Debug)]
 pub struct Batch<const N: usize> {
     ns: usize,
@@ -188,6 +197,13 @@ impl<const N: usize> Batch<N> {
                 weight: by_lane(&|l| if real(l) { pt(l).weight } else { 0.0 }),
                 b: (0..n_vec * ns)
                     .map(|i| by_lane(&|l| if real(l) { pt(l).b[i] } else { 0.0 }))
+                    .collect(),
+                support: (0..n_vec)
+                    .map(|c| {
+                        (0..ns)
+                            .filter(|&i| (0..LANES).any(|l| real(l) && pt(l).b[c * ns + i] != 0.0))
+                            .collect()
+                    })
                     .collect(),
                 coef: (0..terms.len()).map(|t| by_lane(&|l| coef(l, t))).collect(),
                 map: mapped.then(|| {
@@ -380,28 +396,29 @@ impl<const N: usize> Batch<N> {
                 }
             } else {
                 // G_k = ∂I_k/∂q, one term at a time: c_t (b_aI g_b + b_bI g_a)
+                // (over the shape functions each vector touches: tying-point rows are sparse)
                 gk.iter_mut().for_each(|v| *v = ZERO);
                 for (t, &(kk, a, b)) in block.terms.iter().enumerate() {
                     let coef = block.coef[t];
                     let (ga, gb) = (g[a], g[b]);
+                    let (sup_a, sup_b) = (&block.support[a], &block.support[b]);
                     let gkk = &mut gk[kk * ndof..(kk + 1) * ndof];
-                    for i in 0..ns {
-                        let (bai, bbi) = (coef * block.b[a * ns + i], coef * block.b[b * ns + i]);
-                        for x in 0..3 {
-                            let mut v = gkk[3 * i + x];
-                            fma(&bai, &gb[x], &mut v);
-                            fma(&bbi, &ga[x], &mut v);
-                            gkk[3 * i + x] = v;
+                    for (sup, gv, c) in [(sup_a, &gb, a), (sup_b, &ga, b)] {
+                        for &i in sup {
+                            let bci = coef * block.b[c * ns + i];
+                            for x in 0..3 {
+                                fma(&bci, &gv[x], &mut gkk[3 * i + x]);
+                            }
                         }
                     }
                     // ∂²(g_a·g_b)/∂q_I∂q_J = (b_aI b_bJ + b_bI b_aJ) I₃
                     let s = w * d1[kk] * coef;
-                    for i in 0..ns {
-                        let (sai, sbi) = (s * block.b[a * ns + i], s * block.b[b * ns + i]);
-                        for j in 0..ns {
-                            let v = &mut smat[i * ns + j];
-                            fma(&sai, &block.b[b * ns + j], v);
-                            fma(&sbi, &block.b[a * ns + j], v);
+                    for (sup_i, ci, sup_j, cj) in [(sup_a, a, sup_b, b), (sup_b, b, sup_a, a)] {
+                        for &i in sup_i {
+                            let sci = s * block.b[ci * ns + i];
+                            for &j in sup_j {
+                                fma(&sci, &block.b[cj * ns + j], &mut smat[i * ns + j]);
+                            }
                         }
                     }
                 }
@@ -442,11 +459,13 @@ impl<const N: usize> Batch<N> {
             let width = 6 * ns;
             let mut kall = vec![0.0; ns * width];
             let b: &[f64] = bytemuck::cast_slice(&self.shape_rows);
+            // as K_allᵀ = Uᵀ Bᵀ (the same memory): the long dimension 6 ns is the rows of the
+            // product, which the GEMM's kernels tile (few rows pad its panels)
             faer::linalg::matmul::matmul(
-                faer::MatMut::from_row_major_slice_mut(&mut kall, ns, width),
+                faer::MatMut::from_column_major_slice_mut(&mut kall, width, ns),
                 faer::Accum::Replace,
-                faer::MatRef::from_row_major_slice(b, ns, lanes_rows),
-                faer::MatRef::from_column_major_slice(right_f, lanes_rows, width),
+                faer::MatRef::from_row_major_slice(right_f, width, lanes_rows),
+                faer::MatRef::from_column_major_slice(b, lanes_rows, ns),
                 1.0,
                 faer::Par::Seq,
             );
@@ -473,27 +492,14 @@ impl<const N: usize> Batch<N> {
             // K = Σ_p G_pᵀ P_p, one product over all points, plus S ⊗ I₃
             let mut kfull = vec![0.0; ndof * ndof];
             let left_f: &[f64] = bytemuck::cast_slice(&left);
-            // SAFETY: `left` and `right` are lanes_rows × ndof (strides 1, lanes_rows), `left`
-            // read as its transpose; `kfull` ndof × ndof (ndof, 1): every index the GEMM
-            // touches is inside the three slices, which do not overlap.
-            unsafe {
-                matrixmultiply::dgemm(
-                    ndof,
-                    lanes_rows,
-                    ndof,
-                    1.0,
-                    left_f.as_ptr(),
-                    lanes_rows as isize,
-                    1,
-                    right_f.as_ptr(),
-                    1,
-                    lanes_rows as isize,
-                    0.0,
-                    kfull.as_mut_ptr(),
-                    ndof as isize,
-                    1,
-                );
-            }
+            faer::linalg::matmul::matmul(
+                faer::MatMut::from_row_major_slice_mut(&mut kfull, ndof, ndof),
+                faer::Accum::Replace,
+                faer::MatRef::from_row_major_slice(left_f, ndof, lanes_rows),
+                faer::MatRef::from_column_major_slice(right_f, lanes_rows, ndof),
+                1.0,
+                faer::Par::Seq,
+            );
             for r in 0..ndof {
                 let c0 = 3 * (r / 3);
                 for (kc, v) in k[r * ndof + c0..(r + 1) * ndof]
@@ -519,12 +525,13 @@ impl<const N: usize> Batch<N> {
             // (reads the lower triangle only; its diagonal is positive, so the solve succeeds)
             let solved = chol.l_dirty().solve_lower_triangular_mut(&mut mt);
             debug_assert!(solved);
-            let m = mt.as_slice();
+            // the rows of Mᵀ (columns of M, contiguous): each row of K takes na axpys
+            let m = mt.transpose();
             for r in 0..ndof {
-                let mr = &m[r * na..(r + 1) * na];
-                for c in 3 * (r / 3)..ndof {
-                    let mc = &m[c * na..(c + 1) * na];
-                    k[r * ndof + c] -= mr.iter().zip(mc).map(|(x, y)| x * y).sum::<f64>();
+                let c0 = 3 * (r / 3);
+                let k_row = &mut k[r * ndof + c0..(r + 1) * ndof];
+                for m_row in m.as_slice().chunks_exact(ndof) {
+                    crate::term::axpy(k_row, -m_row[r], &m_row[c0..]);
                 }
             }
         }

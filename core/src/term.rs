@@ -1295,7 +1295,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
 
     /// Internal forces `Q = ∂W/∂q` by the fast path, accumulated into `f`. Returns `W`.
     ///
-    /// A quadratic density over dot-product invariants is evaluated four points at a time
+    /// A quadratic density over dot-product invariants is evaluated eight points at a time
     /// ([`crate::lanes`]), any other point by point.
     pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
         match &self.batch {
@@ -1317,7 +1317,9 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     }
 
     /// Forces and the upper block triangle of the tangent `K = ∂²W/∂q²` by the fast path,
-    /// accumulated. Returns `W`.
+    /// accumulated. Returns `W`. The dense and GEMM accumulations of a quadratic density
+    /// over dot products are batched ([`crate::lanes`]); the Kronecker blocks stay point by
+    /// point.
     pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         if let Some(w) = self
             .batch

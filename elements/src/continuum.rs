@@ -719,6 +719,66 @@ mod tests {
         }
     }
 
+    /// The Chrono-equivalent variants (and every continuum term: a quadratic density over
+    /// dot products) take the lane-batched path, with the EAS parameters condensed in
+    /// closed form; the oracle property tests check its numbers.
+    #[test]
+    fn peer_variants_take_the_batched_path() {
+        use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
+        use ancf_core::nalgebra::Vector3;
+        let m = Elastic::new(2.1e11, 0.3, 0.0).unwrap();
+        let h = 0.05;
+        fn q0<I: Interpolation>(h: f64) -> Vec<f64> {
+            let quad = BilinearQuad {
+                corners: [
+                    Vector3::new(0.0, 0.0, 0.0),
+                    Vector3::new(1.0, 0.0, 0.0),
+                    Vector3::new(1.0, 1.0, 0.0),
+                    Vector3::new(0.0, 1.0, 0.0),
+                ],
+                half_thickness: 0.5 * h,
+            };
+            nodal_coordinates::<I, _>(&quad, [0.5, 0.5, 0.5 * h])
+        }
+        let opts = |ans: bool, eas: EasSpace| ContinuumOptions {
+            ans_shear: ans,
+            thickness_ans: ans,
+            eas,
+            ..Default::default()
+        };
+        let e3423 = continuum_eas::<crate::Shell4, 5>(
+            m,
+            h,
+            1.0,
+            1.0,
+            q0::<crate::Shell4>(h),
+            opts(true, EasSpace::Yamashita5),
+        )
+        .unwrap();
+        let batch = e3423.model().term().batch().expect("3423-like batched");
+        assert!(batch.condenses());
+        let e3443 = continuum_plain::<crate::ShellFp48>(
+            m,
+            h,
+            1.0,
+            1.0,
+            q0::<crate::ShellFp48>(h),
+            opts(false, EasSpace::None),
+        )
+        .unwrap();
+        assert!(e3443.model().batch().is_some(), "3443-like batched");
+        let e3833 = continuum_plain::<crate::Shell8Q>(
+            m,
+            h,
+            1.0,
+            1.0,
+            q0::<crate::Shell8Q>(h),
+            opts(false, EasSpace::None),
+        )
+        .unwrap();
+        assert!(e3833.model().batch().is_some(), "3833-like batched");
+    }
+
     #[test]
     fn strain_map_of_the_identity_is_half_the_metric_change() {
         let t = strain_map(&Matrix3::identity());
