@@ -124,15 +124,12 @@ pub trait EnergyModel<I: Interpolation>: Send + Sync + Clone + fmt::Debug + 'sta
     fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D;
     /// [`EnergyModel::add_force`] with every term evaluated point by point, without the
     /// lane batching of [`crate::lanes`] (and, with EAS, by the local Newton iteration):
-    /// the reference for tests and benchmarks of the batched path.
-    fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
-        self.add_force(q, f)
-    }
+    /// the reference for tests and benchmarks of the batched path. (No default: a model
+    /// that forwarded it to `add_force` would compare the batched path with itself.)
+    fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64;
     /// [`EnergyModel::add_force_tangent_upper`] point by point (see
     /// [`EnergyModel::add_force_pointwise`]).
-    fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
-        self.add_force_tangent_upper(q, f, k)
-    }
+    fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64;
 }
 
 impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EnergyModel<I>

@@ -78,6 +78,20 @@ impl<I: Interpolation> EnergyModel<I> for KirchhoffModel<I> {
             Self::Split(m, b) => m.energy_generic(q) + b.energy_generic(q),
         }
     }
+    fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        match self {
+            Self::Combined(t) => t.add_force_pointwise(q, f),
+            Self::Split(m, b) => m.add_force_pointwise(q, f) + b.add_force_pointwise(q, f),
+        }
+    }
+    fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        match self {
+            Self::Combined(t) => t.add_force_tangent_pointwise(q, f, k),
+            Self::Split(m, b) => {
+                m.add_force_tangent_pointwise(q, f, k) + b.add_force_tangent_pointwise(q, f, k)
+            }
+        }
+    }
 }
 
 /// A thin gradient-deficient plate element.

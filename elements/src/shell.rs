@@ -692,42 +692,39 @@ impl<I: Interpolation> ShellModel<I> {
     }
 }
 
+/// `Σ_t t.method(args)` over the terms of a [`ShellModel`].
+macro_rules! sum_terms {
+    ($model:expr, $method:ident($($arg:expr),*)) => {{
+        let m = $model;
+        let mut w = 0.0;
+        for t in &m.midplane {
+            w += t.$method($($arg),*);
+        }
+        if let Some(t) = &m.ans_shear {
+            w += t.$method($($arg),*);
+        }
+        if let Some(t) = &m.ans_thickness {
+            w += t.$method($($arg),*);
+        }
+        w
+    }};
+}
+
 impl<I: Interpolation> EnergyModel<I> for ShellModel<I> {
     fn energy(&self, q: &[f64]) -> f64 {
-        let mut w: f64 = self.midplane.iter().map(|t| t.energy(q)).sum();
-        if let Some(t) = &self.ans_shear {
-            w += t.energy(q);
-        }
-        if let Some(t) = &self.ans_thickness {
-            w += t.energy(q);
-        }
-        w
+        sum_terms!(self, energy(q))
     }
     fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
-        let mut w = 0.0;
-        for t in &self.midplane {
-            w += t.add_force(q, f);
-        }
-        if let Some(t) = &self.ans_shear {
-            w += t.add_force(q, f);
-        }
-        if let Some(t) = &self.ans_thickness {
-            w += t.add_force(q, f);
-        }
-        w
+        sum_terms!(self, add_force(q, f))
     }
     fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
-        let mut w = 0.0;
-        for t in &self.midplane {
-            w += t.add_force_tangent_upper(q, f, k);
-        }
-        if let Some(t) = &self.ans_shear {
-            w += t.add_force_tangent_upper(q, f, k);
-        }
-        if let Some(t) = &self.ans_thickness {
-            w += t.add_force_tangent_upper(q, f, k);
-        }
-        w
+        sum_terms!(self, add_force_tangent_upper(q, f, k))
+    }
+    fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        sum_terms!(self, add_force_pointwise(q, f))
+    }
+    fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        sum_terms!(self, add_force_tangent_pointwise(q, f, k))
     }
     fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
         let mut w = D::zero();
