@@ -24,6 +24,22 @@ pub struct BilinearQuad {
     pub half_thickness: f64,
 }
 
+impl BilinearQuad {
+    /// The flat rectangle `[0, length] × [0, width]` in the `xy` plane, counterclockwise
+    /// (normal `+z`), of thickness `thickness`.
+    pub fn rectangle(length: f64, width: f64, thickness: f64) -> Self {
+        Self {
+            corners: [
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(length, 0.0, 0.0),
+                Vector3::new(length, width, 0.0),
+                Vector3::new(0.0, width, 0.0),
+            ],
+            half_thickness: 0.5 * thickness,
+        }
+    }
+}
+
 impl Geometry for BilinearQuad {
     fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
         let one = D::one();

@@ -500,23 +500,7 @@ impl<const N: usize> Batch<N> {
                 1.0,
                 faer::Par::Seq,
             );
-            for r in 0..ndof {
-                let c0 = 3 * (r / 3);
-                for (kc, v) in k[r * ndof + c0..(r + 1) * ndof]
-                    .iter_mut()
-                    .zip(&kfull[r * ndof + c0..(r + 1) * ndof])
-                {
-                    *kc += v;
-                }
-            }
-            for i in 0..ns {
-                for j in i..ns {
-                    let v = smat[i * ns + j].reduce_add();
-                    for x in 0..3 {
-                        k[(3 * i + x) * ndof + 3 * j + x] += v;
-                    }
-                }
-            }
+            crate::term::add_dense_upper(k, &kfull, |i, j| smat[i * ns + j].reduce_add(), ns);
         }
         if let Some(chol) = chol {
             // K̃ = K − Γ H⁻¹ Γᵀ (upper block triangle); Q̃ and W̃ are already at α*

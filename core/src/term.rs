@@ -815,24 +815,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 }
             }
         }
-        // the upper block triangle, plus K_IJ += S_IJ I₃ (J ≥ I)
-        for r in 0..ndof {
-            let c0 = 3 * (r / 3);
-            for (kc, v) in k[r * ndof + c0..(r + 1) * ndof]
-                .iter_mut()
-                .zip(&kfull[r * ndof + c0..(r + 1) * ndof])
-            {
-                *kc += v;
-            }
-        }
-        for i in 0..ns {
-            for j in i..ns {
-                let v = smat[i * ns + j];
-                for x in 0..3 {
-                    k[(3 * i + x) * ndof + 3 * j + x] += v;
-                }
-            }
-        }
+        add_dense_upper(k, &kfull, |i, j| smat[i * ns + j], ns);
         give_back(g_all);
         give_back(p_all);
         give_back(kfull);
@@ -1554,6 +1537,29 @@ pub fn enhance<D: Scalar>(args: &mut [D], g: &[f64], alpha: &[D]) {
             let gjk = g[j * n + k];
             if gjk != 0.0 {
                 *x += a * gjk;
+            }
+        }
+    }
+}
+
+/// The upper block triangle of the dense accumulation: `K += K_full` (blocks `J ≥ I`) plus
+/// `K_IJ += S_IJ I₃` with the scalar matrix `S` of the dot products' second derivatives.
+pub fn add_dense_upper(k: &mut [f64], kfull: &[f64], s: impl Fn(usize, usize) -> f64, ns: usize) {
+    let ndof = 3 * ns;
+    for r in 0..ndof {
+        let c0 = 3 * (r / 3);
+        for (kc, v) in k[r * ndof + c0..(r + 1) * ndof]
+            .iter_mut()
+            .zip(&kfull[r * ndof + c0..(r + 1) * ndof])
+        {
+            *kc += v;
+        }
+    }
+    for i in 0..ns {
+        for j in i..ns {
+            let v = s(i, j);
+            for x in 0..3 {
+                k[(3 * i + x) * ndof + 3 * j + x] += v;
             }
         }
     }

@@ -23,11 +23,12 @@ use ancf_core::nalgebra::{DefaultAllocator, Vector3, U1};
 use ancf_core::num_dual::Dual2Vec;
 use ancf_core::oracle::oracle;
 use ancf_core::scalar::Scalar;
-use ancf_core::term::mirror_upper_blocks;
 use ancf_elements::continuum::{continuum_eas, continuum_plain, ContinuumOptions, EasSpace};
 use ancf_elements::{Shell4, Shell8, Shell8Q, Shell9, ShellFp48};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use std::time::Duration;
+
+mod common;
 
 const E: f64 = 2.1e11;
 const NU: f64 = 0.3;
@@ -92,24 +93,7 @@ where
     g.bench_function("fast/Q+K", |b| {
         b.iter(|| el.force_and_tangent(black_box(&q), &mut f, &mut k).unwrap())
     });
-    // the same terms point by point (without the lane batching): the ratio to fast/ in one run
-    g.bench_function("pointwise/Q", |b| {
-        b.iter(|| {
-            f.fill(0.0);
-            el.model().add_force_pointwise(black_box(&q), &mut f)
-        })
-    });
-    g.bench_function("pointwise/Q+K", |b| {
-        b.iter(|| {
-            f.fill(0.0);
-            k.fill(0.0);
-            let w = el
-                .model()
-                .add_force_tangent_pointwise(black_box(&q), &mut f, &mut k);
-            mirror_upper_blocks(&mut k, I::N_SHAPE);
-            w
-        })
-    });
+    common::bench_pointwise(&mut g, &el, &q);
     g.finish();
 }
 

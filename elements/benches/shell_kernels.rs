@@ -12,7 +12,7 @@
 //!
 //! Run with `RUSTFLAGS="-C target-cpu=native" cargo bench -p ancf-elements --bench shell_kernels`.
 
-use ancf_core::element::{Element, EnergyModel};
+use ancf_core::element::Element;
 use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
 use ancf_core::interpolation::Interpolation;
 use ancf_core::material::Elastic;
@@ -26,6 +26,8 @@ use ancf_elements::shell::{shell, Remedy, Shell, ShellMidplane, ShellPoint, SHEA
 use ancf_elements::{Shell4, Shell8, Shell9};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use std::time::Duration;
+
+mod common;
 
 const E: f64 = 2.1e11;
 const NU: f64 = 0.3;
@@ -243,24 +245,7 @@ where
     g.bench_function("fast/Q+K", |b| {
         b.iter(|| el.force_and_tangent(black_box(&q), &mut f, &mut k).unwrap())
     });
-    // the same terms point by point (without the lane batching): the ratio to fast/ in one run
-    g.bench_function("pointwise/Q", |b| {
-        b.iter(|| {
-            f.fill(0.0);
-            el.model().add_force_pointwise(black_box(&q), &mut f)
-        })
-    });
-    g.bench_function("pointwise/Q+K", |b| {
-        b.iter(|| {
-            f.fill(0.0);
-            k.fill(0.0);
-            let w = el
-                .model()
-                .add_force_tangent_pointwise(black_box(&q), &mut f, &mut k);
-            mirror_upper_blocks(&mut k, I::N_SHAPE);
-            w
-        })
-    });
+    common::bench_pointwise(&mut g, &el, &q);
     g.sample_size(10).measurement_time(Duration::from_secs(2));
     g.bench_function("oracle/Q+K", |b| b.iter(|| oracle(&el, black_box(&q))));
     g.finish();

@@ -725,20 +725,10 @@ mod tests {
     #[test]
     fn peer_variants_take_the_batched_path() {
         use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
-        use ancf_core::nalgebra::Vector3;
         let m = Elastic::new(2.1e11, 0.3, 0.0).unwrap();
         let h = 0.05;
         fn q0<I: Interpolation>(h: f64) -> Vec<f64> {
-            let quad = BilinearQuad {
-                corners: [
-                    Vector3::new(0.0, 0.0, 0.0),
-                    Vector3::new(1.0, 0.0, 0.0),
-                    Vector3::new(1.0, 1.0, 0.0),
-                    Vector3::new(0.0, 1.0, 0.0),
-                ],
-                half_thickness: 0.5 * h,
-            };
-            nodal_coordinates::<I, _>(&quad, [0.5, 0.5, 0.5 * h])
+            nodal_coordinates::<I, _>(&BilinearQuad::rectangle(1.0, 1.0, h), [0.5, 0.5, 0.5 * h])
         }
         let opts = |ans: bool, eas: EasSpace| ContinuumOptions {
             ans_shear: ans,

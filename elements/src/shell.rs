@@ -897,15 +897,7 @@ mod tests {
     fn left_handed_transverse_slopes_are_rejected() {
         use crate::interpolations::Shell8;
         use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
-        let quad = BilinearQuad {
-            corners: [
-                Vector3::new(0.0, 0.0, 0.0),
-                Vector3::new(1.0, 0.0, 0.0),
-                Vector3::new(1.0, 1.0, 0.0),
-                Vector3::new(0.0, 1.0, 0.0),
-            ],
-            half_thickness: 0.05,
-        };
+        let quad = BilinearQuad::rectangle(1.0, 1.0, 0.1);
         let half = [0.5, 0.5, 0.05];
         let material = Elastic::new(2.1e11, 0.3, 0.0).unwrap();
         let q0 = nodal_coordinates::<Shell8, _>(&quad, half);
