@@ -426,7 +426,7 @@ pub struct Coordinates {
     /// The nodal vectors `q_I`.
     pub vectors: Vec<Vector3<f64>>,
     /// `components[x][I] = (q_I)_x`.
-    pub(crate) components: [Vec<f64>; 3],
+    components: [Vec<f64>; 3],
 }
 
 impl Coordinates {
