@@ -41,6 +41,7 @@
 use crate::density::Density;
 use crate::invariant::Primitive;
 use crate::quadratic::Expansion;
+use crate::scratch;
 use crate::term::{Accumulation, TermPoint};
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use wide::f64x8;
@@ -99,37 +100,26 @@ pub struct Batch<const N: usize> {
 }
 
 thread_local! {
-    /// The work array of [`Batch::add_force`], reused across evaluations on a thread.
-    static WORK: std::cell::RefCell<Vec<[Lane; 3]>> = const { std::cell::RefCell::new(Vec::new()) };
-    /// The tangent's work arrays (the 48-dof element's GEMM operand is 74 kB: a fresh
-    /// allocation of that size is returned to the system when freed and page-faults again).
+    /// The per-evaluation vectors (coordinates, forces, kinematics) and the tangent's work
+    /// arrays, reused across evaluations on a thread ([`crate::scratch`]).
+    static WORK: std::cell::RefCell<Vec<Vec<[Lane; 3]>>> = const { std::cell::RefCell::new(Vec::new()) };
     static LANE_POOL: std::cell::RefCell<Vec<Vec<Lane>>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// A zeroed array of `len` lanes from this thread's pool.
-fn take_lanes(len: usize) -> Vec<Lane> {
-    let mut v = LANE_POOL.with(|p| p.borrow_mut().pop()).unwrap_or_default();
-    v.clear();
-    v.resize(len, ZERO);
-    v
+/// `qs[I] = q_I` in every lane.
+fn splat_coordinates(q: &[f64], qs: &mut [[Lane; 3]]) {
+    for (i, qi) in qs.iter_mut().enumerate() {
+        *qi = std::array::from_fn(|x| Lane::splat(q[3 * i + x]));
+    }
 }
 
-/// An array of `len` lanes from this thread's pool, with whatever values it held: for
-/// arrays the caller overwrites entirely.
-fn take_lanes_overwritten(len: usize) -> Vec<Lane> {
-    let mut v = LANE_POOL.with(|p| p.borrow_mut().pop()).unwrap_or_default();
-    v.resize(len, ZERO);
-    v
-}
-
-/// Return an array to this thread's pool (at most eight are kept).
-fn give_lanes(v: Vec<Lane>) {
-    LANE_POOL.with(|p| {
-        let mut p = p.borrow_mut();
-        if p.len() < 8 {
-            p.push(v);
+/// `f_I += Σ_lanes force_I`.
+fn reduce_forces(force: &[[Lane; 3]], f: &mut [f64]) {
+    for (i, fi) in force.iter().enumerate() {
+        for x in 0..3 {
+            f[3 * i + x] += fi[x].reduce_add();
         }
-    });
+    }
 }
 
 impl<const N: usize> Batch<N> {
@@ -278,15 +268,11 @@ impl<const N: usize> Batch<N> {
         let chol = self.alpha_alpha.as_ref().filter(|_| condensed);
         // the kinematic vectors of every block are kept for the second pass of EAS
         let kept = if chol.is_some() { self.blocks.len() } else { 1 };
-        let mut work = WORK.with(|w| std::mem::take(&mut *w.borrow_mut()));
-        work.clear();
-        work.resize(2 * ns + nv * (1 + kept), [ZERO; 3]);
+        let mut work = scratch::take(&WORK, 2 * ns + nv * (1 + kept), [ZERO; 3]);
         let (qs, rest) = work.split_at_mut(ns);
         let (force, rest) = rest.split_at_mut(ns);
         let (grad, g_all) = rest.split_at_mut(nv);
-        for (i, qi) in qs.iter_mut().enumerate() {
-            *qi = std::array::from_fn(|x| Lane::splat(q[3 * i + x]));
-        }
+        splat_coordinates(q, qs);
         let mut energy = 0.0;
         match chol {
             None => {
@@ -310,12 +296,8 @@ impl<const N: usize> Batch<N> {
                 }
             }
         }
-        for (i, fi) in force.iter().enumerate() {
-            for x in 0..3 {
-                f[3 * i + x] += fi[x].reduce_add();
-            }
-        }
-        WORK.with(|w| *w.borrow_mut() = work);
+        reduce_forces(force, f);
+        scratch::give(&WORK, work);
         energy
     }
 
@@ -339,22 +321,17 @@ impl<const N: usize> Batch<N> {
         let ndof = 3 * ns;
         let nb = self.blocks.len();
         let chol = self.alpha_alpha.as_ref().filter(|_| condensed);
-        let mut work = WORK.with(|w| std::mem::take(&mut *w.borrow_mut()));
         // (every part but the force sums is overwritten before it is read)
         let gemm = accumulation == Accumulation::Gemm;
-        work.resize(
-            2 * ns + nv * (1 + nb) + if gemm { 2 * N * nv } else { 0 },
-            [ZERO; 3],
-        );
+        let len = 2 * ns + nv * (1 + nb) + if gemm { 2 * N * nv } else { 0 };
+        let mut work = scratch::take_overwritten(&WORK, len, [ZERO; 3]);
         let (qs, rest) = work.split_at_mut(ns);
         let (force, rest) = rest.split_at_mut(ns);
         let (grad, rest) = rest.split_at_mut(nv);
         let (g_all, rest) = rest.split_at_mut(nv * nb);
         let (jac, e_lc) = rest.split_at_mut(if gemm { N * nv } else { 0 });
         force.iter_mut().for_each(|f| *f = [ZERO; 3]);
-        for (i, qi) in qs.iter_mut().enumerate() {
-            *qi = std::array::from_fn(|x| Lane::splat(q[3 * i + x]));
-        }
+        splat_coordinates(q, qs);
         for (block, g) in self.blocks.iter().zip(g_all.chunks_exact_mut(nv)) {
             self.gather(block, qs, g);
         }
@@ -365,12 +342,12 @@ impl<const N: usize> Batch<N> {
         // GEMM operands as lanes: rows r = (block, k, lane) (dense) or (block, c, lane) (gemm)
         let rows = nb * if gemm { nv } else { N };
         // (both GEMM operands are overwritten entirely: not zeroed)
-        let mut left = take_lanes_overwritten(if gemm { 0 } else { ndof * rows }); // G_k (dense)
-        let mut right = take_lanes_overwritten(rows * if gemm { 6 * ns } else { ndof }); // U or P
-        let mut smat = take_lanes(if gemm { 0 } else { ns * ns });
-        let mut gamma = take_lanes(if chol.is_some() { ndof * na } else { 0 });
-        let mut gk = take_lanes(if gemm { 0 } else { N * ndof });
-        let mut hcd = take_lanes(if gemm { 6 * nv * nv } else { 0 });
+        let mut left = scratch::take_overwritten(&LANE_POOL, if gemm { 0 } else { ndof * rows }, ZERO); // G_k (dense)
+        let mut right = scratch::take_overwritten(&LANE_POOL, rows * if gemm { 6 * ns } else { ndof }, ZERO); // U or P
+        let mut smat = scratch::take(&LANE_POOL, if gemm { 0 } else { ns * ns }, ZERO);
+        let mut gamma = scratch::take(&LANE_POOL, if chol.is_some() { ndof * na } else { 0 }, ZERO);
+        let mut gk = scratch::take(&LANE_POOL, if gemm { 0 } else { N * ndof }, ZERO);
+        let mut hcd = scratch::take(&LANE_POOL, if gemm { 6 * nv * nv } else { 0 }, ZERO);
         let mut energy = 0.0;
         for (bi, (block, g)) in self.blocks.iter().zip(g_all.chunks_exact(nv)).enumerate() {
             let (psi, d1a) = block.arguments_gradient(g, alpha.as_slice());
@@ -445,12 +422,8 @@ impl<const N: usize> Batch<N> {
                 }
             }
         }
-        for (i, fi) in force.iter().enumerate() {
-            for x in 0..3 {
-                f[3 * i + x] += fi[x].reduce_add();
-            }
-        }
-        WORK.with(|w| *w.borrow_mut() = work);
+        reduce_forces(force, f);
+        scratch::give(&WORK, work);
         let lanes_rows = LANES * rows;
         let right_f: &[f64] = bytemuck::cast_slice(&right);
         if gemm {
@@ -519,9 +492,8 @@ impl<const N: usize> Batch<N> {
                 }
             }
         }
-        // (in the reverse order of taking: the next evaluation gets each array back)
         for v in [hcd, gk, gamma, smat, right, left] {
-            give_lanes(v);
+            scratch::give(&LANE_POOL, v);
         }
         Some(energy)
     }

@@ -20,6 +20,7 @@ pub mod oracle;
 pub mod quadratic;
 pub mod quadrature;
 pub mod scalar;
+pub mod scratch;
 pub mod smalldual;
 pub mod system;
 pub mod term;

@@ -1466,30 +1466,18 @@ fn choose_accumulation<P>(points: &[TermPoint<P>], ndof: usize) -> Accumulation 
 }
 
 thread_local! {
-    /// Work arrays of the accumulations, reused across evaluations on a thread: a fresh
-    /// allocation of the larger ones (the 48-dof element's GEMM rows are 74 kB) is returned
-    /// to the system when freed, and touching it again page-faults on every evaluation.
+    /// Work arrays of the accumulations ([`crate::scratch`]).
     static SCRATCH: std::cell::RefCell<Vec<Vec<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// A zeroed work array of `len` entries from this thread's pool (see [`give_back`]).
+/// A zeroed work array of `len` entries from this thread's pool.
 fn take_zeroed(len: usize) -> Vec<f64> {
-    let mut v = SCRATCH
-        .with(|s| s.borrow_mut().pop())
-        .unwrap_or_else(|| Vec::with_capacity(len));
-    v.clear();
-    v.resize(len, 0.0);
-    v
+    crate::scratch::take(&SCRATCH, len, 0.0)
 }
 
-/// Return a work array to this thread's pool (at most eight are kept).
+/// Return a work array to this thread's pool.
 fn give_back(v: Vec<f64>) {
-    SCRATCH.with(|s| {
-        let mut s = s.borrow_mut();
-        if s.len() < 8 {
-            s.push(v);
-        }
-    });
+    crate::scratch::give(&SCRATCH, v)
 }
 
 /// `a b + c`: one fused multiply–add where the target has the instruction (built with
