@@ -3,12 +3,13 @@
 //! absolute nodal coordinate formulation".
 //!
 //! This facade re-exports the library crates and holds what the command-line tool needs:
-//! scene files ([`scene`]), element variants ([`variant`]).
+//! scene files ([`scene`]) with the element variants of the registry
+//! ([`ancf_elements::registry`]), runs, studies and output.
 pub mod output;
+pub mod reference;
 pub mod run;
 pub mod scene;
 pub mod study;
-pub mod variant;
 
 pub use ancf_core as core;
 pub use ancf_elements as elements;

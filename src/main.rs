@@ -1,9 +1,10 @@
-//! The `ancf` command-line tool: `run`, `check` and `study`.
+//! The `ancf` command-line tool: `run`, `check`, `study`, `variants`, `init` and `reference`.
 
 use ancf::run::{default_out_dir, deformed_grid, prepare_output_dir, solve};
 use ancf::scene::SceneFile;
 use ancf::study;
 use ancf_core::system::StaticSystem;
+use ancf_elements::registry::Registry;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -15,7 +16,13 @@ use std::time::Instant;
 #[command(
     name = "ancf",
     version,
-    about = "ANCF plate and shell finite elements: static nonlinear analysis"
+    about = "ANCF plate and shell finite elements: static nonlinear analysis",
+    after_help = "Examples:\n  ancf variants                          list element variants, options, references\n  \
+                  ancf init --variant shell8 plate.toml   write a commented starting scene\n  \
+                  ancf check plate.toml                  validate a scene without solving it\n  \
+                  ancf run scenes/ss-plate.toml          solve; writes out/ss-plate/result.json and .vtu\n  \
+                  ancf study scenes/b1.study.toml        run a sweep; writes tables and plots\n\n\
+                  The scene format is documented in docs/scenes.md (`ancf reference` regenerates it)."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -25,6 +32,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Solve a scene; write result.json and deformed.vtu.
+    ///
+    /// Example: `ancf run scenes/ss-plate.toml` writes out/ss-plate/; a second run refuses to
+    /// overwrite it unless given --force.
     Run {
         /// The scene file (TOML).
         scene: PathBuf,
@@ -38,12 +48,16 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
-    /// Validate a scene without solving it.
+    /// Validate a scene without solving it (names, options, mesh, supports, loads).
+    ///
+    /// Example: `ancf check scenes/b5-thin-sd.toml`.
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
     },
     /// Run a sweep over meshes, variants, rules and loads; write a table and plots.
+    ///
+    /// Example: `ancf study scenes/b1.study.toml --force` regenerates docs/benchmarks/b1.md.
     Study {
         /// The study file (TOML).
         study: PathBuf,
@@ -57,6 +71,26 @@ enum Command {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// List the element variants: nodes, nodal vectors, family options with their defaults,
+    /// references; and the EAS spaces.
+    Variants,
+    /// Write a commented starting scene for a variant (a cantilever strip) to FILE, or to
+    /// standard output without FILE.
+    ///
+    /// Example: `ancf init --variant shell8 strip.toml && ancf check strip.toml`.
+    Init {
+        /// The element variant (see `ancf variants`).
+        #[arg(long, default_value = "thin48-c1")]
+        variant: String,
+        /// The scene file to write (refused if it exists, unless --force).
+        file: Option<PathBuf>,
+        /// Overwrite FILE if it exists.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Print the scene-format reference generated from the declarations and the registry
+    /// (the content of docs/scenes.md).
+    Reference,
 }
 
 fn main() -> ExitCode {
@@ -75,6 +109,15 @@ fn main() -> ExitCode {
             force,
             jobs,
         } => study::run_study_file(&study, out.as_deref(), force, jobs).map(|summary| print!("{summary}")),
+        Command::Variants => {
+            print!("{}", ancf::reference::variants_text(&Registry::standard()));
+            Ok(())
+        }
+        Command::Init { variant, file, force } => init(&variant, file, force),
+        Command::Reference => {
+            print!("{}", ancf::reference::scene_reference(&Registry::standard()));
+            Ok(())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -83,6 +126,25 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn init(variant: &str, file: Option<PathBuf>, force: bool) -> Result<(), String> {
+    let text = ancf::reference::init_scene(&Registry::standard(), variant).map_err(|e| e.to_string())?;
+    match file {
+        None => print!("{text}"),
+        Some(path) => {
+            if path.exists() && !force {
+                return Err(format!("{} exists; pass --force to overwrite it", path.display()));
+            }
+            std::fs::write(&path, text).map_err(|e| format!("writing {}: {e}", path.display()))?;
+            println!(
+                "wrote {} (check it with `ancf check {}`)",
+                path.display(),
+                path.display()
+            );
+        }
+    }
+    Ok(())
 }
 
 fn check(scene: PathBuf) -> Result<(), String> {

@@ -5,7 +5,6 @@
 //! values (`h ≤ 0`, `ν ≥ 0.5`, zero-area elements) are rejected with the reason. See
 //! `scenes/` for examples and the README for the reference of every field.
 
-use crate::variant::{ElementOptions, EnergyKind, Variant};
 use ancf_core::element::{Edge, ElementLoad};
 use ancf_core::geometry::BilinearQuad;
 use ancf_core::interpolation::Functional;
@@ -13,15 +12,13 @@ use ancf_core::material::Elastic;
 use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
-use ancf_core::quadrature::RuleKind;
-use ancf_elements::continuum::{ContinuumLaw, EasSpace};
-use ancf_elements::kirchhoff::CurvatureMeasure;
-use ancf_elements::shell::Remedy;
+use ancf_elements::registry::{ParsedOptions, ReferenceElement, Registry, RegistryError, Variant};
 use ancf_solvers::NewtonOptions;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use toml::Spanned;
 
 /// A scene error: the file, the line (when known) and what is wrong.
@@ -47,93 +44,78 @@ impl std::error::Error for SceneError {}
 /// `kind = "four-area"`, the layout of thesis Section 10: the split point moves along the
 /// diagonal from `(0, 0)` toward the corner `(lx, ly)`, and `aspect_ratio` is the aspect
 /// ratio of the elements of the north-west area `A` (`lx/ly` for the uniform layout).
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct GeometrySpec {
+    /// `rectangle` (the rectangle `[0, lx] × [0, ly]`) or `four-area` (the layout of thesis
+    /// Section 10, Fig. 12).
     pub kind: Spanned<String>,
+    /// Length along `x` [m].
     pub lx: Spanned<f64>,
+    /// Width along `y` [m].
     pub ly: Spanned<f64>,
+    /// Plate or shell thickness `h` [m].
     pub thickness: Spanned<f64>,
+    /// `four-area` only: the aspect ratio of the elements of the north-west area (at least
+    /// `lx/ly`, the uniform layout).
     #[serde(default)]
     pub aspect_ratio: Option<Spanned<f64>>,
 }
 
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+/// The structured mesh: element counts; the nodes of each element come from the variant's
+/// declared node layout.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct MeshSpec {
+    /// Elements along `x` (1 … 4096; even for `four-area`).
     pub nx: Spanned<usize>,
+    /// Elements along `y` (1 … 4096; even for `four-area`).
     pub ny: Spanned<usize>,
 }
 
+/// The `[element]` section: `variant` (a registered variant's name) and the options of
+/// that variant's family (see `ancf variants` and `docs/scenes.md`), kept with their spans
+/// so that an option error names its line.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(transparent)]
 pub struct ElementSpec {
-    pub variant: Spanned<String>,
-    /// Quadrature of the membrane energy (thin elements), e.g. `{ gauss = 3 }`.
-    #[serde(default)]
-    pub membrane_rule: Option<RuleKind>,
-    /// Quadrature of the bending energy (thin elements).
-    #[serde(default)]
-    pub bending_rule: Option<RuleKind>,
-    /// Curvature measure of the thin elements: `thesis` (eq. 6.21) or `unit-normal`.
-    #[serde(default)]
-    pub curvature: Option<CurvatureMeasure>,
-    /// Locking remedy of the shear deformable shells (thesis Table 3): `unmodified`,
-    /// `ri-membrane`, `ri-membrane-shear` or `ans-shear`.
-    #[serde(default)]
-    pub remedy: Option<Remedy>,
-    /// Assumed natural thickness strain of the shear deformable shells (thesis Section
-    /// 19.3): `thickness_ans = true` samples `r_z·r_z` at the nodes.
-    #[serde(default)]
-    pub thickness_ans: Option<bool>,
-    /// Energy of the shells: `midplane` (thesis eq. 17.49, the default) or `continuum`
-    /// (Green–Lagrange strain of the 3-D field, through-thickness quadrature).
-    #[serde(default)]
-    pub energy: Option<EnergyKind>,
-    /// Material law of the continuum energy: `svk` (default) or `decoupled`.
-    #[serde(default)]
-    pub law: Option<ContinuumLaw>,
-    /// Assumed natural transverse shear strains of the continuum energy (Dvorkin–Bathe for
-    /// 4-node, MITC8 for 8-node elements).
-    #[serde(default)]
-    pub ans_shear: Option<bool>,
-    /// Enhanced assumed strains of the continuum energy: `none`, `thickness-linear`,
-    /// `yamashita5`, `solid-shell9`.
-    #[serde(default)]
-    pub eas: Option<EasSpace>,
-    /// Gauss points per direction `[ξ, η, ζ]` of the continuum energy.
-    #[serde(default)]
-    pub rule: Option<[usize; 3]>,
+    /// Every key of the section, with its span.
+    pub entries: BTreeMap<String, Spanned<toml::Value>>,
 }
 
 impl ElementSpec {
-    pub fn options(&self) -> ElementOptions {
-        ElementOptions {
-            membrane_rule: self.membrane_rule,
-            bending_rule: self.bending_rule,
-            curvature: self.curvature,
-            remedy: self.remedy,
-            thickness_ans: self.thickness_ans,
-            energy: self.energy,
-            law: self.law,
-            ans_shear: self.ans_shear,
-            eas: self.eas,
-            rule: self.rule,
-        }
+    /// The family options: every key but `variant`, as JSON.
+    pub fn options_json(&self) -> serde_json::Value {
+        let table: serde_json::Map<String, serde_json::Value> = self
+            .entries
+            .iter()
+            .filter(|(k, _)| k.as_str() != "variant")
+            .map(|(k, v)| {
+                (
+                    k.clone(),
+                    serde_json::to_value(v.get_ref()).unwrap_or(serde_json::Value::Null),
+                )
+            })
+            .collect();
+        serde_json::Value::Object(table)
     }
 }
 
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+/// An isotropic linear elastic material.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
+    /// Young's modulus `E` [Pa].
     pub young: Spanned<f64>,
+    /// Poisson's ratio `ν` (−1 < ν < 0.5).
     pub poisson: Spanned<f64>,
+    /// Mass density `ρ` [kg/m³] (needed by gravity loads; default 0).
     #[serde(default)]
     pub density: Option<Spanned<f64>>,
 }
 
 /// A support: coordinate kinds fixed on a node set or point.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct SupportSpec {
     /// A node set (`west`, `east`, `south`, `north`, `all`) or point (`center`, `sw`, ...).
@@ -148,26 +130,33 @@ pub struct SupportSpec {
 /// A load, scaled by the load factor: `kind = "point"` (`force` at the point `at`),
 /// `"line"` (`force_per_length` along the edge `at`), `"surface"` (`force_per_area` on every
 /// element) or `"gravity"` (`acceleration`, needs `material.density`).
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct LoadSpec {
+    /// `point`, `line`, `surface` or `gravity`.
     pub kind: Spanned<String>,
+    /// `point`: a named point; `line`: a node set whose element edges carry the load.
     #[serde(default)]
     pub at: Option<Spanned<String>>,
+    /// `point`: the force `[Fx, Fy, Fz]` [N].
     #[serde(default)]
     pub force: Option<[f64; 3]>,
+    /// `line`: force per unit length [N/m].
     #[serde(default)]
     pub force_per_length: Option<[f64; 3]>,
+    /// `surface`: force per unit area of the reference midsurface [N/m²].
     #[serde(default)]
     pub force_per_area: Option<[f64; 3]>,
+    /// `gravity`: the acceleration [m/s²] (with `material.density`).
     #[serde(default)]
     pub acceleration: Option<[f64; 3]>,
 }
 
 /// The analysis: static nonlinear equilibrium by Newton's method with exact tangents.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysisSpec {
+    /// `static` (the default): nonlinear equilibrium at the full load.
     #[serde(default = "default_kind")]
     pub kind: Spanned<String>,
     /// Newton settings (see `ancf_solvers::NewtonOptions`); defaults apply to omitted fields.
@@ -189,16 +178,17 @@ impl Default for AnalysisSpec {
 }
 
 /// What to write.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
-    /// Named points whose displacements are reported.
+    /// Named points whose displacements are reported (default `["center"]`).
     #[serde(default = "default_points")]
     pub points: Vec<Spanned<String>>,
-    /// Write a `.vtu` of the deformed shape.
+    /// Write a `.vtu` of the deformed shape (default `true`).
     #[serde(default = "yes")]
     pub vtu: bool,
-    /// Subdivisions per element edge in the `.vtu` (cubic elements look curved).
+    /// Subdivisions per element edge in the `.vtu` (cubic elements look curved; 1 … 64,
+    /// default 6).
     #[serde(default = "default_resample")]
     pub resample: usize,
 }
@@ -224,21 +214,30 @@ impl Default for OutputSpec {
 }
 
 /// A scene file.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
+    /// A title for the outputs.
     #[serde(default)]
     pub title: Option<String>,
+    /// `[geometry]`: the reference surface.
     pub geometry: GeometrySpec,
+    /// `[mesh]`: the element counts.
     pub mesh: MeshSpec,
+    /// `[element]`: `variant` and the options of its family.
     pub element: ElementSpec,
+    /// `[material]`.
     pub material: MaterialSpec,
+    /// `[[support]]`, any number.
     #[serde(default, rename = "support")]
     pub supports: Vec<SupportSpec>,
+    /// `[[load]]`, any number, all scaled by the load factor.
     #[serde(default, rename = "load")]
     pub loads: Vec<LoadSpec>,
+    /// `[analysis]`.
     #[serde(default)]
     pub analysis: AnalysisSpec,
+    /// `[output]`.
     #[serde(default)]
     pub output: OutputSpec,
 }
@@ -392,50 +391,84 @@ impl SceneFile {
         Ok((mesh, h))
     }
 
-    /// The mesh for a variant: quadratic elements (8 or 9 nodes) get the midside (and
-    /// centre) nodes of [`QuadMesh::rectangle_quadratic`].
-    pub fn mesh_for(&self, variant: Variant) -> Result<(QuadMesh, f64), SceneError> {
+    /// The mesh for a variant: the corner mesh of the geometry with the node layout of the
+    /// variant's declaration ([`QuadMesh::with_layout`]).
+    pub fn mesh_for(&self, variant: &dyn Variant) -> Result<(QuadMesh, f64), SceneError> {
         let (mesh, h) = self.mesh()?;
-        let n = variant.nodes_per_element();
-        if n == 4 {
-            return Ok((mesh, h));
-        }
-        let g = &self.scene.geometry;
-        if g.kind.get_ref() != "rectangle" {
-            return self.err(
-                g.kind.span(),
-                format!(
-                    "geometry.kind = \"{}\": the {n}-node variant {} needs kind = \"rectangle\"",
-                    g.kind.get_ref(),
-                    variant.name()
-                ),
-            );
-        }
-        let mesh = QuadMesh::rectangle_quadratic(
-            *g.lx.get_ref(),
-            *g.ly.get_ref(),
-            *self.scene.mesh.nx.get_ref(),
-            *self.scene.mesh.ny.get_ref(),
-            n == 9,
-        );
+        let mesh = mesh.with_layout(variant.nodes()).or_else(|m| {
+            self.err(
+                self.variant_span(),
+                format!("element.variant = \"{}\": {m}", variant.name()),
+            )
+        })?;
         Ok((mesh, h))
     }
 
-    /// The element variant.
-    pub fn variant(&self) -> Result<Variant, SceneError> {
-        let v = &self.scene.element.variant;
-        Variant::parse(v.get_ref()).or_else(|m| self.err(v.span(), format!("element.variant: {m}")))
+    fn variant_span(&self) -> std::ops::Range<usize> {
+        self.scene
+            .element
+            .entries
+            .get("variant")
+            .map(|v| v.span())
+            .unwrap_or(0..0)
     }
 
-    /// Build the model (validating everything).
-    pub fn build(&self) -> Result<BuiltScene, SceneError> {
-        let material = self.material()?;
-        let variant = self.variant()?;
-        let (mesh, h) = self.mesh_for(variant)?;
-        let options = &self.scene.element.options();
+    /// The element variant, looked up in `registry`.
+    pub fn variant(&self, registry: &Registry) -> Result<Arc<dyn Variant>, SceneError> {
+        let Some(v) = self.scene.element.entries.get("variant") else {
+            return self.err(
+                0..0,
+                format!(
+                    "[element] needs variant (one of: {})",
+                    registry.names().collect::<Vec<_>>().join(", ")
+                ),
+            );
+        };
+        let Some(name) = v.get_ref().as_str() else {
+            return self.err(v.span(), "element.variant must be a string");
+        };
+        registry
+            .get_shared(name)
+            .or_else(|e| self.err(v.span(), format!("element.variant: {e}")))
+    }
+
+    /// The variant's options from the `[element]` section, parsed by its family.
+    pub fn element_options(
+        &self,
+        variant: &dyn Variant,
+        registry: &Registry,
+    ) -> Result<ParsedOptions, SceneError> {
         variant
-            .check_options(options)
-            .or_else(|m| self.err(self.scene.element.variant.span(), format!("element: {m}")))?;
+            .parse_options(self.scene.element.options_json(), registry)
+            .or_else(|e| {
+                let span = match &e {
+                    RegistryError::Options { key, .. } if !key.is_empty() => {
+                        let first = key.split(['.', '[']).next().unwrap_or("");
+                        self.scene
+                            .element
+                            .entries
+                            .get(first)
+                            .map(|v| v.span())
+                            .unwrap_or_else(|| self.variant_span())
+                    }
+                    _ => self.variant_span(),
+                };
+                self.err(span, format!("element: {e}"))
+            })
+    }
+
+    /// Build the model with the standard variant registry (validating everything).
+    pub fn build(&self) -> Result<BuiltScene, SceneError> {
+        self.build_with(&Registry::standard())
+    }
+
+    /// Build the model with the variants of `registry` (validating everything, the cheap
+    /// checks first: no element is built before every name and option is known good).
+    pub fn build_with(&self, registry: &Registry) -> Result<BuiltScene, SceneError> {
+        let material = self.material()?;
+        let variant = self.variant(registry)?;
+        let options = self.element_options(variant.as_ref(), registry)?;
+        let (mesh, h) = self.mesh_for(variant.as_ref())?;
         if self.scene.analysis.kind.get_ref() != "static" {
             return self.err(
                 self.scene.analysis.kind.span(),
@@ -461,21 +494,10 @@ impl SceneFile {
         for p in &mesh.nodes {
             b.add_node([p[0], p[1], 0.0]);
         }
-        for (e, quad) in mesh.quads.iter().enumerate() {
-            let (l, w) = mesh.element_size(e);
-            let geometry = BilinearQuad {
-                corners: quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0)),
-                half_thickness: 0.5 * h,
-            };
-            let element = variant
-                .build(material, h, l, w, &geometry, options)
-                .or_else(|m| self.err(self.scene.element.variant.span(), format!("element {e}: {m}")))?;
-            b.add_element(element, mesh.nodes_of(e));
-        }
         // Supports.
         for (i, s) in self.scene.supports.iter().enumerate() {
             let nodes = self.node_set(&mesh, &s.at, &format!("support[{i}].at"))?;
-            let kinds = self.kinds(&s.kinds, variant, &format!("support[{i}].kinds"))?;
+            let kinds = self.kinds(&s.kinds, variant.as_ref(), &format!("support[{i}].kinds"))?;
             let comps = match &s.components {
                 None => [true; 3],
                 Some(c) => self.components(c, &format!("support[{i}].components"))?,
@@ -604,6 +626,23 @@ impl SceneFile {
         for p in &self.scene.output.points {
             self.point(&mesh, p, "output.points")?;
         }
+        // Elements last: every name and option above is checked before any is built.
+        for (e, quad) in mesh.quads.iter().enumerate() {
+            mesh.check_layout(e, variant.nodes(), 1e-9)
+                .or_else(|m| self.err(self.variant_span(), m))?;
+            let geometry = BilinearQuad {
+                corners: quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0)),
+                half_thickness: 0.5 * h,
+            };
+            let reference = ReferenceElement {
+                map: &geometry,
+                material,
+            };
+            let element = variant
+                .build(&reference, &options, registry)
+                .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))?;
+            b.add_element(element, mesh.nodes_of(e));
+        }
         let model = b.build().or_else(|m| self.err(0..0, m))?;
         Ok(BuiltScene {
             model,
@@ -653,7 +692,7 @@ impl SceneFile {
     fn kinds(
         &self,
         kinds: &Spanned<Vec<String>>,
-        variant: Variant,
+        variant: &dyn Variant,
         field: &str,
     ) -> Result<Vec<Functional>, SceneError> {
         let available = variant.functionals();
@@ -733,7 +772,7 @@ pub struct BuiltScene {
     pub model: Model,
     pub mesh: QuadMesh,
     pub thickness: f64,
-    pub variant: Variant,
+    pub variant: Arc<dyn Variant>,
 }
 
 impl BuiltScene {

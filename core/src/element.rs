@@ -13,6 +13,7 @@ use crate::quadrature::{gauss_legendre, CellRule};
 use crate::scalar::Scalar;
 use crate::term::{as_vectors, mirror_upper_blocks, reference_measure, Term};
 use nalgebra::Vector3;
+use num_dual::HyperDual64;
 use std::fmt;
 
 /// A failure to evaluate an element, naming the cause.
@@ -112,6 +113,28 @@ pub trait Element: Send + Sync {
     fn scalar_mass_matrix(&self, density: f64) -> Vec<f64>;
     /// Generalized external forces of a load (length `n_dof`).
     fn generalized_force(&self, load: &ElementLoad) -> Vec<f64>;
+    /// The oracle in directional form: the total element energy at `q + s v + t w`
+    /// differentiated by second-order forward AD (hyper-dual numbers) over all coordinates,
+    /// giving `W`, `∇W·v`, `∇W·w` and `wᵀ ∇²W v` of the same energy the fast path
+    /// differentiates. `None` for elements without a generic energy.
+    /// [`crate::oracle::oracle_dense`] assembles `Q` and `K` from it for any `dyn Element`.
+    fn oracle_directional(&self, q: &[f64], v: &[f64], w: &[f64]) -> Option<Directional> {
+        let _ = (q, v, w);
+        None
+    }
+}
+
+/// Energy and directional derivatives at one state ([`Element::oracle_directional`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Directional {
+    /// `W(q)`.
+    pub energy: f64,
+    /// `∇W · v`.
+    pub along_v: f64,
+    /// `∇W · w`.
+    pub along_w: f64,
+    /// `wᵀ ∇²W v`.
+    pub mixed: f64,
 }
 
 /// An energy model: a term or a tuple of terms.
@@ -347,6 +370,22 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
             }
         }
         m
+    }
+    fn oracle_directional(&self, q: &[f64], v: &[f64], w: &[f64]) -> Option<Directional> {
+        let n = 3 * I::N_SHAPE;
+        if q.len() != n || v.len() != n || w.len() != n {
+            return None;
+        }
+        let x: Vec<Vector3<HyperDual64>> = (0..I::N_SHAPE)
+            .map(|i| Vector3::from_fn(|a, _| HyperDual64::new(q[3 * i + a], v[3 * i + a], w[3 * i + a], 0.0)))
+            .collect();
+        let e = self.model.energy_generic(&x);
+        Some(Directional {
+            energy: e.re,
+            along_v: e.eps1,
+            along_w: e.eps2,
+            mixed: e.eps1eps2,
+        })
     }
     fn generalized_force(&self, load: &ElementLoad) -> Vec<f64> {
         let ns = I::N_SHAPE;

@@ -5,14 +5,19 @@
 //! derivatives of the map, obtained here by second-order AD (no hand derivatives, any
 //! map: flat, skew, distorted, curved).
 
-use crate::interpolation::Interpolation;
+use crate::interpolation::{Interpolation, NodalDof};
 use crate::scalar::Scalar;
 use nalgebra::{Const, SMatrix, Vector3};
 use num_dual::{Derivative, Dual2SVec64};
 
 /// A map from the reference cell `(ξ, η, ζ) ∈ [-1, 1]³` to physical space.
 pub trait Geometry {
+    /// The point `r₀(ξ, η, ζ)`, generic over dual numbers so that its derivatives come by AD.
     fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D>;
+    /// The thickness `h` where it is a parameter of the map (see [`ReferenceMap::thickness`]).
+    fn thickness(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// A flat or warped quadrilateral: the bilinear map of four corners (counter-clockwise
@@ -41,6 +46,9 @@ impl BilinearQuad {
 }
 
 impl Geometry for BilinearQuad {
+    fn thickness(&self) -> Option<f64> {
+        Some(2.0 * self.half_thickness)
+    }
     fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
         let one = D::one();
         let n = [
@@ -66,36 +74,127 @@ impl Geometry for BilinearQuad {
     }
 }
 
-/// Apply the nodal functionals of `I` to a geometric map: the reference coordinates `q₀`
-/// (flat, node-major, three per nodal vector) for half extents `half = (L/2, W/2, h/2)`:
-/// a physical derivative is the reference derivative divided by the half extents,
-/// `∂r/∂x = (∂r/∂ξ) / (L/2)`.
-pub fn nodal_coordinates<I: Interpolation, G: Geometry>(geometry: &G, half: [f64; 3]) -> Vec<f64> {
-    let mut q = Vec::with_capacity(3 * I::N_SHAPE);
-    for dof in I::DOFS {
-        let node = I::NODES[dof.node];
+/// The value and the first and second reference derivatives of a map at one point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jet {
+    /// `r₀(ξ)`.
+    pub value: Vector3<f64>,
+    /// `∂r₀/∂ξ_k`, `k` over `ξ, η, ζ`.
+    pub first: [Vector3<f64>; 3],
+    /// `∂²r₀/∂ξ_k∂ξ_l`.
+    pub second: [[Vector3<f64>; 3]; 3],
+}
+
+impl Jet {
+    /// The reference derivative `∂^{a+b+c} r₀ / ∂ξ^a ∂η^b ∂ζ^c` of order ≤ 2, or `None`
+    /// for higher orders.
+    pub fn derivative(&self, orders: [u8; 3]) -> Option<Vector3<f64>> {
+        let idx: Vec<usize> = (0..3)
+            .flat_map(|k| std::iter::repeat_n(k, orders[k] as usize))
+            .collect();
+        match idx.as_slice() {
+            [] => Some(self.value),
+            [k] => Some(self.first[*k]),
+            [k, l] => Some(self.second[*k][*l]),
+            _ => None,
+        }
+    }
+}
+
+/// A reference map behind `dyn`: its jet at a point, evaluated by second-order AD of a
+/// [`Geometry`] (every `Geometry` is one). Element builders that are chosen at run time
+/// (the variant registry) take their reference geometry as a `&dyn ReferenceMap`.
+pub trait ReferenceMap: Send + Sync {
+    /// Value and derivatives up to second order at `xi`.
+    fn jet(&self, xi: [f64; 3]) -> Jet;
+    /// The shell thickness `h` where it is a parameter of the map (`ζ = ±1` at `±h/2`
+    /// along a unit director); `None` where it must be measured ([`extents`]).
+    fn thickness(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl<G: Geometry + Send + Sync> ReferenceMap for G {
+    fn jet(&self, xi: [f64; 3]) -> Jet {
         let x: [Dual2SVec64<3>; 3] = std::array::from_fn(|k| {
             let mut e = SMatrix::<f64, 1, 3>::zeros();
             e[k] = 1.0;
-            Dual2SVec64::new(node[k], Derivative::some(e), Derivative::none())
+            Dual2SVec64::new(xi[k], Derivative::some(e), Derivative::none())
         });
-        let r = geometry.point(x);
-        let f = dof.functional;
-        let order = (f.dx + f.dy + f.dz) as usize;
-        assert!(order <= 2, "functionals of order > 2 are not supported");
-        let idx: Vec<usize> = std::iter::repeat_n(0, f.dx as usize)
-            .chain(std::iter::repeat_n(1, f.dy as usize))
-            .chain(std::iter::repeat_n(2, f.dz as usize))
+        let r = self.point(x);
+        let value = r.map(|c| c.re);
+        let d1: Vec<_> = r
+            .iter()
+            .map(|c| c.v1.unwrap_generic(Const::<1>, Const::<3>))
             .collect();
-        let scale: f64 = idx.iter().map(|&k| half[k]).product();
-        for comp in r.iter() {
-            let v = match order {
-                0 => comp.re,
-                1 => comp.v1.unwrap_generic(Const::<1>, Const::<3>)[idx[0]],
-                _ => comp.v2.unwrap_generic(Const::<3>, Const::<3>)[(idx[0], idx[1])],
-            };
-            q.push(v / scale);
+        let d2: Vec<_> = r
+            .iter()
+            .map(|c| c.v2.unwrap_generic(Const::<3>, Const::<3>))
+            .collect();
+        Jet {
+            value,
+            first: std::array::from_fn(|k| Vector3::new(d1[0][k], d1[1][k], d1[2][k])),
+            second: std::array::from_fn(|k| {
+                std::array::from_fn(|l| Vector3::new(d2[0][(k, l)], d2[1][(k, l)], d2[2][(k, l)]))
+            }),
         }
     }
+    fn thickness(&self) -> Option<f64> {
+        Geometry::thickness(self)
+    }
+}
+
+/// The nominal extents `(L, W, h)` of an element on a reference map: `L` and `W` the mean
+/// chord lengths of its `ξ` and `η` edges (the parametric scaling of the slopes, thesis
+/// eq. 8.38), `h` the map's own thickness parameter or else the distance between
+/// `ζ = ±1` at the centre.
+pub fn extents(map: &dyn ReferenceMap) -> [f64; 3] {
+    let c = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]].map(|p| map.jet([p[0], p[1], 0.0]).value);
+    let d = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm();
+    let thickness = map
+        .thickness()
+        .unwrap_or_else(|| d(map.jet([0.0, 0.0, 1.0]).value, map.jet([0.0, 0.0, -1.0]).value));
+    [
+        0.5 * (d(c[0], c[1]) + d(c[3], c[2])),
+        0.5 * (d(c[0], c[3]) + d(c[1], c[2])),
+        thickness,
+    ]
+}
+
+/// Apply nodal functionals to a reference map: the reference coordinates `q₀` (flat,
+/// dof-major, three per nodal vector) of the degrees of freedom `dofs` at the nodes
+/// `nodes`, for half extents `half = (L/2, W/2, h/2)`: a physical derivative is the
+/// reference derivative divided by the half extents, `∂r/∂x = (∂r/∂ξ) / (L/2)`.
+///
+/// # Panics
+/// On a functional of order above two (no declared interpolation has one).
+pub fn apply_functionals(
+    map: &dyn ReferenceMap,
+    dofs: &[NodalDof],
+    nodes: &[[f64; 3]],
+    half: [f64; 3],
+) -> Vec<f64> {
+    let mut q = Vec::with_capacity(3 * dofs.len());
+    for dof in dofs {
+        let jet = map.jet(nodes[dof.node]);
+        let f = dof.functional;
+        let orders = [f.dx, f.dy, f.dz];
+        let v = jet
+            .derivative(orders)
+            .expect("functionals of order > 2 are not supported");
+        let scale: f64 = (0..3)
+            .flat_map(|k| std::iter::repeat_n(half[k], orders[k] as usize))
+            .product();
+        q.extend(v.iter().map(|c| c / scale));
+    }
     q
+}
+
+/// Apply the nodal functionals of `I` to a geometric map ([`apply_functionals`] with the
+/// declared dofs and nodes of `I`).
+pub fn nodal_coordinates<I: Interpolation, G: Geometry + Send + Sync>(
+    geometry: &G,
+    half: [f64; 3],
+) -> Vec<f64> {
+    apply_functionals(geometry, I::DOFS, I::NODES, half)
 }

@@ -72,6 +72,9 @@ pub struct NodalDof {
 pub trait Interpolation: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
     /// The declared name.
     const NAME: &'static str;
+    /// The first paragraph of the declaration's doc comment: what the interpolation is and
+    /// its thesis or literature reference.
+    const DESCRIPTION: &'static str;
     /// Number of nodes.
     const N_NODES: usize;
     /// Number of shape functions (= nodal vectors).

@@ -16,6 +16,7 @@ pub mod lanes;
 pub mod material;
 pub mod mesh;
 pub mod model;
+pub mod options;
 pub mod oracle;
 pub mod quadratic;
 pub mod quadrature;

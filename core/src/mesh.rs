@@ -194,6 +194,173 @@ impl QuadMesh {
         }
     }
 
+    /// The mesh with the node layout of an interpolation: every element of this corner
+    /// mesh gets the nodes of `layout` (reference coordinates `(ξ, η, ·)` in `[-1, 1]²`, in
+    /// the declared order of an interpolation's `NODES`), so any declared layout (4, 8, 9,
+    /// 12, 16 nodes, …) is meshed without a hard-coded node order.
+    ///
+    /// Nodes are shared by topology: a corner of the layout is the element's corner vertex,
+    /// a node on an element edge is keyed by the edge's two vertices and its parameter along
+    /// the edge (so the two elements of an interior edge share it), and an interior node
+    /// belongs to its element alone. Corner vertices keep their numbers, then come the new
+    /// nodes in element order. Edge nodes are placed on the straight edge, interior nodes by
+    /// the bilinear map of the corners. [`QuadMesh::element_nodes`] lists each element's
+    /// nodes in the order of `layout` (the contract [`QuadMesh::check_layout`] verifies);
+    /// node sets take the new nodes on their edges, and `<side>-mid` points are the side's
+    /// nodes nearest its midpoint.
+    pub fn with_layout(&self, layout: &[[f64; 3]]) -> Result<Self, String> {
+        if !self.element_nodes.is_empty() {
+            return Err("with_layout needs a corner mesh (four nodes per element)".into());
+        }
+        const CORNERS: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+        for c in CORNERS {
+            if !layout.iter().any(|p| p[0] == c[0] && p[1] == c[1]) {
+                return Err(format!(
+                    "the node layout has no corner node at (ξ, η) = ({}, {})",
+                    c[0], c[1]
+                ));
+            }
+        }
+        if let Some(p) = layout.iter().find(|p| !(p[0].abs() <= 1.0 && p[1].abs() <= 1.0)) {
+            return Err(format!(
+                "layout node ({}, {}) lies outside the reference square",
+                p[0], p[1]
+            ));
+        }
+        let mut mesh = self.clone();
+        let mut keys: BTreeMap<(usize, usize, u64, u64), usize> = BTreeMap::new();
+        // New nodes on each corner-mesh edge (vertex pair, lower first), for the node sets.
+        let mut on_edge: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+        mesh.element_nodes = Vec::with_capacity(self.quads.len());
+        for (e, quad) in self.quads.iter().enumerate() {
+            let c = quad.map(|n| self.nodes[n]);
+            let mut element = Vec::with_capacity(layout.len());
+            for p in layout {
+                let (xi, eta) = (p[0], p[1]);
+                if let Some(k) = CORNERS.iter().position(|c| c[0] == xi && c[1] == eta) {
+                    element.push(quad[k]);
+                    continue;
+                }
+                // Edge k runs from corner k to corner k + 1 with parameter t ∈ (−1, 1).
+                let edge = match (xi, eta) {
+                    (_, -1.0) => Some((0, xi)),
+                    (1.0, _) => Some((1, eta)),
+                    (_, 1.0) => Some((2, -xi)),
+                    (-1.0, _) => Some((3, -eta)),
+                    _ => None,
+                };
+                let (key, position) = match edge {
+                    Some((k, t)) => {
+                        let (a, b) = (quad[k], quad[(k + 1) % 4]);
+                        let (lo, hi, t) = if a < b { (a, b, t + 0.0) } else { (b, a, -t + 0.0) };
+                        let s = 0.5 * (1.0 + t);
+                        let (pa, pb) = (self.nodes[lo], self.nodes[hi]);
+                        let x = [pa[0] + (pb[0] - pa[0]) * s, pa[1] + (pb[1] - pa[1]) * s];
+                        ((lo, hi, t.to_bits(), u64::MAX), x)
+                    }
+                    None => {
+                        let n = [
+                            0.25 * (1.0 - xi) * (1.0 - eta),
+                            0.25 * (1.0 + xi) * (1.0 - eta),
+                            0.25 * (1.0 + xi) * (1.0 + eta),
+                            0.25 * (1.0 - xi) * (1.0 + eta),
+                        ];
+                        let x = [0, 1].map(|d| (0..4).map(|k| n[k] * c[k][d]).sum());
+                        ((usize::MAX, e, xi.to_bits(), eta.to_bits()), x)
+                    }
+                };
+                let id = *keys.entry(key).or_insert_with(|| {
+                    mesh.nodes.push(position);
+                    let id = mesh.nodes.len() - 1;
+                    if key.0 != usize::MAX {
+                        on_edge.entry((key.0, key.1)).or_default().push(id);
+                    }
+                    id
+                });
+                element.push(id);
+            }
+            mesh.element_nodes.push(element);
+        }
+        // Node sets: a new edge node joins every set that holds both vertices of its edge.
+        for set in mesh.node_sets.values_mut() {
+            let members: std::collections::BTreeSet<usize> = set.iter().copied().collect();
+            for ((a, b), ids) in &on_edge {
+                if members.contains(a) && members.contains(b) {
+                    set.extend(ids);
+                }
+            }
+        }
+        mesh.node_sets
+            .insert("all".to_string(), (0..mesh.nodes.len()).collect());
+        mesh.add_mid_points();
+        Ok(mesh)
+    }
+
+    /// The `center` point (the node nearest the bounding box centre) and the `<side>-mid`
+    /// points (the node of each side set nearest the side's midpoint).
+    fn add_mid_points(&mut self) {
+        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        for p in &self.nodes {
+            for d in 0..2 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        let mid = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+        self.points
+            .insert("center".to_string(), nearest_node(&self.nodes, mid));
+        for (side, target) in [
+            ("south", [mid[0], lo[1]]),
+            ("east", [hi[0], mid[1]]),
+            ("north", [mid[0], hi[1]]),
+            ("west", [lo[0], mid[1]]),
+        ] {
+            if let Some(set) = self.node_sets.get(side) {
+                let nodes: Vec<[f64; 2]> = set.iter().map(|&n| self.nodes[n]).collect();
+                if !nodes.is_empty() {
+                    let k = nearest_node(&nodes, target);
+                    self.points.insert(format!("{side}-mid"), set[k]);
+                }
+            }
+        }
+    }
+
+    /// Check the node-order contract of element `e` against an interpolation's layout:
+    /// its `k`-th node must sit where the element's bilinear corner map puts `layout[k]`
+    /// (to `tol` times the element size). Builders call it before trusting a mesh.
+    pub fn check_layout(&self, e: usize, layout: &[[f64; 3]], tol: f64) -> Result<(), String> {
+        let nodes = self.nodes_of(e);
+        if nodes.len() != layout.len() {
+            return Err(format!(
+                "element {e} has {} nodes, the interpolation {}",
+                nodes.len(),
+                layout.len()
+            ));
+        }
+        let c = self.quads[e].map(|n| self.nodes[n]);
+        let (l, w) = self.element_size(e);
+        for (k, (&n, p)) in nodes.iter().zip(layout).enumerate() {
+            let (xi, eta) = (p[0], p[1]);
+            let wts = [
+                0.25 * (1.0 - xi) * (1.0 - eta),
+                0.25 * (1.0 + xi) * (1.0 - eta),
+                0.25 * (1.0 + xi) * (1.0 + eta),
+                0.25 * (1.0 - xi) * (1.0 + eta),
+            ];
+            let x: [f64; 2] = [0, 1].map(|d| (0..4).map(|j| wts[j] * c[j][d]).sum());
+            let q = self.nodes[n];
+            let dist = ((q[0] - x[0]).powi(2) + (q[1] - x[1]).powi(2)).sqrt();
+            if dist.is_nan() || dist > tol * l.max(w) {
+                return Err(format!(
+                    "element {e}: its node {k} (mesh node {n} at ({:.6e}, {:.6e})) is not at the \
+                     declared reference position ({xi}, {eta}), which maps to ({:.6e}, {:.6e})",
+                    q[0], q[1], x[0], x[1]
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// A uniform `nx × ny` mesh of the rectangle `[0, lx] × [0, ly]`.
     pub fn rectangle(lx: f64, ly: f64, nx: usize, ny: usize) -> Self {
         let xs: Vec<f64> = (0..=nx).map(|i| lx * i as f64 / nx as f64).collect();

@@ -2,7 +2,7 @@
 //!
 //! Slow and obviously correct; the reference every fast path is tested against.
 
-use crate::element::{AncfElement, EnergyModel};
+use crate::element::{AncfElement, Element, EnergyModel};
 use crate::interpolation::Interpolation;
 use crate::scalar::Scalar;
 use nalgebra::allocator::Allocator;
@@ -56,4 +56,35 @@ where
             .join()
             .expect("oracle thread panicked")
     })
+}
+
+/// Energy, gradient and Hessian (row-major) of any element that offers
+/// [`Element::oracle_directional`], entry by entry: `Q_i` and `K_ij` from the hyper-dual
+/// energy along the unit directions `e_i`, `e_j` (`n (n + 1) / 2` evaluations). The same
+/// AD over all coordinates as [`oracle`], reachable through `dyn Element` (the property
+/// harness over the variant registry uses it); `None` if the element has no oracle.
+pub fn oracle_dense(el: &dyn Element, q: &[f64]) -> Option<(f64, Vec<f64>, Vec<f64>)> {
+    let n = q.len();
+    let mut grad = vec![0.0; n];
+    let mut hess = vec![0.0; n * n];
+    let mut energy = 0.0;
+    let (mut ei, mut ej) = (vec![0.0; n], vec![0.0; n]);
+    for i in 0..n {
+        ei[i] = 1.0;
+        for j in i..n {
+            ej[j] = 1.0;
+            let d = el.oracle_directional(q, &ei, &ej)?;
+            if i == 0 && j == 0 {
+                energy = d.energy;
+            }
+            if j == i {
+                grad[i] = d.along_v;
+            }
+            hess[i * n + j] = d.mixed;
+            hess[j * n + i] = d.mixed;
+            ej[j] = 0.0;
+        }
+        ei[i] = 0.0;
+    }
+    Some((energy, grad, hess))
 }

@@ -75,11 +75,93 @@ pub fn interpolation(input: proc_macro::TokenStream) -> proc_macro::TokenStream 
     expand(&spec).unwrap_or_else(Error::into_compile_error).into()
 }
 
+/// Derive `ancf_core::options::Documented` for a struct with named fields: its doc
+/// comment and, per field, the TOML key (the field name, or its `#[serde(rename)]`), the
+/// Rust type and the field's doc comment. The registry's option listings, `ancf variants`
+/// and the generated scene reference read these, so an option is documented once, where it
+/// is declared.
+#[proc_macro_derive(Documented)]
+pub fn documented(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
+    let item = syn::parse_macro_input!(input as syn::DeriveInput);
+    expand_documented(&item)
+        .unwrap_or_else(Error::into_compile_error)
+        .into()
+}
+
+fn expand_documented(item: &syn::DeriveInput) -> Result<TokenStream> {
+    let syn::Data::Struct(data) = &item.data else {
+        return Err(Error::new_spanned(
+            &item.ident,
+            "Documented is derived for structs only",
+        ));
+    };
+    let syn::Fields::Named(fields) = &data.fields else {
+        return Err(Error::new_spanned(&item.ident, "Documented needs named fields"));
+    };
+    let mut entries = Vec::new();
+    for f in &fields.named {
+        let ident = f.ident.as_ref().expect("named field");
+        let mut key = ident.to_string();
+        for attr in f.attrs.iter().filter(|a| a.path().is_ident("serde")) {
+            let _ = attr.parse_nested_meta(|meta| {
+                if meta.path.is_ident("rename") {
+                    let lit: syn::LitStr = meta.value()?.parse()?;
+                    key = lit.value();
+                } else if meta.input.peek(syn::Token![=]) {
+                    let _: syn::Expr = meta.value()?.parse()?;
+                }
+                Ok(())
+            });
+        }
+        let ty = &f.ty;
+        let ty = quote!(#ty).to_string().replace(' ', "");
+        let doc = doc_text(&f.attrs);
+        entries.push(quote!(::ancf_core::options::FieldDoc { key: #key, ty: #ty, doc: #doc }));
+    }
+    let doc = doc_text(&item.attrs);
+    let ident = &item.ident;
+    let (impl_generics, ty_generics, where_clause) = item.generics.split_for_impl();
+    Ok(quote! {
+        impl #impl_generics ::ancf_core::options::Documented for #ident #ty_generics #where_clause {
+            const DOC: &'static str = #doc;
+            const FIELDS: &'static [::ancf_core::options::FieldDoc] = &[#(#entries),*];
+        }
+    })
+}
+
+/// The whole doc comment: lines trimmed, paragraphs kept (blank lines).
+fn doc_text(attrs: &[syn::Attribute]) -> String {
+    doc_lines(attrs)
+        .iter()
+        .map(|l| l.trim())
+        .collect::<Vec<_>>()
+        .join("\n")
+        .trim()
+        .to_string()
+}
+
+fn doc_lines(attrs: &[syn::Attribute]) -> Vec<String> {
+    let mut lines = Vec::new();
+    for attr in attrs.iter().filter(|a| a.path().is_ident("doc")) {
+        if let syn::Meta::NameValue(nv) = &attr.meta {
+            if let syn::Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Str(s),
+                ..
+            }) = &nv.value
+            {
+                lines.extend(s.value().lines().map(str::to_string));
+            }
+        }
+    }
+    lines
+}
+
 /// Validate the declaration, compute the nodal basis and emit the impl.
 fn expand(spec: &Spec) -> Result<TokenStream> {
     let basis = nodal_basis(spec)?;
     let ident = &spec.ident;
     let (attrs, vis, name) = (&spec.attrs, &spec.vis, &spec.name);
+    let description = doc_summary(attrs);
     let n_nodes = spec.nodes.len();
     let n_shape = basis.len();
     let n_dofs = Literal::usize_unsuffixed(3 * n_shape);
@@ -136,6 +218,7 @@ fn expand(spec: &Spec) -> Result<TokenStream> {
 
         impl ::ancf_core::interpolation::Interpolation for #ident {
             const NAME: &'static str = #name;
+            const DESCRIPTION: &'static str = #description;
             const N_NODES: usize = #n_nodes;
             const N_SHAPE: usize = #n_shape_lit;
             type Shapes = ::ancf_core::nalgebra::Const<#n_shape_lit>;
@@ -147,6 +230,27 @@ fn expand(spec: &Spec) -> Result<TokenStream> {
             const COEFFS_EXACT: &'static [(i64, i64)] = &[#(#exact),*];
         }
     })
+}
+
+/// The first paragraph of the declaration's doc comment, on one line: the variant's
+/// description and reference, as listed by the registry and the scene reference.
+fn doc_summary(attrs: &[syn::Attribute]) -> String {
+    let mut out = String::new();
+    for line in doc_lines(attrs) {
+        let line = line.trim();
+        if line.is_empty() {
+            if !out.is_empty() {
+                break;
+            }
+            continue;
+        }
+        if !out.is_empty() {
+            out.push(' ');
+        }
+        out.push_str(line);
+    }
+    // Intra-doc links read as plain code outside rustdoc: "[`Shell8`]" → "`Shell8`".
+    out.replace("[`", "`").replace("`]", "`")
 }
 
 /// One emitted shape function: its node, its functional, and its monomial coefficients.

@@ -107,7 +107,7 @@ fn continuum_kernels(c: &mut Criterion) {
             2.0 * half[0],
             2.0 * half[1],
             q0,
-            options(true, true, EasSpace::Yamashita5),
+            options(true, true, EasSpace::YAMASHITA5),
         )
         .unwrap();
         bench(c, "3423-like shell4 ans+eas5 2x2x2", el);
@@ -120,7 +120,7 @@ fn continuum_kernels(c: &mut Criterion) {
             2.0 * half[0],
             2.0 * half[1],
             q0,
-            options(false, false, EasSpace::None),
+            options(false, false, EasSpace::NONE),
         )
         .unwrap();
         bench(c, "3443-like fp48 4x4x2", el);
@@ -133,7 +133,7 @@ fn continuum_kernels(c: &mut Criterion) {
             2.0 * half[0],
             2.0 * half[1],
             q0,
-            options(false, false, EasSpace::None),
+            options(false, false, EasSpace::NONE),
         )
         .unwrap();
         bench(c, "3833-like shell8q 3x3x2", el);
@@ -146,7 +146,7 @@ fn continuum_kernels(c: &mut Criterion) {
             2.0 * half[0],
             2.0 * half[1],
             q0,
-            options(false, false, EasSpace::None),
+            options(false, false, EasSpace::NONE),
         )
         .unwrap();
         bench(c, "shell4 continuum 2x2x2", el);
@@ -159,7 +159,7 @@ fn continuum_kernels(c: &mut Criterion) {
             2.0 * half[0],
             2.0 * half[1],
             q0,
-            options(true, true, EasSpace::SolidShell9),
+            options(true, true, EasSpace::SOLID_SHELL9),
         )
         .unwrap();
         bench(c, "shell8 continuum ans+eas9 3x3x2", el);
@@ -172,7 +172,7 @@ fn continuum_kernels(c: &mut Criterion) {
             2.0 * half[0],
             2.0 * half[1],
             q0,
-            options(false, true, EasSpace::SolidShell9),
+            options(false, true, EasSpace::SOLID_SHELL9),
         )
         .unwrap();
         bench(c, "shell9 continuum ans-thickness+eas9 3x3x2", el);

@@ -73,85 +73,128 @@ pub enum ContinuumLaw {
     Decoupled,
 }
 
-/// Spaces of enhanced assumed strains. Components are the local strain tensor
-/// `[E₁₁, E₂₂, E₃₃, E₁₂, E₁₃, E₂₃]`; monomials in `(ξ, η, ζ)`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum EasSpace {
-    #[default]
-    None,
+/// One mode of an enhanced-strain space: `factor · ξ^a η^b ζ^c` in the local strain
+/// component `component` (`[E₁₁, E₂₂, E₃₃, E₁₂, E₁₃, E₂₃]`, the module's Voigt order).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EasMode {
+    /// Index of the local strain component.
+    pub component: usize,
+    /// Exponents `[a, b, c]` of `ξ^a η^b ζ^c`.
+    pub powers: [u8; 3],
+    /// Constant factor (½ for a shear strain `2E₁₂` mode written on `E₁₂`).
+    pub factor: f64,
+}
+
+const fn mode(component: usize, powers: [u8; 3], factor: f64) -> EasMode {
+    EasMode {
+        component,
+        powers,
+        factor,
+    }
+}
+
+const E11: usize = 0;
+const E22: usize = 1;
+const E33: usize = 2;
+const E12: usize = 3;
+
+/// A space of enhanced assumed strains (thesis eq. 18.58–18.59): the natural-coordinate
+/// interpolation `M̂(ξ)` as a list of monomial modes, declared as data so that any crate can
+/// add one (register it with [`crate::registry::Registry::register_eas`] to use it by name).
+/// Every space must satisfy the patch condition eq. 18.60, `∫ M̂ dξ = 0`, which is checked
+/// when an element is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EasSpace {
+    /// Name in scene files (`eas = "…"`).
+    pub name: &'static str,
+    /// One line: what the space is and its source.
+    pub description: &'static str,
+    /// The modes, one per enhanced parameter `α_j`.
+    pub modes: &'static [EasMode],
+}
+
+impl Default for EasSpace {
+    fn default() -> Self {
+        Self::NONE
+    }
+}
+
+impl EasSpace {
+    /// No enhancement.
+    pub const NONE: Self = Self {
+        name: "none",
+        description: "no enhanced strains",
+        modes: &[],
+    };
     /// `E₃₃ = ζ α` (1 parameter): a linear thickness strain through the thickness, the
     /// minimal cure of Poisson thickness locking for fields linear in `ζ`.
-    ThicknessLinear,
+    pub const THICKNESS_LINEAR: Self = Self {
+        name: "thickness-linear",
+        description: "E33 = zeta alpha (1 parameter): the minimal cure of Poisson thickness locking",
+        modes: &[mode(E33, [0, 0, 1], 1.0)],
+    };
     /// The 5-parameter space of Yamashita et al. (2015) used by Chrono's 3423 element:
     /// `E₁₁: ξ`, `E₂₂: η`, `2E₁₂: ξ, η` (the in-plane modes of Andelfinger and Ramm 1993)
     /// and `E₃₃: ζ`.
-    Yamashita5,
+    pub const YAMASHITA5: Self = Self {
+        name: "yamashita5",
+        description: "E11: xi, E22: eta, 2E12: xi, eta, E33: zeta (5 parameters; Yamashita et al. 2015, \
+                      Chrono's 3423)",
+        modes: &[
+            mode(E11, [1, 0, 0], 1.0),
+            mode(E22, [0, 1, 0], 1.0),
+            mode(E12, [1, 0, 0], 0.5),
+            mode(E12, [0, 1, 0], 0.5),
+            mode(E33, [0, 0, 1], 1.0),
+        ],
+    };
     /// `E₃₃ = ζ (α₁ + α₂ ξ + α₃ η + α₄ ξη + α₅ ξ² + α₆ η² + α₇ ξ²η + α₈ ξη² + α₉ ξ²η²)`:
     /// the 9-parameter thickness enhancement of quadratic solid shells (thesis eq. 18.65,
     /// reference [32]; the polynomial missing from the thesis text is the biquadratic
     /// Lagrange space times ζ, after Hauptmann and Schweizerhof's 9-node solid shell).
-    SolidShell9,
-}
+    pub const SOLID_SHELL9: Self = Self {
+        name: "solid-shell9",
+        description: "E33 = zeta times the biquadratic Lagrange space (9 parameters; thesis eq. 18.65, \
+                      Hauptmann and Schweizerhof)",
+        modes: &[
+            mode(E33, [0, 0, 1], 1.0),
+            mode(E33, [1, 0, 1], 1.0),
+            mode(E33, [0, 1, 1], 1.0),
+            mode(E33, [1, 1, 1], 1.0),
+            mode(E33, [2, 0, 1], 1.0),
+            mode(E33, [0, 2, 1], 1.0),
+            mode(E33, [2, 1, 1], 1.0),
+            mode(E33, [1, 2, 1], 1.0),
+            mode(E33, [2, 2, 1], 1.0),
+        ],
+    };
+    /// The spaces this crate declares.
+    pub const STANDARD: [Self; 4] = [
+        Self::NONE,
+        Self::THICKNESS_LINEAR,
+        Self::YAMASHITA5,
+        Self::SOLID_SHELL9,
+    ];
 
-impl EasSpace {
-    /// `(component, [pξ, pη, pζ], factor)` of each parameter's `M̂` column.
-    pub fn columns(&self) -> Vec<(usize, [u8; 3], f64)> {
-        const E11: usize = 0;
-        const E22: usize = 1;
-        const E33: usize = 2;
-        const E12: usize = 3;
-        match self {
-            EasSpace::None => vec![],
-            EasSpace::ThicknessLinear => vec![(E33, [0, 0, 1], 1.0)],
-            EasSpace::Yamashita5 => vec![
-                (E11, [1, 0, 0], 1.0),
-                (E22, [0, 1, 0], 1.0),
-                (E12, [1, 0, 0], 0.5),
-                (E12, [0, 1, 0], 0.5),
-                (E33, [0, 0, 1], 1.0),
-            ],
-            EasSpace::SolidShell9 => [
-                [0, 0],
-                [1, 0],
-                [0, 1],
-                [1, 1],
-                [2, 0],
-                [0, 2],
-                [2, 1],
-                [1, 2],
-                [2, 2],
-            ]
-            .iter()
-            .map(|&[a, b]| (E33, [a, b, 1], 1.0))
-            .collect(),
-        }
-    }
-
+    /// The number of enhanced parameters.
     pub fn len(&self) -> usize {
-        self.columns().len()
+        self.modes.len()
     }
 
+    /// Whether the space is empty (no enhancement).
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    pub fn name(&self) -> &'static str {
-        match self {
-            EasSpace::None => "none",
-            EasSpace::ThicknessLinear => "thickness-linear",
-            EasSpace::Yamashita5 => "yamashita5",
-            EasSpace::SolidShell9 => "solid-shell9",
-        }
+        self.modes.is_empty()
     }
 
     /// `M̂(ξ)`: one local strain tensor (Voigt order of the module) per parameter.
     pub fn basis(&self, xi: [f64; 3]) -> Vec<[f64; 6]> {
-        self.columns()
-            .into_iter()
-            .map(|(comp, p, f)| {
+        self.modes
+            .iter()
+            .map(|m| {
+                let p = m.powers;
                 let mut col = [0.0; 6];
-                col[comp] = f * xi[0].powi(p[0] as i32) * xi[1].powi(p[1] as i32) * xi[2].powi(p[2] as i32);
+                col[m.component] =
+                    m.factor * xi[0].powi(p[0] as i32) * xi[1].powi(p[1] as i32) * xi[2].powi(p[2] as i32);
                 col
             })
             .collect()
@@ -175,22 +218,19 @@ impl EasSpace {
 }
 
 /// Options of the continuum energy.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ContinuumOptions {
-    #[serde(default)]
+    /// The material law.
     pub law: ContinuumLaw,
-    /// Assumed natural transverse shear strains (Dvorkin–Bathe for 4-node, MITC8 for 8-node).
-    #[serde(default)]
+    /// Assumed natural transverse shear strains (Dvorkin–Bathe for 4-node, MITC8 for
+    /// 8-node, MITC9 for 9-node elements).
     pub ans_shear: bool,
     /// Assumed natural thickness strain sampled at the nodes.
-    #[serde(default)]
     pub thickness_ans: bool,
-    #[serde(default)]
+    /// The enhanced-strain space.
     pub eas: EasSpace,
     /// Gauss points per direction `(ξ, η, ζ)`; default: full in-plane (nodes per side, 4
     /// for the quartic fully parameterized element), 2 through the thickness.
-    #[serde(default)]
     pub rule: Option<[usize; 3]>,
 }
 
@@ -220,8 +260,8 @@ impl ContinuumOptions {
         if self.thickness_ans {
             s += " + ans-thickness";
         }
-        if self.eas != EasSpace::None {
-            s += &format!(" + eas-{}", self.eas.name());
+        if !self.eas.is_empty() {
+            s += &format!(" + eas-{}", self.eas.name);
         }
         s
     }
@@ -320,7 +360,7 @@ impl Continuum {
         if residual > 1e-14 {
             return Err(format!(
                 "EAS space {} violates the patch-test condition ∫ M̂ dV = 0 (eq. 18.60): residual {residual:.3e}",
-                options.eas.name()
+                options.eas.name
             ));
         }
         let shear = if !options.ans_shear {
@@ -524,15 +564,15 @@ impl Density<6> for Continuum {
                 // G = s · T₀ M̂(ξ), a tensor in the centre frame, rotated into the frame of the
                 // point (where the compatible strain lives); s = det J₀(0)/det J₀(ξ) for modes
                 // even in ζ, det J₀(ξ, η, 0)/det J₀(ξ) for modes odd in ζ (module docs).
-                let columns = self.eas.columns();
-                let det_mid = if columns.iter().any(|c| c.1[2] % 2 == 1) {
+                let columns = self.eas.modes;
+                let det_mid = if columns.iter().any(|c| c.powers[2] % 2 == 1) {
                     self.midsurface_determinant(xi)?
                 } else {
                     det0
                 };
                 let mut out = Vec::with_capacity(6 * self.eas.len());
-                for (m, column) in self.eas.basis(xi).into_iter().zip(&columns) {
-                    let s = if column.1[2] % 2 == 1 {
+                for (m, column) in self.eas.basis(xi).into_iter().zip(columns) {
+                    let s = if column.powers[2] % 2 == 1 {
                         det_mid / det
                     } else {
                         det0 / det
@@ -679,7 +719,11 @@ pub fn continuum_eas<I: Interpolation, const A: usize>(
     continuum_element(material, [thickness, length, width], q0, options, EasTerm::new)
 }
 
-/// A continuum element of any EAS space, boxed.
+/// The largest EAS space [`continuum`] builds from a runtime space (larger ones by type,
+/// with [`continuum_eas`]).
+pub const MAX_EAS_BY_NAME: usize = 9;
+
+/// A continuum element of any EAS space of up to [`MAX_EAS_BY_NAME`] parameters, boxed.
 pub fn continuum<I: Interpolation>(
     material: Elastic,
     thickness: f64,
@@ -688,20 +732,22 @@ pub fn continuum<I: Interpolation>(
     q0: Vec<f64>,
     options: ContinuumOptions,
 ) -> Result<Box<dyn Element>, String> {
-    Ok(match options.eas {
-        EasSpace::None => Box::new(continuum_plain::<I>(
-            material, thickness, length, width, q0, options,
-        )?),
-        EasSpace::ThicknessLinear => Box::new(continuum_eas::<I, 1>(
-            material, thickness, length, width, q0, options,
-        )?),
-        EasSpace::Yamashita5 => Box::new(continuum_eas::<I, 5>(
-            material, thickness, length, width, q0, options,
-        )?),
-        EasSpace::SolidShell9 => Box::new(continuum_eas::<I, 9>(
-            material, thickness, length, width, q0, options,
-        )?),
-    })
+    macro_rules! by_size {
+        ($($a:literal)*) => {
+            match options.eas.len() {
+                0 => Box::new(continuum_plain::<I>(material, thickness, length, width, q0, options)?),
+                $($a => Box::new(continuum_eas::<I, $a>(material, thickness, length, width, q0, options)?),)*
+                n => {
+                    return Err(format!(
+                        "EAS space \"{}\" has {n} parameters; spaces of 1 to {} parameters are built by \
+                         name (build larger ones by type with continuum_eas::<I, {n}>)",
+                        options.eas.name, MAX_EAS_BY_NAME
+                    ))
+                }
+            }
+        };
+    }
+    Ok(by_size!(1 2 3 4 5 6 7 8 9))
 }
 
 #[cfg(test)]
@@ -710,12 +756,8 @@ mod tests {
 
     #[test]
     fn every_eas_space_satisfies_the_patch_condition() {
-        for s in [
-            EasSpace::ThicknessLinear,
-            EasSpace::Yamashita5,
-            EasSpace::SolidShell9,
-        ] {
-            assert!(s.patch_condition_residual() < 1e-15, "{}", s.name());
+        for s in EasSpace::STANDARD {
+            assert!(s.patch_condition_residual() < 1e-15, "{}", s.name);
         }
     }
 
@@ -742,7 +784,7 @@ mod tests {
             1.0,
             1.0,
             q0::<crate::Shell4>(h),
-            opts(true, EasSpace::Yamashita5),
+            opts(true, EasSpace::YAMASHITA5),
         )
         .unwrap();
         let batch = e3423.model().term().batch().expect("3423-like batched");
@@ -753,7 +795,7 @@ mod tests {
             1.0,
             1.0,
             q0::<crate::ShellFp48>(h),
-            opts(false, EasSpace::None),
+            opts(false, EasSpace::NONE),
         )
         .unwrap();
         assert!(e3443.model().batch().is_some(), "3443-like batched");
@@ -763,7 +805,7 @@ mod tests {
             1.0,
             1.0,
             q0::<crate::Shell8Q>(h),
-            opts(false, EasSpace::None),
+            opts(false, EasSpace::NONE),
         )
         .unwrap();
         assert!(e3833.model().batch().is_some(), "3833-like batched");

@@ -11,13 +11,17 @@ use ancf_core::term::Term;
 use serde::{Deserialize, Serialize};
 
 /// Options of a thin plate element: quadrature per energy part and the curvature measure.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, ancf_derive::Documented)]
+#[serde(deny_unknown_fields, default)]
 pub struct ThinPlateOptions {
-    /// Rule for the membrane energy (per direction).
+    /// Quadrature of the membrane energy per direction, `{ gauss = n }` or
+    /// `{ lobatto = n }` (default `{ gauss = 3 }`); a rule other than the bending rule splits
+    /// the energy into two terms (disjoint rules against membrane locking).
     pub membrane_rule: RuleKind,
-    /// Rule for the bending energy (per direction).
+    /// Quadrature of the bending energy per direction (default `{ gauss = 3 }`).
     pub bending_rule: RuleKind,
+    /// Curvature measure: `thesis` (`r_αβ·n/|n|³`, thesis eq. 6.21, the default) or
+    /// `unit-normal` (`r_αβ·n/|n|`).
     pub curvature: CurvatureMeasure,
 }
 

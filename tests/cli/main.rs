@@ -1,6 +1,8 @@
 //! The command-line tool on good and malformed scenes: every bad input exits non-zero with
 //! a message naming the problem (and the line), and nothing panics.
 
+mod registry;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -113,7 +113,7 @@ continuum_properties!(shell4_plain, Shell4, 32, false, |m, h, l, w, q0, law| {
         l,
         w,
         q0,
-        ContinuumOptions::new(law, false, false, EasSpace::None),
+        ContinuumOptions::new(law, false, false, EasSpace::NONE),
     )
 });
 continuum_properties!(shell4_ans, Shell4, 32, false, |m, h, l, w, q0, law| {
@@ -123,7 +123,7 @@ continuum_properties!(shell4_ans, Shell4, 32, false, |m, h, l, w, q0, law| {
         l,
         w,
         q0,
-        ContinuumOptions::new(law, true, true, EasSpace::None),
+        ContinuumOptions::new(law, true, true, EasSpace::NONE),
     )
 });
 // 3423-like: ANS shear + corner thickness ANS + 5-parameter EAS
@@ -139,7 +139,7 @@ continuum_properties!(
             l,
             w,
             q0,
-            ContinuumOptions::new(law, true, true, EasSpace::Yamashita5),
+            ContinuumOptions::new(law, true, true, EasSpace::YAMASHITA5),
         )
     }
 );
@@ -150,7 +150,7 @@ continuum_properties!(shell4_eas1, Shell4, 16, false, |m, h, l, w, q0, law| {
         l,
         w,
         q0,
-        ContinuumOptions::new(law, false, false, EasSpace::ThicknessLinear),
+        ContinuumOptions::new(law, false, false, EasSpace::THICKNESS_LINEAR),
     )
 });
 // 8-node r, r_z
@@ -161,7 +161,7 @@ continuum_properties!(shell8_plain, Shell8, 16, false, |m, h, l, w, q0, law| {
         l,
         w,
         q0,
-        ContinuumOptions::new(law, false, false, EasSpace::None),
+        ContinuumOptions::new(law, false, false, EasSpace::NONE),
     )
 });
 continuum_properties!(shell8_ans_eas9, Shell8, 12, false, |m, h, l, w, q0, law| {
@@ -171,7 +171,7 @@ continuum_properties!(shell8_ans_eas9, Shell8, 12, false, |m, h, l, w, q0, law| 
         l,
         w,
         q0,
-        ContinuumOptions::new(law, true, true, EasSpace::SolidShell9),
+        ContinuumOptions::new(law, true, true, EasSpace::SOLID_SHELL9),
     )
 });
 // 9-node r, r_z with MITC9 shear
@@ -182,7 +182,7 @@ continuum_properties!(shell9_ans_eas9, Shell9, 12, false, |m, h, l, w, q0, law| 
         l,
         w,
         q0,
-        ContinuumOptions::new(law, true, true, EasSpace::SolidShell9),
+        ContinuumOptions::new(law, true, true, EasSpace::SOLID_SHELL9),
     )
 });
 // 3833-like: 8-node r, r_z, r_zz, 3×3×2
@@ -193,7 +193,7 @@ continuum_properties!(shell8q_3833_like, Shell8Q, 12, false, |m, h, l, w, q0, la
         l,
         w,
         q0,
-        ContinuumOptions::new(law, false, false, EasSpace::None),
+        ContinuumOptions::new(law, false, false, EasSpace::NONE),
     )
 });
 // 3443-like: fully parameterized, 4×4×2 (a single element: its in-plane slopes are its own)
@@ -204,7 +204,7 @@ continuum_properties!(fp48_3443_like, ShellFp48, 16, false, |m, h, l, w, q0, law
         l,
         w,
         q0,
-        ContinuumOptions::new(law, false, false, EasSpace::None),
+        ContinuumOptions::new(law, false, false, EasSpace::NONE),
     )
 });
 continuum_properties!(fp48_eas1, ShellFp48, 12, true, |m, h, l, w, q0, law| {
@@ -214,7 +214,7 @@ continuum_properties!(fp48_eas1, ShellFp48, 12, true, |m, h, l, w, q0, law| {
         l,
         w,
         q0,
-        ContinuumOptions::new(law, false, false, EasSpace::ThicknessLinear),
+        ContinuumOptions::new(law, false, false, EasSpace::THICKNESS_LINEAR),
     )
 });
 
@@ -269,11 +269,11 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(16))]
     #[test]
     fn kronecker_and_dense_accumulations_agree(c in case(3 * Shell8::N_SHAPE, false)) {
-        accumulations_agree::<Shell8>(&c, ContinuumOptions::new(c.law, true, true, EasSpace::None))?;
-        accumulations_agree::<Shell8>(&c, ContinuumOptions::new(c.law, false, false, EasSpace::None))?;
+        accumulations_agree::<Shell8>(&c, ContinuumOptions::new(c.law, true, true, EasSpace::NONE))?;
+        accumulations_agree::<Shell8>(&c, ContinuumOptions::new(c.law, false, false, EasSpace::NONE))?;
     }
     #[test]
     fn kronecker_and_dense_accumulations_agree_bilinear(c in case(3 * Shell4::N_SHAPE, false)) {
-        accumulations_agree::<Shell4>(&c, ContinuumOptions::new(c.law, true, true, EasSpace::None))?;
+        accumulations_agree::<Shell4>(&c, ContinuumOptions::new(c.law, true, true, EasSpace::NONE))?;
     }
 }

@@ -669,7 +669,9 @@ const fn fp48_variant(peer: &'static str, options: ContinuumOptions, pass: [bool
 }
 
 use ContinuumLaw::{Decoupled, Svk};
-use EasSpace::{SolidShell9, ThicknessLinear, Yamashita5};
+const SOLID_SHELL9: EasSpace = EasSpace::SOLID_SHELL9;
+const THICKNESS_LINEAR: EasSpace = EasSpace::THICKNESS_LINEAR;
+const YAMASHITA5: EasSpace = EasSpace::YAMASHITA5;
 
 const P: bool = true;
 const F: bool = false;
@@ -737,12 +739,12 @@ const EXPECTED: [Expected; 33] = [
     continuum_variant(
         "shell4",
         "3423",
-        solid(Svk, true, true, Yamashita5),
+        solid(Svk, true, true, YAMASHITA5),
         [P, P, P, P, P, P],
     ),
     // 3443-like: the quartic midplane field contains the quadratic w; bending passes on the
     // affine patches (4e-6), Poisson-locked in the energy (1.174).
-    fp48_variant("3443", solid(Svk, false, false, EasSpace::None), [P, P, P, P]),
+    fp48_variant("3443", solid(Svk, false, false, EasSpace::NONE), [P, P, P, P]),
     // 3833-like: the r_zz field makes the thickness strain linear in ζ: no Poisson locking
     // (energy 1.00003), interior r_zz = k (w_xx + w_yy) reproduced. On the distorted patch it
     // fails like the 8-node element (the serendipity space lacks x², xy, y² on non-affine
@@ -750,7 +752,7 @@ const EXPECTED: [Expected; 33] = [
     continuum_variant(
         "shell8q",
         "3833",
-        solid(Svk, false, false, EasSpace::None),
+        solid(Svk, false, false, EasSpace::NONE),
         [P, F, P, P, P, P],
     ),
     // Full 2×2×2 rule: shear locking of the bilinear element, the same errors as the
@@ -759,13 +761,13 @@ const EXPECTED: [Expected; 33] = [
     continuum_variant(
         "shell4",
         "",
-        solid(Svk, false, false, EasSpace::None),
+        solid(Svk, false, false, EasSpace::NONE),
         [P, F, P, F, P, F],
     ),
     continuum_variant(
         "shell4",
         "",
-        solid(Svk, false, false, ThicknessLinear),
+        solid(Svk, false, false, THICKNESS_LINEAR),
         [P, F, P, F, P, F],
     ),
     // Like the midplane 8-node element: fails the distorted bending patch (3.8e-2, the
@@ -775,7 +777,7 @@ const EXPECTED: [Expected; 33] = [
     continuum_variant(
         "shell8",
         "",
-        solid(Svk, false, false, EasSpace::None),
+        solid(Svk, false, false, EasSpace::NONE),
         [P, F, P, P, P, P],
     ),
     // MITC8 shear passes the distorted patch (4.1e-6); the ζ (1, ξ, η, …, ξ²η²) space
@@ -784,7 +786,7 @@ const EXPECTED: [Expected; 33] = [
     continuum_variant(
         "shell8",
         "",
-        solid(Svk, true, true, SolidShell9),
+        solid(Svk, true, true, SOLID_SHELL9),
         [P, P, P, P, P, P],
     ),
     // The biquadratic space passes every patch (4.3e-6), Poisson-locked (1.174) without
@@ -792,37 +794,37 @@ const EXPECTED: [Expected; 33] = [
     continuum_variant(
         "shell9",
         "",
-        solid(Svk, false, false, EasSpace::None),
+        solid(Svk, false, false, EasSpace::NONE),
         [P, P, P, P, P, P],
     ),
     continuum_variant(
         "shell9",
         "",
-        solid(Svk, false, true, SolidShell9),
+        solid(Svk, false, true, SOLID_SHELL9),
         [P, P, P, P, P, P],
     ),
     continuum_variant(
         "shell9",
         "",
-        solid(Svk, true, true, SolidShell9),
+        solid(Svk, true, true, SOLID_SHELL9),
         [P, P, P, P, P, P],
     ),
     continuum_variant(
         "shell8",
         "",
-        solid(Decoupled, false, false, EasSpace::None),
+        solid(Decoupled, false, false, EasSpace::NONE),
         [P, F, P, P, P, P],
     ),
     // Affine patches only: the one-parameter thickness space represents E₃₃ = c ζ exactly
     // there (det J₀ constant), energy 1.00003.
-    fp48_variant("", solid(Svk, false, false, ThicknessLinear), [P, P, P, P]),
+    fp48_variant("", solid(Svk, false, false, THICKNESS_LINEAR), [P, P, P, P]),
     // Diagnostics of the 3423-like row. Without EAS it passes every patch (distorted bending
     // 5.4e-6: Dvorkin–Bathe shear removes the locking that fails the full-rule element and
     // the RI midplane element there), Poisson-locked (1.174).
     continuum_variant(
         "shell4",
         "",
-        solid(Svk, true, true, EasSpace::None),
+        solid(Svk, true, true, EasSpace::NONE),
         [P, P, P, P, P, P],
     ),
     // The one-parameter thickness space. With the Simo–Rifai centre scaling
@@ -833,13 +835,13 @@ const EXPECTED: [Expected; 33] = [
     continuum_variant(
         "shell4",
         "",
-        solid(Svk, true, false, ThicknessLinear),
+        solid(Svk, true, false, THICKNESS_LINEAR),
         [P, P, P, P, P, P],
     ),
     continuum_variant(
         "shell8",
         "",
-        solid(Svk, true, false, ThicknessLinear),
+        solid(Svk, true, false, THICKNESS_LINEAR),
         [P, P, P, P, P, P],
     ),
     // The decoupled law does not couple E₃₃ into the in-plane stress: the 3423-like options
@@ -847,7 +849,7 @@ const EXPECTED: [Expected; 33] = [
     continuum_variant(
         "shell4",
         "",
-        solid(Decoupled, true, true, Yamashita5),
+        solid(Decoupled, true, true, YAMASHITA5),
         [P, P, P, P, P, P],
     ),
 ];
@@ -980,7 +982,7 @@ fn rectangular_and_skewed_bending_patch_continuum() {
 /// field of the 8-node `r, r_z, r_zz` element makes it linear; ANS of the thickness strain
 /// does not, it only changes the in-plane interpolation).
 fn poisson_locked(v: &Expected) -> bool {
-    matches!(v.kind, Kind::Continuum(o) if o.law == Svk && o.eas == EasSpace::None) && v.element != "shell8q"
+    matches!(v.kind, Kind::Continuum(o) if o.law == Svk && o.eas == EasSpace::NONE) && v.element != "shell8q"
 }
 
 /// `W / W_plate` of the exact bending field with the thickness strain held constant through
@@ -1068,8 +1070,8 @@ fn trapezoid_patch(transposed: bool) -> Patch {
 #[test]
 fn yamashita5_membrane_follows_the_frame() {
     let k = NU / (1.0 - NU);
-    let y5 = solid(Svk, false, false, Yamashita5);
-    let plain = solid(Svk, false, false, EasSpace::None);
+    let y5 = solid(Svk, false, false, YAMASHITA5);
+    let plain = solid(Svk, false, false, EasSpace::NONE);
     let run = |o, transposed| {
         let e = run_patch::<Shell4>(
             &trapezoid_patch(transposed),

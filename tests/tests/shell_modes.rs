@@ -186,13 +186,17 @@ fn fully_integrated_meshes_have_only_the_rigid_modes() {
 /// quartic fully parameterized element), 2 through the thickness.
 fn continuum_variants() -> Vec<(&'static str, Box<Builder>)> {
     use ContinuumLaw::{Decoupled, Svk};
-    use EasSpace::{SolidShell9, ThicknessLinear, Yamashita5};
-    let none = EasSpace::None;
+    let (solid_shell9, thickness_linear, yamashita5) = (
+        EasSpace::SOLID_SHELL9,
+        EasSpace::THICKNESS_LINEAR,
+        EasSpace::YAMASHITA5,
+    );
+    let none = EasSpace::NONE;
     vec![
         // 3423-like: Dvorkin–Bathe shear, corner-tied thickness strain, 5-parameter EAS, 2×2×2.
         (
             "shell4 ans-shear + ans-thickness + eas-yamashita5",
-            solid::<Shell4>(ContinuumOptions::new(Svk, true, true, Yamashita5)),
+            solid::<Shell4>(ContinuumOptions::new(Svk, true, true, yamashita5)),
         ),
         // 3443-like: fully parameterized 4-node, 4×4×2.
         (
@@ -210,7 +214,7 @@ fn continuum_variants() -> Vec<(&'static str, Box<Builder>)> {
         ),
         (
             "shell4 eas-thickness-linear",
-            solid::<Shell4>(ContinuumOptions::new(Svk, false, false, ThicknessLinear)),
+            solid::<Shell4>(ContinuumOptions::new(Svk, false, false, thickness_linear)),
         ),
         (
             "shell8",
@@ -218,7 +222,7 @@ fn continuum_variants() -> Vec<(&'static str, Box<Builder>)> {
         ),
         (
             "shell8 ans-shear + ans-thickness + eas-solid-shell9",
-            solid::<Shell8>(ContinuumOptions::new(Svk, true, true, SolidShell9)),
+            solid::<Shell8>(ContinuumOptions::new(Svk, true, true, solid_shell9)),
         ),
         (
             "shell9",
@@ -226,11 +230,11 @@ fn continuum_variants() -> Vec<(&'static str, Box<Builder>)> {
         ),
         (
             "shell9 ans-thickness + eas-solid-shell9",
-            solid::<Shell9>(ContinuumOptions::new(Svk, false, true, SolidShell9)),
+            solid::<Shell9>(ContinuumOptions::new(Svk, false, true, solid_shell9)),
         ),
         (
             "shell9 ans-shear (MITC9) + ans-thickness + eas-solid-shell9",
-            solid::<Shell9>(ContinuumOptions::new(Svk, true, true, SolidShell9)),
+            solid::<Shell9>(ContinuumOptions::new(Svk, true, true, solid_shell9)),
         ),
         (
             "shell8 decoupled",
@@ -238,7 +242,7 @@ fn continuum_variants() -> Vec<(&'static str, Box<Builder>)> {
         ),
         (
             "fp48 eas-thickness-linear",
-            solid::<ShellFp48>(ContinuumOptions::new(Svk, false, false, ThicknessLinear)),
+            solid::<ShellFp48>(ContinuumOptions::new(Svk, false, false, thickness_linear)),
         ),
     ]
 }
