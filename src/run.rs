@@ -3,11 +3,13 @@
 use crate::output::vtu::VtuGrid;
 use crate::scene::{BuiltScene, SceneFile};
 use ancf_core::interpolation::Functional;
+use ancf_core::model::Model;
 use ancf_core::system::StaticSystem;
-use ancf_solvers::{solve_static, Progress, SolveReport};
+use ancf_solvers::{solve_static_controlled, Progress, SolveControl, SolveErrorKind, SolveReport};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Displacement of a named point.
@@ -29,9 +31,40 @@ pub struct RunTimings {
     pub output: f64,
 }
 
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    /// Written before the solve starts: a `result.json` still saying so belongs to a run
+    /// that was killed (or is still going).
+    Running,
+    /// The full load was reached.
+    Converged,
+    /// The solve stopped with an error; the state is the last converged one.
+    Failed,
+    /// The solve was interrupted (SIGINT); the state is the last converged one.
+    Interrupted,
+}
+
+/// A warning for the user (also printed in the summary).
+#[derive(Clone, Debug, Serialize)]
+pub struct RunWarning {
+    /// `round_off_floor`, `unstable_equilibrium`, `lu_fallback`, `output`, …
+    pub kind: String,
+    pub message: String,
+}
+
 /// The content of `result.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunResult {
+    /// `running` (written before solving), `converged`, `failed` or `interrupted`.
+    pub status: RunStatus,
+    /// Version of the program that wrote this file.
+    pub program_version: String,
+    /// `fnv1a64:` hash of the scene file's text, to tie the result to its input.
+    pub scene_hash: String,
+    /// The unit convention of every number below.
+    pub units: String,
     pub scene: String,
     pub title: Option<String>,
     pub variant: String,
@@ -41,7 +74,13 @@ pub struct RunResult {
     pub converged: bool,
     /// Load factor reached (1 when converged).
     pub load_factor: f64,
+    /// The last converged load factor, whose state is reported below (equal to
+    /// `load_factor`).
+    pub last_converged_load_factor: f64,
     pub error: Option<String>,
+    /// Everything the user must know about the result: round-off floor, unstable
+    /// equilibrium, LU fallbacks, output failures.
+    pub warnings: Vec<RunWarning>,
     pub points: BTreeMap<String, PointResult>,
     /// Total support reaction force on the positions (sum over fixed position coordinates).
     pub reaction_force: [f64; 3],
@@ -64,27 +103,265 @@ impl RunResult {
         );
         for (name, p) in &self.points {
             s += &format!(
-                "  {name}: displacement = [{:.6e}, {:.6e}, {:.6e}] m\n",
+                "  {name}: displacement = [{:.6e}, {:.6e}, {:.6e}] (scene length unit)\n",
                 p.displacement[0], p.displacement[1], p.displacement[2]
             );
         }
+        let status = match self.status {
+            RunStatus::Converged => "converged".to_string(),
+            RunStatus::Running => "running".to_string(),
+            RunStatus::Failed => format!("NOT converged (reached load factor {})", self.load_factor),
+            RunStatus::Interrupted => format!("INTERRUPTED at load factor {}", self.load_factor),
+        };
         s += &format!(
-            "  {} in {} Newton iterations over {} load step(s), {:.3} s (solve {:.3} s)\n",
-            if self.converged {
-                "converged"
-            } else {
-                "NOT converged"
-            },
+            "  {status} in {} Newton iterations over {} load step(s), {} cut(s), {:.3} s (solve {:.3} s)\n",
             self.newton_iterations,
             self.load_steps,
+            self.newton.cutbacks,
             self.timings.build + self.timings.solve + self.timings.output,
             self.timings.solve
         );
+        let c = &self.newton.convergence;
+        if c.relative_residual.is_finite() {
+            s += &format!(
+                "  final relative residual {:.2e} (tolerance {:.1e}, criterion {:?}, round-off floor ~{:.1e}){}\n",
+                c.relative_residual,
+                c.residual_tolerance,
+                c.criterion,
+                c.relative_round_off_floor,
+                if c.tolerance_met { "" } else { " — TOLERANCE NOT MET" }
+            );
+        }
+        for w in &self.warnings {
+            s += &format!("  warning: {}\n", w.message);
+        }
         if let Some(e) = &self.error {
             s += &format!("  error: {e}\n");
         }
         s
     }
+}
+
+/// FNV-1a (64 bit) of a text, as `fnv1a64:<16 hex digits>`.
+pub fn text_hash(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("fnv1a64:{h:016x}")
+}
+
+/// The program version written into `result.json`.
+pub const PROGRAM_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The unit note of `result.json`.
+pub const UNITS_NOTE: &str = "the scene's own consistent units: lengths and displacements in its \
+    length unit, forces in its force unit, energies in force × length";
+
+/// Names unknown `i` of a model as `node N, r_x, component y`.
+pub fn unknown_name(model: &Model, i: usize) -> String {
+    let Some(c) = model.coordinate_of_unknown(i) else {
+        return format!("unknown {i}");
+    };
+    let Some(v) = model.nodal_vectors().get(c / 3) else {
+        return format!("unknown {i}");
+    };
+    let p = model.node_reference_position(v.node);
+    format!(
+        "node {} at ({}, {}, {}), {}, component {}",
+        v.node,
+        p[0],
+        p[1],
+        p[2],
+        v.functional().name(),
+        ["x", "y", "z"][c % 3]
+    )
+}
+
+/// A sentence naming the unknowns (collapsed pivots) and the likely missing support.
+pub fn name_unknowns(model: &Model, unknowns: &[usize]) -> String {
+    if unknowns.is_empty() {
+        return String::new();
+    }
+    let names: Vec<String> = unknowns.iter().map(|&i| unknown_name(model, i)).collect();
+    let mut kinds: Vec<String> = Vec::new();
+    for &i in unknowns {
+        if let Some(c) = model.coordinate_of_unknown(i) {
+            if let Some(v) = model.nodal_vectors().get(c / 3) {
+                let k = format!("{} in {}", v.functional().name(), ["x", "y", "z"][c % 3]);
+                if !kinds.contains(&k) {
+                    kinds.push(k);
+                }
+            }
+        }
+    }
+    format!(
+        "; the free mode(s) involve {}{}; likely missing: a support fixing {}",
+        names.join("; "),
+        if unknowns.len() >= ancf_solvers::linear::MAX_COLLAPSED_REPORTED {
+            " (first ones listed)"
+        } else {
+            ""
+        },
+        kinds.join(", ")
+    )
+}
+
+/// The rigid-body motions (translations, infinitesimal rotations about the centroid, and
+/// their combinations) that leave every fixed or prescribed coordinate unchanged, each
+/// described in words (e.g. `rotation about z combined with translation in x, y`).
+pub fn free_rigid_modes(model: &Model) -> Vec<String> {
+    let q0 = model.reference_coordinates();
+    let vectors = model.nodal_vectors();
+    // Centroid and size of the nodes.
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut c = [0.0; 3];
+    let mut count = 0.0;
+    for (k, v) in vectors.iter().enumerate() {
+        if v.functional == (0, 0, 0) {
+            for a in 0..3 {
+                let x = q0[3 * k + a];
+                lo[a] = lo[a].min(x);
+                hi[a] = hi[a].max(x);
+                c[a] += x;
+            }
+            count += 1.0;
+        }
+    }
+    if count == 0.0 {
+        return Vec::new();
+    }
+    c.iter_mut().for_each(|x| *x /= count);
+    let size = (0..3).map(|a| (hi[a] - lo[a]).powi(2)).sum::<f64>().sqrt();
+    let size = if size > 0.0 && size.is_finite() { size } else { 1.0 };
+    let cross = |b: usize, g: [f64; 3]| -> [f64; 3] {
+        let mut e = [0.0; 3];
+        e[b] = 1.0;
+        [
+            e[1] * g[2] - e[2] * g[1],
+            e[2] * g[0] - e[0] * g[2],
+            e[0] * g[1] - e[1] * g[0],
+        ]
+    };
+    // Gram matrix G = Aᵀ A of the rigid motions' values at the fixed coordinates.
+    let mut gram = [[0.0f64; 6]; 6];
+    for (k, v) in vectors.iter().enumerate() {
+        let fixed: Vec<usize> = (0..3).filter(|a| model.is_fixed(3 * k + a)).collect();
+        if fixed.is_empty() {
+            continue;
+        }
+        let g = if v.functional == (0, 0, 0) {
+            [q0[3 * k] - c[0], q0[3 * k + 1] - c[1], q0[3 * k + 2] - c[2]]
+        } else {
+            [q0[3 * k], q0[3 * k + 1], q0[3 * k + 2]]
+        };
+        for &a in &fixed {
+            let mut row = [0.0; 6];
+            if v.functional == (0, 0, 0) {
+                row[a] = 1.0;
+            }
+            for b in 0..3 {
+                row[3 + b] = cross(b, g)[a] / size;
+            }
+            for i in 0..6 {
+                for j in 0..6 {
+                    gram[i][j] += row[i] * row[j];
+                }
+            }
+        }
+    }
+    // Null space of G by Gauss–Jordan elimination with full pivoting on the diagonal.
+    let scale = (0..6).map(|i| gram[i][i]).fold(0.0f64, f64::max);
+    let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
+    let mut m = gram;
+    let mut pivot_cols = Vec::new();
+    let mut row = 0;
+    for col in 0..6 {
+        let Some(p) = (row..6).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs())) else {
+            break;
+        };
+        if m[p][col].abs() <= tol {
+            continue;
+        }
+        m.swap(row, p);
+        let d = m[row][col];
+        for j in 0..6 {
+            m[row][j] /= d;
+        }
+        for i in 0..6 {
+            if i != row {
+                let f = m[i][col];
+                for j in 0..6 {
+                    m[i][j] -= f * m[row][j];
+                }
+            }
+        }
+        pivot_cols.push((row, col));
+        row += 1;
+    }
+    let names = [
+        "translation in x",
+        "translation in y",
+        "translation in z",
+        "rotation about x",
+        "rotation about y",
+        "rotation about z",
+    ];
+    let mut out = Vec::new();
+    for free in 0..6 {
+        if pivot_cols.iter().any(|(_, c)| *c == free) {
+            continue;
+        }
+        let mut a = [0.0; 6];
+        a[free] = 1.0;
+        for &(r, c) in &pivot_cols {
+            a[c] = -m[r][free];
+        }
+        let max = a.iter().fold(0.0f64, |x, y| x.max(y.abs()));
+        let others: Vec<&str> = (0..6)
+            .filter(|&j| j != free && a[j].abs() > 1e-6 * max)
+            .map(|j| names[j])
+            .collect();
+        out.push(if others.is_empty() {
+            names[free].to_string()
+        } else {
+            format!("{} combined with {}", names[free], others.join(", "))
+        });
+    }
+    out
+}
+
+/// Cheap checks after building and before solving: something to solve, and some load.
+pub fn preflight(built: &BuiltScene) -> Result<(), String> {
+    let model = &built.model;
+    if model.n_unknowns() == 0 {
+        return Err(format!(
+            "nothing to solve: the supports fix every one of the model's {} coordinates (0 unknowns); \
+             remove or narrow a [[support]]",
+            model.n_coordinates()
+        ));
+    }
+    let free = free_rigid_modes(model);
+    if !free.is_empty() {
+        return Err(format!(
+            "the model can move as a rigid body — {} — because the supports fix no coordinate \
+             these motions move; add supports: a translation needs r fixed in its direction at \
+             one node, a rotation needs a second supported node (e.g. fix r in x or y at a second \
+             node for a rotation about z)",
+            free.join("; ")
+        ));
+    }
+    // Scenes have no prescribed displacements or dead loads: the load is all there is.
+    if !(model.load_norm() > 0.0) {
+        return Err(
+            "no load: every [[load]] is zero (or there is none), so the solution is the reference \
+             state; add a [[load]] with a non-zero force"
+                .into(),
+        );
+    }
+    Ok(())
 }
 
 /// Peak resident set size from `/proc/self/status`.
@@ -102,19 +379,65 @@ pub fn solve(
     build_seconds: f64,
     observer: Option<&mut dyn FnMut(&Progress)>,
 ) -> (RunResult, Vec<f64>) {
+    solve_cancellable(file, built, build_seconds, observer, None)
+}
+
+/// [`solve`] with a cancellation flag (set by a SIGINT handler): the solve then ends with
+/// status `interrupted` and the last converged state.
+pub fn solve_cancellable(
+    file: &SceneFile,
+    built: &BuiltScene,
+    build_seconds: f64,
+    observer: Option<&mut dyn FnMut(&Progress)>,
+    cancel: Option<&AtomicBool>,
+) -> (RunResult, Vec<f64>) {
     let model = &built.model;
     let t = Instant::now();
-    let outcome = solve_static(model, &file.scene.analysis.newton, observer);
-    let solve_seconds = t.elapsed().as_secs_f64();
-    let (u, lambda, report, error) = match outcome {
-        Ok(s) => (s.unknowns, 1.0, s.report, None),
-        Err(e) => (
-            e.last_converged_unknowns.clone(),
-            e.last_converged_load_factor,
-            e.report.clone(),
-            Some(e.to_string()),
-        ),
+    let outcome = match preflight(built) {
+        Err(m) => Err(m),
+        Ok(()) => {
+            let control = SolveControl { observer, cancel };
+            Ok(solve_static_controlled(
+                model,
+                &file.scene.analysis.newton,
+                control,
+            ))
+        }
     };
+    let solve_seconds = t.elapsed().as_secs_f64();
+    let mut status = RunStatus::Converged;
+    let (u, lambda, report, error) = match outcome {
+        Err(m) => {
+            status = RunStatus::Failed;
+            (model.initial_unknowns(), 0.0, SolveReport::default(), Some(m))
+        }
+        Ok(Ok(s)) => (s.unknowns, 1.0, s.report, None),
+        Ok(Err(e)) => {
+            status = if e.kind == SolveErrorKind::Interrupted {
+                RunStatus::Interrupted
+            } else {
+                RunStatus::Failed
+            };
+            let msg = format!("{e}{}", name_unknowns(model, &e.unknowns));
+            (
+                e.last_converged_unknowns,
+                e.last_converged_load_factor,
+                e.report,
+                Some(msg),
+            )
+        }
+    };
+    let warnings = report
+        .warnings
+        .iter()
+        .map(|w| RunWarning {
+            kind: serde_json::to_value(w.kind)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_default(),
+            message: format!("{}{}", w.message, name_unknowns(model, &w.unknowns)),
+        })
+        .collect();
     let q = model.coordinates(&u);
     let q0 = model.reference_coordinates();
     let mut points = BTreeMap::new();
@@ -154,15 +477,21 @@ pub fn solve(
     let elastic_energy = model.energy_of(&q).unwrap_or(f64::NAN);
     let seconds = report.seconds;
     let result = RunResult {
+        status,
+        program_version: PROGRAM_VERSION.to_string(),
+        scene_hash: text_hash(&file.source),
+        units: UNITS_NOTE.to_string(),
         scene: file.path.display().to_string(),
         title: file.scene.title.clone(),
         variant: built.variant.name().to_string(),
         elements: model.n_elements(),
         nodes: model.n_nodes(),
         unknowns: model.n_unknowns(),
-        converged: error.is_none(),
+        converged: status == RunStatus::Converged,
         load_factor: lambda,
+        last_converged_load_factor: lambda,
         error,
+        warnings,
         points,
         reaction_force: reaction,
         elastic_energy,

@@ -404,6 +404,12 @@ impl Model {
         Some(Vector3::new(q[3 * v], q[3 * v + 1], q[3 * v + 2]))
     }
 
+    /// The global coordinate of unknown `i` (`3 · vector + component`, see
+    /// [`Model::nodal_vectors`]), or `None` if there is no such unknown.
+    pub fn coordinate_of_unknown(&self, i: usize) -> Option<usize> {
+        self.coord_of_unknown.get(i).copied()
+    }
+
     /// Whether a global coordinate is fixed or prescribed.
     pub fn is_fixed(&self, coord: usize) -> bool {
         self.unknown_of[coord] == usize::MAX

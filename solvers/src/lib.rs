@@ -16,9 +16,15 @@
 //! [`convergence_ratios`] returns `r_{k+1} / r_k²` to check it.
 //!
 //! A step converges when (configurably) the residual test
-//! `‖r‖ ≤ max(tol_r · λ · ‖F_ext‖, atol_r)` and the increment test
-//! `‖Δu‖ ≤ tol_u · ‖u‖ + atol_u` hold, where `Δu` is the Newton correction computed at
-//! the current iterate (an estimate of its error).
+//! `‖W r‖ ≤ tol_r · (λ ‖W F_ext‖ + ‖W F₀‖)` and the increment test
+//! `‖W⁻¹ Δu‖ ≤ tol_u · ‖W⁻¹ (u − u_ref)‖` hold, where `W = diag(|K⁰ᵢᵢ|^{-1/2})` weighs
+//! each equation by the reference tangent's diagonal (equations in force and in
+//! force × length units become comparable), `F₀` holds dead loads and the forces of
+//! prescribed coordinates, and `Δu` is the Newton correction computed at the current
+//! iterate (an estimate of its error). Both tests are invariant to the choice of units and
+//! to a rigid translation of the model. Round-off is never substituted for the
+//! tolerances: a step that stagnates at its round-off floor is reported
+//! ([`RoundOffPolicy`], [`SolveReport::warnings`], [`ConvergenceSummary`]).
 //!
 //! # Load stepping
 //!
@@ -27,7 +33,8 @@
 //! too many iterations, a non-finite residual, or an element error from a degenerate
 //! trial state — it is cut (halved by default) and retried from the last converged state;
 //! after fast convergence (≤ `fast_iterations`) the next step grows (×1.5 by default,
-//! capped to the remaining load). Below `min_step` the solve gives up and returns a
+//! capped to the remaining load), otherwise it is scaled by `√(target_iterations / k)`
+//! (within `[cut_factor, growth_factor]`), so steps grow again once they converge easily. Below `min_step` the solve gives up and returns a
 //! [`SolveError`] with the last converged load factor and unknowns. A singular tangent at
 //! the converged starting state of a step cannot be cured by cutting and ends the solve.
 //!
@@ -53,7 +60,9 @@ pub use linear::{
     SupernodalMode,
 };
 pub use newton::{
-    convergence_orders, convergence_ratios, solve_static, solve_static_with_solver, ConvergenceCriterion,
-    IterationRecord, LineSearchMethod, LineSearchOptions, LoadSteppingOptions, NewtonOptions, Progress,
-    ProgressEvent, SolveError, SolveErrorKind, SolveReport, StaticSolution, StepRecord, Timings,
+    convergence_orders, convergence_ratios, solve_static, solve_static_controlled, solve_static_with_solver,
+    solve_static_with_solver_controlled, ConvergenceCriterion, ConvergenceSummary, IterationRecord,
+    LineSearchMethod, LineSearchOptions, LoadSteppingOptions, NewtonOptions, Progress, ProgressEvent,
+    RoundOffPolicy, SolveControl, SolveError, SolveErrorKind, SolveReport, SolveWarning, StaticSolution,
+    StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
 };

@@ -261,8 +261,14 @@ pub struct SparseSymmetricSolver {
     active: Active,
     collapsed: Option<CollapsedPivot>,
     negative_pivots: Option<usize>,
+    /// Unknowns whose `LDLᵀ` pivot collapsed in the last factorization (at most
+    /// [`MAX_COLLAPSED_REPORTED`]), in elimination order.
+    collapsed_unknowns: Vec<usize>,
     stats: LinearSolverStats,
 }
+
+/// How many collapsed pivots [`SparseSymmetricSolver::collapsed_unknowns`] lists at most.
+pub const MAX_COLLAPSED_REPORTED: usize = 16;
 
 impl fmt::Debug for SparseSymmetricSolver {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -355,6 +361,7 @@ impl SparseSymmetricSolver {
             active: Active::None,
             collapsed: None,
             negative_pivots: None,
+            collapsed_unknowns: Vec::new(),
             stats: LinearSolverStats::default(),
         };
         if this.options.method == LinearMethod::Lu {
@@ -412,6 +419,15 @@ impl SparseSymmetricSolver {
         self.negative_pivots
     }
 
+    /// The unknowns whose `LDLᵀ` pivots collapsed in the last factorization (the first
+    /// [`MAX_COLLAPSED_REPORTED`], in elimination order; empty when none collapsed or the
+    /// factorization stopped at a non-finite pivot). A collapsed pivot at a stress-free
+    /// reference state is a rigid-body mode or a mechanism; these are the unknowns it
+    /// involves (the first is the cause, later ones may be its consequences).
+    pub fn collapsed_unknowns(&self) -> &[usize] {
+        &self.collapsed_unknowns
+    }
+
     /// Whether the symbolic `LDLᵀ` analysis chose faer's supernodal (blocked) variant
     /// rather than the simplicial one (`false` for [`LinearMethod::Lu`]).
     pub fn is_supernodal(&self) -> bool {
@@ -461,6 +477,7 @@ impl SparseSymmetricSolver {
         self.active = Active::None;
         self.collapsed = None;
         self.negative_pivots = None;
+        self.collapsed_unknowns.clear();
         if values.len() != self.col_idx.len() {
             return Err(LinearSolverError::DimensionMismatch {
                 what: "tangent values",
@@ -605,6 +622,9 @@ impl SparseSymmetricSolver {
                     let diag = self.values[self.diag_pos[i]].abs();
                     let ratio = if diag > 0.0 { d.abs() / diag } else { d.abs() };
                     let collapsed = !d.is_finite() || d.abs() <= f64::MIN_POSITIVE || ratio <= tol;
+                    if collapsed && self.collapsed_unknowns.len() < MAX_COLLAPSED_REPORTED {
+                        self.collapsed_unknowns.push(i);
+                    }
                     if collapsed && first.is_none() {
                         let r = if d.abs() <= f64::MIN_POSITIVE {
                             0.0

@@ -3,12 +3,15 @@
 //! See the [crate docs](crate) for the algorithm. The entry point is [`solve_static`].
 
 use std::fmt;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use ancf_core::system::StaticSystem;
 use serde::{Deserialize, Serialize};
 
-use crate::linear::{LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver};
+use crate::linear::{
+    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
+};
 
 /// Which convergence tests must pass.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -44,6 +47,24 @@ pub enum LineSearchMethod {
     #[default]
     Energy,
 }
+
+/// What a solve does when round-off keeps the requested residual tolerance out of reach
+/// (the attainable floor of the relative residual is above `residual_tolerance`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoundOffPolicy {
+    /// Accept the round-off-limited state and report a [`WarningKind::RoundOffFloor`]
+    /// warning with both numbers (default). A floor above [`ROUND_OFF_ACCEPT_LIMIT`] is
+    /// never accepted.
+    #[default]
+    Warn,
+    /// End the solve with [`SolveErrorKind::RoundOffFloor`].
+    Error,
+}
+
+/// A round-off-limited state whose relative residual is above this is never accepted,
+/// whatever [`RoundOffPolicy`]: the answer would be dominated by rounding errors.
+pub const ROUND_OFF_ACCEPT_LIMIT: f64 = 1e-3;
 
 /// Line search options.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -86,8 +107,14 @@ pub struct LoadSteppingOptions {
     pub adaptive: bool,
     /// Factor applied to the step after fast convergence (default 1.5).
     pub growth_factor: f64,
-    /// A step converging in at most this many iterations counts as fast (default 4).
+    /// A step converging in at most this many iterations counts as fast and grows the
+    /// next one by `growth_factor` (default 4).
     pub fast_iterations: usize,
+    /// Iteration target of the adaptive stepping (default 8): after a step that needed
+    /// `k > fast_iterations` iterations the next step is scaled by `√(target / k)`, kept
+    /// within `[cut_factor, growth_factor]` — it grows again while steps converge in
+    /// fewer iterations than the target and shrinks when they need more.
+    pub target_iterations: usize,
     /// Factor applied to a failed step (default 0.5).
     pub cut_factor: f64,
     /// Smallest load step (default `1e-6`); a cut below it ends the solve.
@@ -105,6 +132,7 @@ impl Default for LoadSteppingOptions {
             adaptive: true,
             growth_factor: 1.5,
             fast_iterations: 4,
+            target_iterations: 8,
             cut_factor: 0.5,
             min_step: 1e-6,
             max_step: 1.0,
@@ -118,21 +146,33 @@ impl Default for LoadSteppingOptions {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NewtonOptions {
-    /// Residual test: `‖r‖₂ ≤ max(residual_tolerance · λ · load_norm,
-    /// absolute_residual_tolerance)` (default `1e-8`).
+    /// Residual test: `‖W r‖₂ ≤ residual_tolerance · s(λ)` (default `1e-8`), where
+    /// `W = diag(|K⁰ᵢᵢ|^{-1/2})` weighs each equation by the reference tangent's diagonal
+    /// (so equations for positions, in force units, and for gradients, in force × length,
+    /// are compared in the same units, √energy) and `s(λ) = λ ‖W F_ext‖₂ + ‖W F₀‖₂` is
+    /// the scale of the applied loads (`F₀`: dead loads and the forces of prescribed
+    /// coordinates at the reference, i.e. reactions of prescribed displacements). When
+    /// both vanish, the internal-force scale `‖W K (u − u_ref)‖₂` is used. The test is
+    /// invariant to the choice of units and to a rigid translation of the model.
     pub residual_tolerance: f64,
-    /// Absolute floor of the residual test (default `1e-10`).
+    /// Optional absolute alternative of the residual test: `‖r‖₂ ≤ absolute_residual_tolerance`
+    /// (unweighted, in the model's force units; default 0 = off). Not unit-invariant.
     pub absolute_residual_tolerance: f64,
-    /// Increment test: `‖Δu‖₂ ≤ increment_tolerance · ‖u − u_ref‖₂ + absolute_increment_tolerance`,
-    /// with `Δu` the Newton correction computed at the current iterate and `u − u_ref` the
-    /// displacement from the reference configuration (default `1e-8`). A correction at the
-    /// rounding level of the coordinates (`‖Δu‖ ≤ 64 ε ‖u‖`) ends the step as converged
-    /// whatever the criterion: the residual's floor is set by round-off in the internal
-    /// forces, which no tolerance on the load can anticipate. For the same reason a residual
-    /// at its round-off floor `ε ‖K‖_max ‖u‖_max √n` ends the step as converged.
+    /// Increment test: `‖W⁻¹ Δu‖₂ ≤ increment_tolerance · ‖W⁻¹ (u − u_ref)‖₂`, with `Δu`
+    /// the Newton correction computed at the current iterate and `u − u_ref` the
+    /// displacement from the reference configuration (default `1e-8`).
+    ///
+    /// Round-off is never substituted for these tolerances: when the residual stagnates
+    /// at its round-off floor (about `ε ‖W |K| |u|‖₂`, which grows with the absolute
+    /// coordinates) or the correction is at the rounding level of the coordinates before
+    /// the tests hold, the step ends as round-off limited and [`NewtonOptions::round_off`]
+    /// decides: a warning naming both numbers (default) or an error.
     pub increment_tolerance: f64,
-    /// Absolute part of the increment test (default 0).
+    /// Optional absolute alternative of the increment test: `‖Δu‖₂ ≤
+    /// absolute_increment_tolerance` (coordinate units; default 0 = off).
     pub absolute_increment_tolerance: f64,
+    /// What to do when round-off keeps the tolerances out of reach (default: warn).
+    pub round_off: RoundOffPolicy,
     /// Which tests must pass (default both).
     pub convergence: ConvergenceCriterion,
     /// Maximum Newton corrections per load step (default 25).
@@ -152,9 +192,10 @@ impl Default for NewtonOptions {
     fn default() -> Self {
         Self {
             residual_tolerance: 1e-8,
-            absolute_residual_tolerance: 1e-10,
+            absolute_residual_tolerance: 0.0,
             increment_tolerance: 1e-8,
             absolute_increment_tolerance: 0.0,
+            round_off: RoundOffPolicy::Warn,
             convergence: ConvergenceCriterion::Both,
             max_iterations: 25,
             divergence_factor: 1e8,
@@ -185,6 +226,15 @@ impl NewtonOptions {
         let s = &self.stepping;
         if s.initial_steps == 0 {
             return Err("stepping.initial_steps must be ≥ 1".into());
+        }
+        if s.target_iterations == 0 {
+            return Err("stepping.target_iterations must be ≥ 1".into());
+        }
+        if self.max_iterations == 0 {
+            return Err("max_iterations must be ≥ 1".into());
+        }
+        if s.max_steps == 0 {
+            return Err("stepping.max_steps must be ≥ 1".into());
         }
         if !(s.growth_factor.is_finite() && s.growth_factor >= 1.0) {
             return Err(format!(
@@ -258,6 +308,13 @@ pub struct IterationRecord {
     pub residual_norm: f64,
     /// `‖Δu_k‖₂` of the Newton correction `Δu_k = −K⁻¹ r` (0 when not computed).
     pub increment_norm: f64,
+    /// `‖W r‖₂ / s(λ)`: the residual relative to the load scale (see
+    /// [`NewtonOptions::residual_tolerance`]).
+    #[serde(default)]
+    pub relative_residual: f64,
+    /// `‖W⁻¹ Δu‖₂ / ‖W⁻¹ (u − u_ref)‖₂` (0 when not computed, infinite at zero displacement).
+    #[serde(default)]
+    pub relative_increment: f64,
     /// Accepted line-search factor `α` (1 without line search; 0 when the correction was
     /// not applied: converged or failed).
     pub line_search_factor: f64,
@@ -284,6 +341,10 @@ pub struct StepRecord {
     /// in the step: at the converged state under [`ConvergenceCriterion::Both`] or
     /// [`ConvergenceCriterion::Increment`]. `None` if `LU` was used.
     pub negative_pivots: Option<usize>,
+    /// Whether the step ended round-off limited (converged without meeting the
+    /// tolerances, see [`RoundOffPolicy`]).
+    #[serde(default)]
+    pub round_off_limited: bool,
     /// Time split of the step.
     pub seconds: Timings,
     /// Its iterations.
@@ -324,6 +385,63 @@ pub fn convergence_orders(step: &StepRecord) -> Vec<f64> {
         .collect()
 }
 
+/// Kinds of [`SolveWarning`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WarningKind {
+    /// Round-off kept the residual (or increment) tolerance out of reach in some steps.
+    RoundOffFloor,
+    /// The tangent at the final converged state has negative eigenvalues.
+    UnstableEquilibrium,
+    /// `LDLᵀ` had a collapsed pivot or an inaccurate solution and `LU` was used.
+    LuFallback,
+    /// The tangent at the reference state is singular (a mechanism or rigid-body mode).
+    SingularReference,
+}
+
+/// Something the user must know about a solve that nevertheless produced a state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolveWarning {
+    /// What kind.
+    pub kind: WarningKind,
+    /// A sentence for the user, with the numbers and what to do.
+    pub message: String,
+    /// Unknowns it concerns (e.g. collapsed pivots), for the caller to name.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unknowns: Vec<usize>,
+}
+
+/// The convergence tests used and what the final state reached.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ConvergenceSummary {
+    /// Which tests had to pass.
+    pub criterion: ConvergenceCriterion,
+    /// The requested relative residual tolerance.
+    pub residual_tolerance: f64,
+    /// The requested relative increment tolerance.
+    pub increment_tolerance: f64,
+    /// The absolute residual alternative (0 = off).
+    pub absolute_residual_tolerance: f64,
+    /// The absolute increment alternative (0 = off).
+    pub absolute_increment_tolerance: f64,
+    /// `‖r‖₂` at the last converged state (the model's force units).
+    pub residual_norm: f64,
+    /// `‖W r‖₂ / s(λ)` there (compare with `residual_tolerance`).
+    pub relative_residual: f64,
+    /// `‖W⁻¹ Δu‖₂ / ‖W⁻¹ (u − u_ref)‖₂` of the last correction computed there (compare
+    /// with `increment_tolerance`; 0 when not computed).
+    pub relative_increment: f64,
+    /// The load scale `s(λ)` of the relative residual.
+    pub load_scale: f64,
+    /// Estimated round-off floor of the relative residual there, `ε ‖W |K| |u|‖₂ / s(λ)`.
+    pub relative_round_off_floor: f64,
+    /// Whether every converged step met the requested tests (false when some step was
+    /// round-off limited).
+    pub tolerance_met: bool,
+    /// Round-off-limited steps.
+    pub round_off_limited_steps: usize,
+}
+
 /// Totals of a solve.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SolveReport {
@@ -339,6 +457,12 @@ pub struct SolveReport {
     pub seconds: Timings,
     /// Linear solver counters: symbolic analyses vs numeric factorizations, fallbacks.
     pub linear: LinearSolverStats,
+    /// The convergence tests and the final state's residual, increment and floor.
+    #[serde(default)]
+    pub convergence: ConvergenceSummary,
+    /// Warnings: round-off floor, unstable equilibrium, LU fallbacks.
+    #[serde(default)]
+    pub warnings: Vec<SolveWarning>,
 }
 
 impl SolveReport {
@@ -398,6 +522,20 @@ pub enum SolveErrorKind {
         /// Attempts done.
         steps: usize,
     },
+    /// Round-off keeps the requested tolerance out of reach ([`RoundOffPolicy::Error`],
+    /// or a floor above [`ROUND_OFF_ACCEPT_LIMIT`]).
+    RoundOffFloor {
+        /// Relative residual reached.
+        relative_residual: f64,
+        /// Estimated relative round-off floor.
+        relative_floor: f64,
+        /// The requested relative tolerance.
+        tolerance: f64,
+        /// Load factor of the step.
+        load_factor: f64,
+    },
+    /// The cancellation flag was raised (e.g. by SIGINT).
+    Interrupted,
 }
 
 impl fmt::Display for SolveErrorKind {
@@ -422,7 +560,40 @@ impl fmt::Display for SolveErrorKind {
                 "load step cut below the minimum ({step:.3e}); last failure: {cause}"
             ),
             Self::MaxSteps { steps } => write!(f, "maximum number of load steps ({steps}) used up"),
+            Self::RoundOffFloor {
+                relative_residual,
+                relative_floor,
+                tolerance,
+                load_factor,
+            } => write!(
+                f,
+                "{}",
+                round_off_message(*relative_residual, *relative_floor, *tolerance, *load_factor)
+            ),
+            Self::Interrupted => f.write_str("interrupted"),
         }
+    }
+}
+
+fn round_off_message(rel: f64, floor: f64, tol: f64, lambda: f64) -> String {
+    format!(
+        "round-off limits the relative residual to about {floor:.1e} (reached {rel:.1e} at load \
+         factor {lambda}), above the requested residual_tolerance = {tol:.1e}; the floor grows with the \
+         coordinates' magnitude relative to the displacements (a model far from the origin, or \
+         a tiny load) and with the stiffness contrast: move the model closer to the origin, or \
+         set residual_tolerance ≥ {:.0e}",
+        suggest_tolerance(rel.max(floor)),
+    )
+}
+
+/// A tolerance a little above `x` (twice it, rounded up to one significant digit).
+fn suggest_tolerance(x: f64) -> f64 {
+    let y = 2.0 * x;
+    if y > 0.0 && y.is_finite() {
+        let m = 10f64.powf(y.log10().floor());
+        (y / m).ceil() * m
+    } else {
+        x
     }
 }
 
@@ -437,6 +608,9 @@ pub struct SolveError {
     pub last_converged_unknowns: Vec<f64>,
     /// Records and totals up to the failure.
     pub report: SolveReport,
+    /// Unknowns the failure is attributed to (collapsed pivots of a singular tangent),
+    /// for the caller to name; empty otherwise.
+    pub unknowns: Vec<usize>,
 }
 
 impl fmt::Display for SolveError {
@@ -493,6 +667,8 @@ struct StepFailure {
     /// Retrying with a smaller step cannot help (e.g. singular tangent at the converged
     /// starting state).
     fatal: bool,
+    /// Unknowns it is attributed to (collapsed pivots).
+    unknowns: Vec<usize>,
 }
 
 fn linear_kind(e: LinearSolverError) -> SolveErrorKind {
@@ -511,9 +687,62 @@ struct Workspace {
     r_trial: Vec<f64>,
 }
 
+#[derive(Clone, Copy, Debug)]
 struct StepOutcome {
     iterations: usize,
     residual_norm: f64,
+    relative_residual: f64,
+    relative_increment: f64,
+    load_scale: f64,
+    relative_floor: f64,
+    /// The tests were not met but round-off prevents further progress.
+    round_off_limited: bool,
+    /// Whether the residual test held (false only when round-off limited).
+    residual_met: bool,
+    /// Whether the last factorization is at the returned state.
+    factorized: bool,
+}
+
+/// The fixed scales of the convergence tests of one solve.
+#[derive(Default)]
+struct Scales {
+    /// `Wᵢ = |K⁰ᵢᵢ|^{-1/2}` from the first tangent (at the reference state); empty until
+    /// it is assembled.
+    w: Vec<f64>,
+    /// Position of each diagonal entry in the pattern's values.
+    diag_pos: Vec<usize>,
+    /// `‖W F_ext‖₂` (free rows).
+    f_ext: Vec<f64>,
+    /// `r(u_ref, 0)`: dead loads and forces of prescribed coordinates.
+    f0: Vec<f64>,
+    f_ext_w: f64,
+    f0_w: f64,
+}
+
+fn wnorm(v: &[f64], w: &[f64]) -> f64 {
+    v.iter()
+        .zip(w)
+        .map(|(x, s)| (x * s) * (x * s))
+        .sum::<f64>()
+        .sqrt()
+}
+
+fn wnorm_inv(v: &[f64], w: &[f64]) -> f64 {
+    v.iter()
+        .zip(w)
+        .map(|(x, s)| (x / s) * (x / s))
+        .sum::<f64>()
+        .sqrt()
+}
+
+fn relative(x: f64, scale: f64) -> f64 {
+    if scale > 0.0 {
+        x / scale
+    } else if x == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
 }
 
 struct Ctx<'a, 'o> {
@@ -521,11 +750,19 @@ struct Ctx<'a, 'o> {
     options: &'a NewtonOptions,
     solver: &'a mut SparseSymmetricSolver,
     observer: Option<&'a mut (dyn FnMut(&Progress) + 'o)>,
+    cancel: Option<&'a AtomicBool>,
     ws: Workspace,
     converged_lambda: f64,
     /// The unknowns of the reference configuration: increments are measured against the
     /// displacement `u − u_ref`, not against the absolute coordinates.
     u_ref: Vec<f64>,
+    scales: Scales,
+    /// Whether the next factorization is the first of the solve (at the reference state).
+    first_factorization: bool,
+    /// Collapsed pivots of the first factorization that fell back to `LU`.
+    lu_fallback_unknowns: Vec<usize>,
+    /// Collapsed pivots of the tangent at the reference state.
+    reference_collapsed: Vec<usize>,
 }
 
 impl Ctx<'_, '_> {
@@ -533,6 +770,61 @@ impl Ctx<'_, '_> {
         if let Some(obs) = self.observer.as_mut() {
             obs(&p);
         }
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+
+    /// Weights from the diagonal of the tangent just assembled (the reference state).
+    fn init_weights(&mut self) {
+        let d: Vec<f64> = self.scales.diag_pos.iter().map(|&p| self.ws.k[p].abs()).collect();
+        let good: Vec<f64> = d.iter().copied().filter(|x| *x > 0.0 && x.is_finite()).collect();
+        // A zero diagonal (an unknown without stiffness) makes the tangent singular; its
+        // weight only matters for the report, so any positive value will do.
+        let fallback = if good.is_empty() {
+            1.0
+        } else {
+            good.iter().sum::<f64>() / good.len() as f64
+        };
+        self.scales.w = d
+            .iter()
+            .map(|&x| 1.0 / if x > 0.0 && x.is_finite() { x } else { fallback }.sqrt())
+            .collect();
+        self.scales.f_ext_w = wnorm(&self.scales.f_ext, &self.scales.w);
+        self.scales.f0_w = wnorm(&self.scales.f0, &self.scales.w);
+    }
+
+    /// `‖W K (u − u_ref)‖₂` with the tangent just assembled: the internal-force scale.
+    fn internal_scale(&self, u: &[f64]) -> f64 {
+        let p = self.system.pattern();
+        let mut s = 0.0;
+        for i in 0..p.n {
+            let mut acc = 0.0;
+            for q in p.row_ptr[i]..p.row_ptr[i + 1] {
+                let j = p.col_idx[q];
+                acc += self.ws.k[q] * (u[j] - self.u_ref[j]);
+            }
+            let v = acc * self.scales.w[i];
+            s += v * v;
+        }
+        s.sqrt()
+    }
+
+    /// Round-off floor of `‖W r‖₂`: the internal forces are computed from the absolute
+    /// coordinates, so each equation carries an error of about `ε Σⱼ |Kᵢⱼ| |uⱼ|`.
+    fn round_off_floor(&self, u: &[f64]) -> f64 {
+        let p = self.system.pattern();
+        let mut s = 0.0;
+        for i in 0..p.n {
+            let mut acc = 0.0;
+            for q in p.row_ptr[i]..p.row_ptr[i + 1] {
+                acc += (self.ws.k[q] * u[p.col_idx[q]]).abs();
+            }
+            let v = acc * self.scales.w[i];
+            s += v * v;
+        }
+        f64::EPSILON * s.sqrt()
     }
 
     /// Newton iterations at load factor `lambda` from `u` (updated in place).
@@ -545,11 +837,21 @@ impl Ctx<'_, '_> {
     ) -> Result<StepOutcome, StepFailure> {
         let opt = self.options;
         let system = self.system;
-        let tol_r =
-            (opt.residual_tolerance * lambda.abs() * system.load_norm()).max(opt.absolute_residual_tolerance);
-        let mut r0 = f64::NAN;
-        let fail = |kind: SolveErrorKind| StepFailure { kind, fatal: false };
+        let mut wr0 = f64::NAN;
+        let mut wr_prev = f64::INFINITY;
+        let fail = |kind: SolveErrorKind| StepFailure {
+            kind,
+            fatal: false,
+            unknowns: Vec::new(),
+        };
         for k in 0..=opt.max_iterations {
+            if self.cancelled() {
+                return Err(StepFailure {
+                    kind: SolveErrorKind::Interrupted,
+                    fatal: true,
+                    unknowns: Vec::new(),
+                });
+            }
             let t_iter = Instant::now();
             let mut it = IterationRecord {
                 step,
@@ -557,6 +859,8 @@ impl Ctx<'_, '_> {
                 iteration: k,
                 residual_norm: f64::NAN,
                 increment_norm: 0.0,
+                relative_residual: f64::NAN,
+                relative_increment: 0.0,
                 line_search_factor: 0.0,
                 seconds: Timings::default(),
             };
@@ -582,26 +886,41 @@ impl Ctx<'_, '_> {
                     "residual norm at iteration {k} of the step to λ = {lambda}"
                 ))));
             }
-            if k == 0 {
-                r0 = rnorm;
+            if self.scales.w.is_empty() {
+                self.init_weights();
             }
-            // Round-off floor of the residual: forces are computed from absolute
-            // coordinates, so ‖r‖ cannot be resolved below about ε ‖K‖ ‖u‖ (a backward-error
-            // bound, with ‖K‖ the largest tangent entry and ‖u‖ the largest coordinate).
-            let k_max = self.ws.k.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let u_max = u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let floor = f64::EPSILON * k_max * u_max * (u.len() as f64).sqrt();
-            let at_floor = k > 0 && rnorm <= floor;
-            let res_ok = rnorm <= tol_r || at_floor;
+            let wr = wnorm(&self.ws.r, &self.scales.w);
+            let mut scale = lambda.abs() * self.scales.f_ext_w + self.scales.f0_w;
+            if scale.is_nan() || scale <= 0.0 {
+                scale = self.internal_scale(u);
+            }
+            let tol_w = opt.residual_tolerance * scale;
+            let rel_r = relative(wr, scale);
+            it.relative_residual = rel_r;
+            let floor = self.round_off_floor(u);
+            let rel_floor = relative(floor, scale);
+            let res_ok = wr <= tol_w
+                || (opt.absolute_residual_tolerance > 0.0 && rnorm <= opt.absolute_residual_tolerance);
+            let outcome = |iterations: usize, rel_inc: f64, limited: bool, factorized: bool| StepOutcome {
+                iterations,
+                residual_norm: rnorm,
+                relative_residual: rel_r,
+                relative_increment: rel_inc,
+                load_scale: scale,
+                relative_floor: rel_floor,
+                round_off_limited: limited,
+                residual_met: res_ok,
+                factorized,
+            };
             if opt.convergence == ConvergenceCriterion::Residual && res_ok {
                 finish(&mut it, record);
                 self.progress_iteration(step, k, lambda, rnorm);
-                return Ok(StepOutcome {
-                    iterations: k,
-                    residual_norm: rnorm,
-                });
+                return Ok(outcome(k, 0.0, false, false));
             }
-            if k > 0 && rnorm > opt.divergence_factor * r0.max(tol_r) {
+            if k == 0 {
+                wr0 = wr;
+            }
+            if k > 0 && wr > opt.divergence_factor * wr0.max(tol_w) {
                 finish(&mut it, record);
                 return Err(fail(SolveErrorKind::Diverged { residual_norm: rnorm }));
             }
@@ -611,10 +930,20 @@ impl Ctx<'_, '_> {
             for (n, r) in self.ws.neg_r.iter_mut().zip(&self.ws.r) {
                 *n = -r;
             }
-            let lin = self
-                .solver
-                .factorize(&self.ws.k)
-                .and_then(|_| self.solver.solve(&self.ws.neg_r, &mut self.ws.du));
+            let factorized = self.solver.factorize(&self.ws.k);
+            let first = std::mem::replace(&mut self.first_factorization, false);
+            let collapsed = self.solver.collapsed_unknowns().to_vec();
+            if first && !collapsed.is_empty() && self.solver.options().method != LinearMethod::Lu {
+                // A stress-free reference state with a singular tangent: a rigid-body mode
+                // or a mechanism (e.g. a zero-energy mode of under-integrated elements).
+                // The solve may still succeed when the load does not excite it; it is
+                // reported either way.
+                self.reference_collapsed = collapsed.clone();
+            }
+            let lin = factorized.and_then(|_| self.solver.solve(&self.ws.neg_r, &mut self.ws.du));
+            if self.solver.uses_lu() && self.lu_fallback_unknowns.is_empty() {
+                self.lu_fallback_unknowns = collapsed.clone();
+            }
             it.seconds.linear = t_lin.elapsed().as_secs_f64();
             record.negative_pivots = self.solver.negative_pivots();
             if let Err(e) = lin {
@@ -624,6 +953,7 @@ impl Ctx<'_, '_> {
                     // The tangent at the starting (converged) state does not depend on
                     // the load step: cutting cannot help.
                     fatal: k == 0,
+                    unknowns: collapsed,
                 });
             }
             let dnorm = norm(&self.ws.du);
@@ -634,32 +964,54 @@ impl Ctx<'_, '_> {
                     "Newton increment at iteration {k}"
                 ))));
             }
-            let displacement = u
+            let w = &self.scales.w;
+            let dnorm_w = wnorm_inv(&self.ws.du, w);
+            let disp_w = u
                 .iter()
                 .zip(&self.u_ref)
-                .map(|(a, b)| (a - b) * (a - b))
+                .zip(w)
+                .map(|((a, b), s)| ((a - b) / s) * ((a - b) / s))
                 .sum::<f64>()
                 .sqrt();
-            let inc_ok = dnorm <= opt.increment_tolerance * displacement + opt.absolute_increment_tolerance;
-            // A correction at the rounding level of the coordinates themselves means the
-            // iteration has reached machine precision: the residual cannot fall further
-            // (its floor is set by the internal force magnitudes, not by the load).
-            let at_round_off = at_floor || (k > 0 && dnorm <= 64.0 * f64::EPSILON * norm(u));
-            let converged = at_round_off
-                || match opt.convergence {
-                    ConvergenceCriterion::Both => res_ok && inc_ok,
-                    ConvergenceCriterion::Residual => res_ok,
-                    ConvergenceCriterion::Increment => inc_ok,
-                    ConvergenceCriterion::Either => res_ok || inc_ok,
-                };
+            let rel_inc = relative(dnorm_w, disp_w);
+            it.relative_increment = rel_inc;
+            let inc_ok = dnorm_w <= opt.increment_tolerance * disp_w
+                || (opt.absolute_increment_tolerance > 0.0 && dnorm <= opt.absolute_increment_tolerance);
+            let converged = match opt.convergence {
+                ConvergenceCriterion::Both => res_ok && inc_ok,
+                ConvergenceCriterion::Residual => res_ok,
+                ConvergenceCriterion::Increment => inc_ok,
+                ConvergenceCriterion::Either => res_ok || inc_ok,
+            };
             if converged {
                 finish(&mut it, record);
                 self.progress_iteration(step, k, lambda, rnorm);
-                return Ok(StepOutcome {
-                    iterations: k,
-                    residual_norm: rnorm,
-                });
+                return Ok(outcome(k, rel_inc, false, true));
             }
+            // Round-off: the residual stagnates at (or below) its estimated floor, or the
+            // correction is at the rounding level of the coordinates themselves. Neither
+            // can improve with more iterations; the tolerances are not met.
+            let stagnant = wr <= floor && wr > 0.5 * wr_prev;
+            let at_rounding = dnorm_w <= 64.0 * f64::EPSILON * wnorm_inv(u, w);
+            if (k > 0 && (stagnant || at_rounding)) || (k == opt.max_iterations && wr <= floor) {
+                finish(&mut it, record);
+                self.progress_iteration(step, k, lambda, rnorm);
+                if !res_ok && (opt.round_off == RoundOffPolicy::Error || rel_r > ROUND_OFF_ACCEPT_LIMIT) {
+                    return Err(StepFailure {
+                        kind: SolveErrorKind::RoundOffFloor {
+                            relative_residual: rel_r,
+                            relative_floor: rel_floor,
+                            tolerance: opt.residual_tolerance,
+                            load_factor: lambda,
+                        },
+                        // A smaller load step lowers the load scale: cutting cannot help.
+                        fatal: true,
+                        unknowns: Vec::new(),
+                    });
+                }
+                return Ok(outcome(k, rel_inc, true, true));
+            }
+            wr_prev = wr;
             if k == opt.max_iterations {
                 finish(&mut it, record);
                 return Err(fail(SolveErrorKind::MaxIterations {
@@ -715,7 +1067,6 @@ impl Ctx<'_, '_> {
         };
         self.notify(p);
     }
-
     /// Backtracking line search along `ws.du` from `u`. Returns the accepted `α`, or
     /// `None` if no trial state could be evaluated.
     fn line_search(&mut self, u: &[f64], lambda: f64, r_norm0: f64) -> Option<f64> {
@@ -761,6 +1112,17 @@ impl Ctx<'_, '_> {
     }
 }
 
+/// What a solve may be given besides the system and options: a progress observer and a
+/// cancellation flag.
+#[derive(Default)]
+pub struct SolveControl<'a, 'o> {
+    /// Called after every iteration, converged step and cut.
+    pub observer: Option<&'a mut (dyn FnMut(&Progress) + 'o)>,
+    /// When it becomes `true` (e.g. from a SIGINT handler) the solve stops at the next
+    /// iteration and returns [`SolveErrorKind::Interrupted`] with the last converged state.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
 /// Solves `r(u, 1) = 0` by Newton–Raphson with exact tangents from the reference state,
 /// with line search and adaptive load stepping. See the [crate docs](crate).
 ///
@@ -773,12 +1135,30 @@ pub fn solve_static(
     options: &NewtonOptions,
     observer: Option<&mut dyn FnMut(&Progress)>,
 ) -> Result<StaticSolution, SolveError> {
+    solve_static_controlled(
+        system,
+        options,
+        SolveControl {
+            observer,
+            cancel: None,
+        },
+    )
+}
+
+/// [`solve_static`] with a [`SolveControl`] (observer and cancellation flag).
+#[allow(clippy::result_large_err)]
+pub fn solve_static_controlled(
+    system: &dyn StaticSystem,
+    options: &NewtonOptions,
+    control: SolveControl<'_, '_>,
+) -> Result<StaticSolution, SolveError> {
     let u0 = system.initial_unknowns();
     let early = |kind: SolveErrorKind, u: Vec<f64>| SolveError {
         kind,
         last_converged_load_factor: 0.0,
         last_converged_unknowns: u,
         report: SolveReport::default(),
+        unknowns: Vec::new(),
     };
     if let Err(m) = options.validate() {
         return Err(early(SolveErrorKind::InvalidInput(m), u0));
@@ -787,7 +1167,7 @@ pub fn solve_static(
         Ok(s) => s,
         Err(e) => return Err(early(linear_kind(e), u0)),
     };
-    solve_static_with_solver(system, options, &mut solver, observer)
+    solve_static_with_solver_controlled(system, options, &mut solver, control)
 }
 
 /// [`solve_static`] with a caller-owned linear solver (built for `system.pattern()`), so
@@ -800,6 +1180,36 @@ pub fn solve_static_with_solver(
     solver: &mut SparseSymmetricSolver,
     observer: Option<&mut dyn FnMut(&Progress)>,
 ) -> Result<StaticSolution, SolveError> {
+    solve_static_with_solver_controlled(
+        system,
+        options,
+        solver,
+        SolveControl {
+            observer,
+            cancel: None,
+        },
+    )
+}
+
+/// Accumulates what the converged steps reached, for the [`ConvergenceSummary`] and the
+/// round-off warning.
+#[derive(Default)]
+struct RoundOffTally {
+    steps: usize,
+    /// Worst limited step with the residual test unmet: (relative residual, floor, λ).
+    residual: Option<(f64, f64, f64)>,
+    /// Worst limited step with only the increment test unmet: (relative increment, λ).
+    increment: Option<(f64, f64)>,
+}
+
+/// [`solve_static_with_solver`] with a [`SolveControl`].
+#[allow(clippy::result_large_err)]
+pub fn solve_static_with_solver_controlled(
+    system: &dyn StaticSystem,
+    options: &NewtonOptions,
+    solver: &mut SparseSymmetricSolver,
+    control: SolveControl<'_, '_>,
+) -> Result<StaticSolution, SolveError> {
     let t_total = Instant::now();
     let n = system.n_unknowns();
     let mut u = system.initial_unknowns();
@@ -809,6 +1219,7 @@ pub fn solve_static_with_solver(
         last_converged_load_factor: lambda,
         last_converged_unknowns: u,
         report,
+        unknowns: Vec::new(),
     };
     if let Err(m) = options.validate() {
         return Err(err(SolveErrorKind::InvalidInput(m), 0.0, u, report));
@@ -822,16 +1233,50 @@ pub fn solve_static_with_solver(
         );
         return Err(err(SolveErrorKind::InvalidInput(m), 0.0, u, report));
     }
+    if n == 0 {
+        return Err(err(
+            SolveErrorKind::InvalidInput("nothing to solve: the system has no unknowns".into()),
+            0.0,
+            u,
+            report,
+        ));
+    }
     if let Some(i) = u.iter().position(|v| !v.is_finite()) {
         let m = format!("initial unknown {i} is not finite");
         return Err(err(SolveErrorKind::InvalidInput(m), 0.0, u, report));
     }
-    let nnz = system.pattern().nnz();
+    // The load vectors at the reference: r(u_ref, λ) = Q_int(u_ref) − λ F_ext − F_dead.
+    let mut f0 = vec![0.0; n];
+    let mut f_ext = vec![0.0; n];
+    if let Err(e) = system
+        .residual(&u, 0.0, &mut f0)
+        .and_then(|_| system.residual(&u, 1.0, &mut f_ext))
+    {
+        return Err(err(SolveErrorKind::Element(e.message), 0.0, u, report));
+    }
+    for (f, r0) in f_ext.iter_mut().zip(&f0) {
+        *f = r0 - *f;
+    }
+    if let Some(i) = f0.iter().chain(&f_ext).position(|v| !v.is_finite()) {
+        let m = format!(
+            "the residual at the reference state is not finite (entry {})",
+            i % n
+        );
+        return Err(err(SolveErrorKind::NonFinite(m), 0.0, u, report));
+    }
+    let pattern = system.pattern();
+    let diag_pos: Vec<usize> = (0..n).map(|i| pattern.find(i, i).unwrap_or(usize::MAX)).collect();
+    if diag_pos.contains(&usize::MAX) {
+        let m = "the tangent's pattern lacks a diagonal entry".to_string();
+        return Err(err(SolveErrorKind::InvalidInput(m), 0.0, u, report));
+    }
+    let nnz = pattern.nnz();
     let mut ctx = Ctx {
         system,
         options,
         solver,
-        observer,
+        observer: control.observer,
+        cancel: control.cancel,
         ws: Workspace {
             r: vec![0.0; n],
             k: vec![0.0; nnz],
@@ -842,19 +1287,115 @@ pub fn solve_static_with_solver(
         },
         converged_lambda: 0.0,
         u_ref: u.clone(),
+        scales: Scales {
+            w: Vec::new(),
+            diag_pos,
+            f_ext,
+            f0,
+            f_ext_w: 0.0,
+            f0_w: 0.0,
+        },
+        first_factorization: true,
+        lu_fallback_unknowns: Vec::new(),
+        reference_collapsed: Vec::new(),
     };
     let st = &options.stepping;
     let mut lambda = 0.0_f64;
     let mut dl = (1.0 / st.initial_steps as f64).min(st.max_step);
     let mut attempt = 0usize;
     let mut trial_u = u.clone();
-    let finalize = |report: &mut SolveReport, solver: &SparseSymmetricSolver| {
-        report.seconds.total = t_total.elapsed().as_secs_f64();
-        report.linear = solver.stats().clone();
-    };
+    let mut tally = RoundOffTally::default();
+    let mut last: Option<StepOutcome> = None;
+    let finalize =
+        |report: &mut SolveReport, ctx: &mut Ctx, last: Option<StepOutcome>, tally: &RoundOffTally| {
+            report.seconds.total = t_total.elapsed().as_secs_f64();
+            report.linear = ctx.solver.stats().clone();
+            let o = options;
+            let mut c = ConvergenceSummary {
+                criterion: o.convergence,
+                residual_tolerance: o.residual_tolerance,
+                increment_tolerance: o.increment_tolerance,
+                absolute_residual_tolerance: o.absolute_residual_tolerance,
+                absolute_increment_tolerance: o.absolute_increment_tolerance,
+                residual_norm: f64::NAN,
+                relative_residual: f64::NAN,
+                relative_increment: f64::NAN,
+                load_scale: f64::NAN,
+                relative_round_off_floor: f64::NAN,
+                tolerance_met: false,
+                round_off_limited_steps: tally.steps,
+            };
+            if let Some(l) = last {
+                c.residual_norm = l.residual_norm;
+                c.relative_residual = l.relative_residual;
+                c.relative_increment = l.relative_increment;
+                c.load_scale = l.load_scale;
+                c.relative_round_off_floor = l.relative_floor;
+                c.tolerance_met = tally.steps == 0;
+            }
+            report.convergence = c;
+            if let Some((rel, floor, lam)) = tally.residual {
+                report.warnings.push(SolveWarning {
+                    kind: WarningKind::RoundOffFloor,
+                    message: format!(
+                        "residual tolerance not met in {} load step(s): {}",
+                        tally.steps,
+                        round_off_message(rel, floor, o.residual_tolerance, lam)
+                    ),
+                    unknowns: Vec::new(),
+                });
+            } else if let Some((inc, lam)) = tally.increment {
+                report.warnings.push(SolveWarning {
+                    kind: WarningKind::RoundOffFloor,
+                    message: format!(
+                        "increment tolerance not met in {} load step(s): the Newton correction reached \
+                     the rounding level of the coordinates at a relative increment of {inc:.1e} \
+                     (load factor {lam}), above the requested increment_tolerance = {:.1e} (the \
+                     residual tolerance was met); the displacements are tiny compared with the \
+                     coordinates: move the model closer to the origin, or set \
+                     increment_tolerance ≥ {:.0e}",
+                        tally.steps,
+                        o.increment_tolerance,
+                        suggest_tolerance(inc)
+                    ),
+                    unknowns: Vec::new(),
+                });
+            }
+            if !ctx.reference_collapsed.is_empty() {
+                let m = ctx.reference_collapsed.len();
+                report.warnings.push(SolveWarning {
+                    kind: WarningKind::SingularReference,
+                    message: format!(
+                        "the tangent at the reference (unloaded) state is singular: {} pivot(s) of its \
+                     LDLᵀ factorization collapsed — the model has a mechanism (a zero-energy mode of \
+                     the elements, e.g. from reduced integration) or an unconstrained rigid-body \
+                     mode; the result holds only if the load does not excite it",
+                        if m >= crate::linear::MAX_COLLAPSED_REPORTED {
+                            format!("at least {m}")
+                        } else {
+                            m.to_string()
+                        }
+                    ),
+                    unknowns: ctx.reference_collapsed.clone(),
+                });
+            }
+            if report.linear.lu_fallbacks > 0 && o.linear.method == LinearMethod::Auto {
+                report.warnings.push(SolveWarning {
+                    kind: WarningKind::LuFallback,
+                    message: format!(
+                        "the LDLᵀ factorization had a collapsed pivot or an inaccurate solution {} \
+                     time(s) and sparse LU was used instead: the tangent was singular or nearly so \
+                     (a mechanism, a missing support, or a bifurcation or limit point); check the \
+                     supports and the equilibrium's stability",
+                        report.linear.lu_fallbacks
+                    ),
+                    unknowns: ctx.lu_fallback_unknowns.clone(),
+                });
+            }
+        };
     loop {
         if attempt >= st.max_steps {
-            finalize(&mut report, ctx.solver);
+            finalize(&mut report, &mut ctx, last, &tally);
             let kind = SolveErrorKind::MaxSteps { steps: attempt };
             return Err(err(kind, lambda, u, report));
         }
@@ -875,6 +1416,7 @@ pub fn solve_static_with_solver(
             iterations: 0,
             failure: None,
             negative_pivots: None,
+            round_off_limited: false,
             seconds: Timings::default(),
             records: Vec::new(),
         };
@@ -895,11 +1437,23 @@ pub fn solve_static_with_solver(
         match outcome {
             Ok(out) => {
                 record.converged = true;
+                record.round_off_limited = out.round_off_limited;
+                if out.round_off_limited {
+                    tally.steps += 1;
+                    if !out.residual_met {
+                        if tally.residual.is_none_or(|(r, _, _)| out.relative_residual > r) {
+                            tally.residual = Some((out.relative_residual, out.relative_floor, target));
+                        }
+                    } else if tally.increment.is_none_or(|(i, _)| out.relative_increment > i) {
+                        tally.increment = Some((out.relative_increment, target));
+                    }
+                }
                 report.steps.push(record);
                 report.converged_steps += 1;
                 lambda = target;
                 u.copy_from_slice(&trial_u);
                 ctx.converged_lambda = lambda;
+                last = Some(out);
                 ctx.notify(Progress {
                     event: ProgressEvent::StepConverged,
                     step: attempt,
@@ -910,7 +1464,30 @@ pub fn solve_static_with_solver(
                 });
                 attempt += 1;
                 if lambda >= 1.0 {
-                    finalize(&mut report, ctx.solver);
+                    let mut negative = report.steps.last().and_then(|s| s.negative_pivots);
+                    if !out.factorized {
+                        // The residual test ended the step before a factorization at the
+                        // returned state: factorize once for its stability.
+                        negative = ctx
+                            .solver
+                            .factorize(&ctx.ws.k)
+                            .ok()
+                            .and(ctx.solver.negative_pivots());
+                    }
+                    finalize(&mut report, &mut ctx, last, &tally);
+                    if let Some(m) = negative.filter(|m| *m > 0) {
+                        report.warnings.push(SolveWarning {
+                            kind: WarningKind::UnstableEquilibrium,
+                            message: format!(
+                                "the converged equilibrium is unstable: the tangent has {m} negative \
+                                 eigenvalue(s) (negative pivots of its LDLᵀ factorization) — the state \
+                                 is past a bifurcation or limit point (e.g. buckling) and a real \
+                                 structure would leave it; check the load, or add an imperfection to \
+                                 follow the stable branch"
+                            ),
+                            unknowns: Vec::new(),
+                        });
+                    }
                     return Ok(StaticSolution {
                         unknowns: u,
                         load_factor: 1.0,
@@ -918,8 +1495,15 @@ pub fn solve_static_with_solver(
                         report,
                     });
                 }
-                if st.adaptive && out.iterations <= st.fast_iterations {
-                    dl = (dl * st.growth_factor).min(st.max_step);
+                if st.adaptive {
+                    let factor = if out.iterations <= st.fast_iterations {
+                        st.growth_factor
+                    } else {
+                        (st.target_iterations as f64 / out.iterations as f64)
+                            .sqrt()
+                            .clamp(st.cut_factor, st.growth_factor)
+                    };
+                    dl = (dl * factor).clamp(st.min_step, st.max_step);
                 }
             }
             Err(failure) => {
@@ -928,17 +1512,21 @@ pub fn solve_static_with_solver(
                 report.steps.push(record);
                 attempt += 1;
                 if failure.fatal || !st.adaptive {
-                    finalize(&mut report, ctx.solver);
-                    return Err(err(failure.kind, lambda, u, report));
+                    finalize(&mut report, &mut ctx, last, &tally);
+                    let mut e = err(failure.kind, lambda, u, report);
+                    e.unknowns = failure.unknowns;
+                    return Err(e);
                 }
                 let next = step_dl * st.cut_factor;
                 if next < st.min_step {
-                    finalize(&mut report, ctx.solver);
+                    finalize(&mut report, &mut ctx, last, &tally);
                     let kind = SolveErrorKind::StepBelowMinimum {
                         step: next,
                         cause: Box::new(failure.kind),
                     };
-                    return Err(err(kind, lambda, u, report));
+                    let mut e = err(kind, lambda, u, report);
+                    e.unknowns = failure.unknowns;
+                    return Err(e);
                 }
                 dl = next;
                 report.cutbacks += 1;

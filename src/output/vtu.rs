@@ -298,16 +298,84 @@ fn check_names<'a>(what: &str, names: impl Iterator<Item = &'a String>) -> io::R
 /// the grid is inconsistent (see [`VtuGrid::validate`]); nothing is written
 /// then.
 pub fn write_vtu(path: &Path, grid: &VtuGrid) -> io::Result<()> {
-    let xml = vtu_string(grid)?;
-    write_creating_dirs(path, xml.as_bytes())
+    grid.validate()?;
+    crate::output::write_atomically(path, |w| {
+        let mut sink = IoSink {
+            w,
+            err: None,
+            last_newline: false,
+        };
+        render(grid, &mut sink);
+        match sink.err {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    })
 }
 
 /// Renders `grid` as the text of a `.vtu` file (see [`write_vtu`]).
 pub fn vtu_string(grid: &VtuGrid) -> io::Result<String> {
     grid.validate()?;
+    let mut s = String::with_capacity(64 * (grid.points.len() + grid.quads.len()) + 1024);
+    render(grid, &mut s);
+    Ok(s)
+}
+
+/// Where the text goes: a `String`, or a buffered file ([`IoSink`], streamed).
+trait Sink: std::fmt::Write {
+    fn push_str(&mut self, s: &str);
+    fn push(&mut self, c: char);
+    fn last_is_newline(&self) -> bool;
+}
+
+impl Sink for String {
+    fn push_str(&mut self, s: &str) {
+        String::push_str(self, s);
+    }
+    fn push(&mut self, c: char) {
+        String::push(self, c);
+    }
+    fn last_is_newline(&self) -> bool {
+        self.ends_with('\n')
+    }
+}
+
+/// Streams text to an `io::Write`, keeping the first error.
+struct IoSink<'w> {
+    w: &'w mut dyn Write,
+    err: Option<io::Error>,
+    last_newline: bool,
+}
+
+impl std::fmt::Write for IoSink<'_> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        Sink::push_str(self, s);
+        Ok(())
+    }
+}
+
+impl Sink for IoSink<'_> {
+    fn push_str(&mut self, s: &str) {
+        if s.is_empty() || self.err.is_some() {
+            return;
+        }
+        if let Err(e) = self.w.write_all(s.as_bytes()) {
+            self.err = Some(e);
+        }
+        self.last_newline = s.ends_with('\n');
+    }
+    fn push(&mut self, c: char) {
+        let mut b = [0u8; 4];
+        Sink::push_str(self, c.encode_utf8(&mut b));
+    }
+    fn last_is_newline(&self) -> bool {
+        self.last_newline
+    }
+}
+
+fn render<S: Sink>(grid: &VtuGrid, s: &mut S) {
     let np = grid.points.len();
     let nc = grid.quads.len();
-    let mut s = String::with_capacity(64 * (np + nc) + 1024);
     s.push_str("<?xml version=\"1.0\"?>\n");
     s.push_str(
         "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\" \
@@ -326,10 +394,10 @@ pub fn vtu_string(grid: &VtuGrid) -> io::Result<String> {
     }
     s.push_str(">\n");
     for (name, v) in &grid.point_vectors {
-        float_array(&mut s, Some(name), 3, v.iter().flatten().copied(), v.len() * 3);
+        float_array(s, Some(name), 3, v.iter().flatten().copied(), v.len() * 3);
     }
     for (name, v) in &grid.point_scalars {
-        float_array(&mut s, Some(name), 1, v.iter().copied(), v.len());
+        float_array(s, Some(name), 1, v.iter().copied(), v.len());
     }
     s.push_str("      </PointData>\n");
 
@@ -340,13 +408,13 @@ pub fn vtu_string(grid: &VtuGrid) -> io::Result<String> {
     }
     s.push_str(">\n");
     for (name, v) in &grid.cell_scalars {
-        float_array(&mut s, Some(name), 1, v.iter().copied(), v.len());
+        float_array(s, Some(name), 1, v.iter().copied(), v.len());
     }
     s.push_str("      </CellData>\n");
 
     // Points
     s.push_str("      <Points>\n");
-    float_array(&mut s, None, 3, grid.points.iter().flatten().copied(), np * 3);
+    float_array(s, None, 3, grid.points.iter().flatten().copied(), np * 3);
     s.push_str("      </Points>\n");
 
     // Cells
@@ -357,15 +425,14 @@ pub fn vtu_string(grid: &VtuGrid) -> io::Result<String> {
     }
     s.push_str("        </DataArray>\n");
     s.push_str("        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
-    int_lines(&mut s, (1..=nc).map(|c| 4 * c));
+    int_lines(s, (1..=nc).map(|c| 4 * c));
     s.push_str("        </DataArray>\n");
     s.push_str("        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
-    int_lines(&mut s, std::iter::repeat_n(usize::from(VTK_QUAD), nc));
+    int_lines(s, std::iter::repeat_n(usize::from(VTK_QUAD), nc));
     s.push_str("        </DataArray>\n");
     s.push_str("      </Cells>\n");
 
     s.push_str("    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
-    Ok(s)
 }
 
 /// Writes a ParaView collection (`.pvd`) listing `(time, file)` pairs, e.g.
@@ -401,7 +468,7 @@ fn write_creating_dirs(path: &Path, bytes: &[u8]) -> io::Result<()> {
 
 /// Appends a `Float64` `DataArray`: ASCII when all values are finite, inline
 /// base64 binary (UInt64 byte-count header) otherwise.
-fn float_array<I>(s: &mut String, name: Option<&str>, ncomp: usize, values: I, len: usize)
+fn float_array<S: Sink, I>(s: &mut S, name: Option<&str>, ncomp: usize, values: I, len: usize)
 where
     I: Iterator<Item = f64> + Clone,
 {
@@ -443,7 +510,7 @@ where
     s.push_str("        </DataArray>\n");
 }
 
-fn int_lines(s: &mut String, values: impl Iterator<Item = usize>) {
+fn int_lines<S: Sink>(s: &mut S, values: impl Iterator<Item = usize>) {
     for (k, v) in values.enumerate() {
         if k % 16 == 0 {
             if k > 0 {
@@ -455,13 +522,13 @@ fn int_lines(s: &mut String, values: impl Iterator<Item = usize>) {
         }
         let _ = write!(s, "{v}");
     }
-    if !s.ends_with('\n') {
+    if !s.last_is_newline() {
         s.push('\n');
     }
 }
 
 /// Standard base64 (RFC 4648) with padding.
-fn base64_into(s: &mut String, bytes: &[u8]) {
+fn base64_into<S: Sink>(s: &mut S, bytes: &[u8]) {
     const TABLE: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     for chunk in bytes.chunks(3) {
         let b = [

@@ -1,0 +1,163 @@
+//! Trustworthy solves (issue 11): convergence criteria invariant to units and to a rigid
+//! translation, round-off reported rather than substituted for the tolerance, adaptive
+//! load stepping that grows again.
+
+use ancf::run::solve;
+use ancf::scene::SceneFile;
+use ancf_solvers::WarningKind;
+use ancf_tests::scenes::scene_with;
+
+/// Solves a scene; returns the displacement of every global coordinate from the
+/// reference, its derivative order (0 for `r`, 1 for `r_x`, …) and the report.
+fn solve_field(file: &SceneFile) -> (Vec<(f64, u32)>, ancf::run::RunResult) {
+    let built = file.build().unwrap_or_else(|e| panic!("{e}"));
+    let (result, q) = solve(file, &built, 0.0, None);
+    let model = &built.model;
+    let q0 = model.reference_coordinates();
+    let mut field = Vec::with_capacity(q.len());
+    for v in model.nodal_vectors() {
+        let (a, b, c) = v.functional;
+        let order = (a + b + c) as u32;
+        let k = model
+            .vector_index(v.node, v.functional())
+            .expect("vector of its node");
+        for comp in 0..3 {
+            field.push((q[3 * k + comp] - q0[3 * k + comp], order));
+        }
+    }
+    (field, result)
+}
+
+/// The SI scene `name` and the same scene in millimetres (lengths × 1e3, moduli × 1e-6,
+/// forces unchanged): each converges to the requested tolerance, the millimetre
+/// displacements are the SI ones × 1e3 (a coordinate of derivative order `p` scales by
+/// 1e3^(1 − p)), and the relative residuals agree.
+fn assert_unit_invariant(name: &str, si_edits: &[(&str, &str)], mm_edits: &[(&str, &str)]) {
+    let si = scene_with(name, si_edits);
+    let all: Vec<(&str, &str)> = si_edits.iter().chain(mm_edits).copied().collect();
+    let mm = scene_with(name, &all);
+    let (u_si, r_si) = solve_field(&si);
+    let (u_mm, r_mm) = solve_field(&mm);
+    for (r, unit) in [(&r_si, "SI"), (&r_mm, "mm")] {
+        assert!(r.converged, "{name} {unit}: {:?}", r.error);
+        let c = &r.newton.convergence;
+        assert!(c.tolerance_met, "{name} {unit}: {c:?}");
+        assert!(
+            c.relative_residual <= c.residual_tolerance,
+            "{name} {unit}: {c:?}"
+        );
+        assert!(
+            r.newton.warnings.is_empty(),
+            "{name} {unit}: {:?}",
+            r.newton.warnings
+        );
+    }
+    assert_eq!(u_si.len(), u_mm.len());
+    // Relative to the largest displacement of each derivative order.
+    let mut worst = 0.0_f64;
+    for order in 0..3 {
+        let scale = 1e3_f64.powi(1 - order as i32);
+        let max = u_si
+            .iter()
+            .filter(|(_, p)| *p == order)
+            .fold(0.0_f64, |m, (d, _)| m.max(d.abs() * scale));
+        if max == 0.0 {
+            continue;
+        }
+        for ((a, p), (b, _)) in u_si.iter().zip(&u_mm) {
+            if *p == order {
+                worst = worst.max((b - a * scale).abs() / max);
+            }
+        }
+    }
+    let (c_si, c_mm) = (&r_si.newton.convergence, &r_mm.newton.convergence);
+    println!(
+        "{name}: mm vs SI × 1e3: max relative difference {worst:.2e}; relative residual SI {:.3e}, \
+         mm {:.3e} (tolerance {:.0e}); iterations SI {}, mm {}",
+        c_si.relative_residual,
+        c_mm.relative_residual,
+        c_si.residual_tolerance,
+        r_si.newton_iterations,
+        r_mm.newton_iterations
+    );
+    assert!(worst <= 1e-8, "{name}: mm differs from SI × 1e3 by {worst:e}");
+    // The same iterations: the tests see the same (weighted, relative) numbers.
+    assert_eq!(r_si.newton_iterations, r_mm.newton_iterations, "{name}");
+}
+
+/// Done-when 1 of issue 11, B1: the simply supported plate in millimetres.
+#[test]
+fn b1_in_millimetres_gives_si_displacements_times_1e3() {
+    assert_unit_invariant(
+        "ss-plate.toml",
+        &[("nx = 16", "nx = 8"), ("ny = 16", "ny = 8")],
+        &[
+            ("lx = 1.0", "lx = 1000.0"),
+            ("ly = 1.0", "ly = 1000.0"),
+            ("thickness = 0.01", "thickness = 10.0"),
+            ("young = 1.0e7", "young = 10.0"),
+        ],
+    );
+}
+
+/// Done-when 1 of issue 11, B5 thin, small deformation, in millimetres.
+#[test]
+fn b5_thin_sd_in_millimetres_gives_si_displacements_times_1e3() {
+    assert_unit_invariant(
+        "b5-thin-sd.toml",
+        &[],
+        &[
+            ("lx = 1.0", "lx = 1000.0"),
+            ("ly = 1.0", "ly = 1000.0"),
+            ("thickness = 0.01", "thickness = 10.0"),
+            ("young = 2.1e11", "young = 2.1e5"),
+        ],
+    );
+}
+
+/// A tolerance below the attainable round-off floor is not silently replaced: the solve
+/// ends with a round-off warning giving both numbers, and under `round_off = "error"`
+/// fails with them.
+#[test]
+fn tolerance_below_round_off_floor_is_reported() {
+    let edits = [
+        ("nx = 16", "nx = 8"),
+        ("ny = 16", "ny = 8"),
+        ("residual_tolerance = 1e-6", "residual_tolerance = 1e-15"),
+    ];
+    let (_, r) = solve_field(&scene_with("ss-plate.toml", &edits));
+    assert!(r.converged, "{:?}", r.error);
+    let c = &r.newton.convergence;
+    assert!(!c.tolerance_met, "{c:?}");
+    assert!(c.round_off_limited_steps >= 1, "{c:?}");
+    // The reached residual is above the tolerance and at the estimated floor's level.
+    assert!(c.relative_residual > 1e-15 && c.relative_residual <= 10.0 * c.relative_round_off_floor);
+    let w: Vec<_> = r
+        .newton
+        .warnings
+        .iter()
+        .filter(|w| w.kind == WarningKind::RoundOffFloor)
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", r.newton.warnings);
+    assert!(
+        w[0].message.contains("residual_tolerance = 1.0e-15"),
+        "{}",
+        w[0].message
+    );
+    assert!(
+        w[0].message.contains("set residual_tolerance ≥"),
+        "{}",
+        w[0].message
+    );
+    println!("{}", w[0].message);
+
+    let mut strict = edits.to_vec();
+    strict.push((
+        "residual_tolerance = 1e-15",
+        "residual_tolerance = 1e-15\nround_off = \"error\"",
+    ));
+    let (_, r) = solve_field(&scene_with("ss-plate.toml", &strict));
+    assert!(!r.converged);
+    let e = r.error.expect("an error");
+    assert!(e.contains("round-off limits the relative residual"), "{e}");
+}
