@@ -110,10 +110,14 @@ pub struct LoadSteppingOptions {
     /// A step converging in at most this many iterations counts as fast and grows the
     /// next one by `growth_factor` (default 4).
     pub fast_iterations: usize,
-    /// Iteration target of the adaptive stepping (default 8): after a step that needed
-    /// `k > fast_iterations` iterations the next step is scaled by `√(target / k)`, kept
-    /// within `[cut_factor, growth_factor]` — it grows again while steps converge in
-    /// fewer iterations than the target and shrinks when they need more.
+    /// Iteration target of the adaptive stepping (default 16, about two thirds of the
+    /// default `max_iterations`): after a step that needed `k > fast_iterations`
+    /// iterations the next step is scaled by `√(target / k)`, kept within
+    /// `[cut_factor, growth_factor]` — it grows again while steps converge in fewer
+    /// iterations than the target and shrinks when they need more. (Thin shells need
+    /// 7–12 iterations per step almost independently of the step size, so a lower target
+    /// keeps the steps small: B5 with h = 1e-4, F = 1 N takes 53 steps with a target of
+    /// 12, 35 with 16.)
     pub target_iterations: usize,
     /// Factor applied to a failed step (default 0.5).
     pub cut_factor: f64,
@@ -132,7 +136,7 @@ impl Default for LoadSteppingOptions {
             adaptive: true,
             growth_factor: 1.5,
             fast_iterations: 4,
-            target_iterations: 8,
+            target_iterations: 16,
             cut_factor: 0.5,
             min_step: 1e-6,
             max_step: 1.0,

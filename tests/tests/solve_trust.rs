@@ -161,3 +161,44 @@ fn tolerance_below_round_off_floor_is_reported() {
     let e = r.error.expect("an error");
     assert!(e.contains("round-off limits the relative residual"), "{e}");
 }
+
+/// Done-when 8 of issue 11: the B5 thin cantilever with h = 1e-4 and F = 1 N (a membrane
+/// hanging from its clamp, corner deflection ≈ 0.9 L) converges in at most 40 load steps
+/// with the default stepping (before: 356 steps, 1,907 iterations), to the same state as
+/// a run with smaller steps (a lower iteration target).
+#[test]
+fn thin_cantilever_converges_in_at_most_40_load_steps() {
+    let edits = [
+        ("thickness = 0.01", "thickness = 1e-4"),
+        ("force = [0.0, 0.0, -100.0]", "force = [0.0, 0.0, -1.0]"),
+    ];
+    let (_, r) = solve_field(&scene_with("b5-thin-sd.toml", &edits));
+    assert!(r.converged, "{:?}", r.error);
+    println!(
+        "default stepping: {} converged load steps, {} attempts, {} cuts, {} iterations",
+        r.load_steps,
+        r.newton.steps.len(),
+        r.newton.cutbacks,
+        r.newton_iterations
+    );
+    assert!(r.load_steps <= 40, "{} load steps", r.load_steps);
+    let mut small = edits.to_vec();
+    small.push((
+        "increment_tolerance = 1e-9",
+        "increment_tolerance = 1e-9\n\n[analysis.newton.stepping]\ntarget_iterations = 12",
+    ));
+    let (_, s) = solve_field(&scene_with("b5-thin-sd.toml", &small));
+    assert!(s.converged, "{:?}", s.error);
+    println!("target 12: {} converged load steps", s.load_steps);
+    assert!(s.load_steps > r.load_steps);
+    let (a, b) = (&r.points["ne"].displacement, &s.points["ne"].displacement);
+    let norm = b.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let diff = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt();
+    // Both are converged equilibria of the same (stable, monotonically loaded) path.
+    assert!(diff <= 1e-8 * norm, "corner displacement {a:?} vs {b:?}");
+}
