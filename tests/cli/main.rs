@@ -232,3 +232,327 @@ fn run_writes_results_and_refuses_to_overwrite() {
     ]);
     assert!(forced.status.success());
 }
+
+// ---- Issue 11: trustworthy solves ------------------------------------------------------
+
+/// The small plate scene without any `[[support]]`.
+fn without_supports(t: &str) -> String {
+    let mut out = String::new();
+    for block in t.split("\n\n") {
+        if !block.trim_start().starts_with("[[support]]") {
+            out += block;
+            out += "\n\n";
+        }
+    }
+    out
+}
+
+#[test]
+fn no_supports_names_the_six_rigid_body_modes() {
+    let t = without_supports(&scene_text());
+    assert!(!t.contains("[[support]]"));
+    rejects(
+        "nosupport.toml",
+        &t,
+        &[
+            "can move as a rigid body",
+            "translation in x",
+            "translation in y",
+            "translation in z",
+            "rotation about x",
+            "rotation about y",
+            "rotation about z",
+        ],
+    );
+}
+
+#[test]
+fn z_supports_only_name_the_in_plane_rigid_body_modes() {
+    let t = scene_text()
+        .replace(
+            "kinds = [\"r\", \"r_y\"]",
+            "kinds = [\"r\"]\ncomponents = [\"z\"]",
+        )
+        .replace(
+            "kinds = [\"r\", \"r_x\"]",
+            "kinds = [\"r\"]\ncomponents = [\"z\"]",
+        );
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "zonly.toml", &t);
+    let out = run(&["check", p.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("translation in x; translation in y; rotation about z —"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("translation in z") && !stderr.contains("rotation about x"),
+        "{stderr}"
+    );
+    rejects(
+        "zonly.toml",
+        &t,
+        &["can move as a rigid body", "rotation about z"],
+    );
+}
+
+#[test]
+fn nothing_to_solve_is_reported() {
+    let t = without_supports(&scene_text()).replace(
+        "[[load]]\nkind = \"point\"\nat = \"center\"\nforce = [0.0, 0.0, -0.1]",
+        "[[support]]\nat = \"all\"\nkinds = [\"all\"]",
+    );
+    rejects("allfixed.toml", &t, &["nothing to solve", "0 unknowns"]);
+}
+
+#[test]
+fn no_load_is_reported() {
+    let t = scene_text().replace("force = [0.0, 0.0, -0.1]", "force = [0.0, 0.0, 0.0]");
+    rejects("noload.toml", &t, &["no load", "[[load]]"]);
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The B5 cantilever (4 × 4 shell8) compressed in its plane by 23 times its Euler load
+/// `π² E I / (4 L²) = 4.3e4 N`: the flat state is an equilibrium, and Newton converges on
+/// it; it is unstable and says so, with the count of negative pivots.
+#[test]
+fn compressed_cantilever_reports_unstable_equilibrium() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let t = std::fs::read_to_string(root.join("scenes/b5-thin-sd.toml"))
+        .unwrap()
+        .replace("nx = 8", "nx = 4")
+        .replace("ny = 8", "ny = 4")
+        .replace(
+            "kind = \"point\"\nat = \"ne\"\nforce = [0.0, 0.0, -100.0]",
+            "kind = \"line\"\nat = \"east\"\nforce_per_length = [-1.0e6, 0.0, 0.0]",
+        )
+        .replace("vtu = true", "vtu = false");
+    assert!(t.contains("force_per_length"));
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "compressed.toml", &t);
+    let out_dir = dir.path().join("out");
+    let out = run(&["run", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("warning: the converged equilibrium is unstable"),
+        "{stdout}"
+    );
+    let r = read_json(&out_dir.join("result.json"));
+    let w = r["warnings"].as_array().unwrap();
+    let unstable: Vec<_> = w.iter().filter(|w| w["kind"] == "unstable_equilibrium").collect();
+    assert_eq!(unstable.len(), 1, "{w:?}");
+    let n = r["newton"]["steps"].as_array().unwrap().last().unwrap()["negative_pivots"]
+        .as_u64()
+        .unwrap();
+    assert!(n >= 1);
+    assert!(
+        unstable[0]["message"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("has {n} negative")),
+        "{unstable:?}"
+    );
+    println!("{stdout}");
+}
+
+#[test]
+fn round_off_floor_above_the_tolerance_is_reported() {
+    let t = scene_text().replace("residual_tolerance = 1e-6", "residual_tolerance = 1e-16");
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "tight.toml", &t);
+    let out_dir = dir.path().join("out");
+    let out = run(&["run", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("TOLERANCE NOT MET"), "{stdout}");
+    assert!(stdout.contains("warning: residual tolerance not met"), "{stdout}");
+    assert!(
+        stdout.contains("requested residual_tolerance = 1.0e-16"),
+        "{stdout}"
+    );
+    let r = read_json(&out_dir.join("result.json"));
+    assert_eq!(r["status"], "converged");
+    assert_eq!(r["newton"]["convergence"]["tolerance_met"], false);
+    assert_eq!(r["warnings"][0]["kind"], "round_off_floor");
+    // Under round_off = "error" the run fails with the same numbers.
+    let t = t.replace(
+        "residual_tolerance = 1e-16",
+        "residual_tolerance = 1e-16\nround_off = \"error\"",
+    );
+    let p = write(dir.path(), "tight-error.toml", &t);
+    let out_dir = dir.path().join("out2");
+    let out = run(&["run", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("round-off limits the relative residual"),
+        "{stderr}"
+    );
+    assert_eq!(read_json(&out_dir.join("result.json"))["status"], "failed");
+}
+
+#[test]
+fn result_json_carries_status_version_and_scene_hash() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = scene_text();
+    let p = write(dir.path(), "ok.toml", &text);
+    let out_dir = dir.path().join("out");
+    let out = run(&["run", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0));
+    let r = read_json(&out_dir.join("result.json"));
+    assert_eq!(r["status"], "converged");
+    assert_eq!(r["last_converged_load_factor"], 1.0);
+    assert_eq!(r["program_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(r["scene_hash"], ancf::run::text_hash(&text));
+    assert!(r["warnings"].as_array().unwrap().is_empty());
+    assert_eq!(r["newton"]["convergence"]["tolerance_met"], true);
+    // No terminal: one log line per load step on stderr.
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("step 0: λ = 1.000000 converged"), "{stderr}");
+    let quiet = run(&[
+        "run",
+        p.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--force",
+        "-q",
+    ]);
+    assert_eq!(quiet.status.code(), Some(0));
+    assert!(quiet.stderr.is_empty() && quiet.stdout.is_empty());
+    // No temporary files left behind.
+    let names: Vec<String> = std::fs::read_dir(&out_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+/// A VTU that cannot be written (here: a directory stands where the file goes) fails the
+/// run, but result.json is complete and names the failure.
+#[test]
+fn vtu_write_failure_leaves_a_complete_result_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "ok.toml", &scene_text());
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir_all(out_dir.join("deformed.vtu")).unwrap();
+    let out = run(&[
+        "run",
+        p.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--force",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("deformed.vtu"), "{stderr}");
+    let r = read_json(&out_dir.join("result.json"));
+    assert_eq!(r["status"], "converged");
+    assert!(r["points"]["center"]["displacement"][2].as_f64().unwrap() < 0.0);
+    let w = r["warnings"].as_array().unwrap();
+    assert!(w.iter().any(|w| w["kind"] == "output"), "{w:?}");
+}
+
+/// The thin B5 cantilever: a solve of several seconds over many load steps.
+fn long_scene() -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(root.join("scenes/b5-thin-sd.toml"))
+        .unwrap()
+        .replace("thickness = 0.01", "thickness = 1e-4")
+        .replace("force = [0.0, 0.0, -100.0]", "force = [0.0, 0.0, -1.0]")
+        .replace("vtu = true", "vtu = false")
+}
+
+/// Starts `ancf run` and waits until `steps` load steps converged (stderr log lines).
+fn start_and_wait(scene: &Path, out_dir: &Path, steps: usize) -> std::process::Child {
+    use std::io::BufRead;
+    let mut child = ancf()
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--force",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let mut lines = std::io::BufReader::new(stderr).lines();
+    let mut seen = 0;
+    while seen < steps {
+        let line = lines.next().expect("the solve logs its steps").unwrap();
+        if line.contains("converged in") {
+            seen += 1;
+        }
+    }
+    // Keep draining stderr so that the child never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    child
+}
+
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
+/// Done-when 3 of issue 11: SIGINT ends the solve cleanly; result.json holds the last
+/// converged state, marked interrupted, with its load factor.
+#[test]
+fn sigint_writes_the_last_converged_state_marked_interrupted() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "long.toml", &long_scene());
+    let out_dir = dir.path().join("out");
+    let mut child = start_and_wait(&p, &out_dir, 3);
+    signal(&child, "-INT");
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let r = read_json(&out_dir.join("result.json"));
+    assert_eq!(r["status"], "interrupted");
+    let lam = r["last_converged_load_factor"].as_f64().unwrap();
+    assert!(lam > 0.0 && lam < 1.0, "λ = {lam}");
+    let converged: Vec<f64> = r["newton"]["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["converged"] == true)
+        .map(|s| s["load_factor"].as_f64().unwrap())
+        .collect();
+    assert!(converged.len() >= 3);
+    assert_eq!(*converged.last().unwrap(), lam);
+    assert!(r["points"]["ne"]["displacement"][2].as_f64().unwrap() < 0.0);
+}
+
+/// Done-when 3 of issue 11: a rerun killed by SIGKILL never leaves the old run's complete
+/// result.json behind: the file says `running` and carries the new scene's hash.
+#[test]
+fn sigkill_during_a_rerun_never_leaves_the_old_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let first = write(dir.path(), "first.toml", &scene_text());
+    let out = run(&["run", first.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(read_json(&out_dir.join("result.json"))["status"], "converged");
+    let text = long_scene();
+    let p = write(dir.path(), "long.toml", &text);
+    let mut child = start_and_wait(&p, &out_dir, 1);
+    signal(&child, "-KILL");
+    let _ = child.wait().unwrap();
+    let r = read_json(&out_dir.join("result.json"));
+    assert_eq!(r["status"], "running");
+    assert_eq!(r["scene_hash"], ancf::run::text_hash(&text));
+    assert!(!out_dir.join("deformed.vtu").exists());
+}
