@@ -287,14 +287,13 @@ pub fn free_rigid_modes(model: &Model) -> Vec<String> {
         }
         m.swap(row, p);
         let d = m[row][col];
-        for j in 0..6 {
-            m[row][j] /= d;
-        }
-        for i in 0..6 {
+        m[row].iter_mut().for_each(|x| *x /= d);
+        let pivot_row = m[row];
+        for (i, r) in m.iter_mut().enumerate() {
             if i != row {
-                let f = m[i][col];
-                for j in 0..6 {
-                    m[i][j] -= f * m[row][j];
+                let f = r[col];
+                for (x, p) in r.iter_mut().zip(&pivot_row) {
+                    *x -= f * p;
                 }
             }
         }
@@ -354,7 +353,7 @@ pub fn preflight(built: &BuiltScene) -> Result<(), String> {
         ));
     }
     // Scenes have no prescribed displacements or dead loads: the load is all there is.
-    if !(model.load_norm() > 0.0) {
+    if model.load_norm().is_nan() || model.load_norm() <= 0.0 {
         return Err(
             "no load: every [[load]] is zero (or there is none), so the solution is the reference \
              state; add a [[load]] with a non-zero force"
