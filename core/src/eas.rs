@@ -40,11 +40,14 @@
 //! of `α*(q)`; since `h = 0` at `α*`, `W(q, α)` then has the exact first and second
 //! derivatives of `W̃`.
 
+use crate::arguments::{arguments, EnhancedPoint, EnhancedTotals};
 use crate::density::Density;
 use crate::interpolation::Interpolation;
+use crate::kernels::Accumulation;
+use crate::point::{Coordinates, TermPoint};
 use crate::quadrature::CellRule;
 use crate::scalar::Scalar;
-use crate::term::{arguments, Accumulation, Coordinates, EnhancedPoint, EnhancedTotals, Term, TermPoint};
+use crate::term::Term;
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3};
 use num_dual::Dual2SVec;
 

@@ -40,9 +40,11 @@
 
 use crate::density::Density;
 use crate::invariant::Primitive;
+use crate::kernels::{add_dense_upper, Accumulation};
+use crate::linalg::axpy;
+use crate::point::TermPoint;
 use crate::quadratic::Expansion;
 use crate::scratch;
-use crate::term::{Accumulation, TermPoint};
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use wide::f64x8;
 
@@ -473,7 +475,7 @@ impl<const N: usize> Batch<N> {
                 1.0,
                 faer::Par::Seq,
             );
-            crate::term::add_dense_upper(k, &kfull, |i, j| smat[i * ns + j].reduce_add(), ns);
+            add_dense_upper(k, &kfull, |i, j| smat[i * ns + j].reduce_add(), ns);
         }
         if let Some(chol) = chol {
             // K̃ = K − Γ H⁻¹ Γᵀ (upper block triangle); Q̃ and W̃ are already at α*
@@ -488,7 +490,7 @@ impl<const N: usize> Batch<N> {
                 let c0 = 3 * (r / 3);
                 let k_row = &mut k[r * ndof + c0..(r + 1) * ndof];
                 for m_row in m.as_slice().chunks_exact(ndof) {
-                    crate::term::axpy(k_row, -m_row[r], &m_row[c0..]);
+                    axpy(k_row, -m_row[r], &m_row[c0..]);
                 }
             }
         }

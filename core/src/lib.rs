@@ -5,6 +5,7 @@
 //! them over a few kinematic invariants ([`invariant`]) and accumulates forces and exact
 //! tangents with the Kronecker structure of the interpolation ([`term`]), and the oracle
 //! ([`oracle`]) differentiates the same energy over all element coordinates.
+pub mod arguments;
 pub mod density;
 pub mod eas;
 pub mod element;
@@ -12,11 +13,14 @@ pub mod frame;
 pub mod geometry;
 pub mod interpolation;
 pub mod invariant;
+pub mod kernels;
 pub mod lanes;
+pub mod linalg;
 pub mod material;
 pub mod mesh;
 pub mod model;
 pub mod oracle;
+pub mod point;
 pub mod quadratic;
 pub mod quadrature;
 pub mod scalar;

@@ -26,9 +26,9 @@
 // Index loops over `0..N` are deliberate: with `N` a constant they unroll completely.
 #![allow(clippy::needless_range_loop)]
 
+use crate::arguments::{pull_back, EnhancedPoint};
 use crate::density::Density;
 use crate::smalldual::Hyper;
-use crate::term::{pull_back, EnhancedPoint};
 
 /// Relative tolerance of the check of a density's quadratic declaration.
 const CHECK_TOLERANCE: f64 = 1e-8;
