@@ -2,7 +2,7 @@
 //! `∂ψ/∂g` and `∂²ψ/∂g∂g`.
 //!
 //! With `g_c = Σ_I b_cI q_I` the forces are `Q_I += w Σ_c b_cI ∂ψ/∂g_c`
-//! ([`ForceComponents`]) and the tangent blocks `K_IJ += w Σ_cd b_cI H_cd b_dJ`, accumulated
+//! (`ForceComponents`) and the tangent blocks `K_IJ += w Σ_cd b_cI H_cd b_dJ`, accumulated
 //! by one of three schemes ([`Accumulation`]): Kronecker blocks
 //! ([`accumulate_tangent_upper`]), invariant gradients (the dense accumulation,
 //! [`add_dense_upper`]) or six matrix products over all points (GEMM). Only the upper block
@@ -28,7 +28,7 @@ pub enum Accumulation {
     /// `B[I, (p, c)] = b_pc,I` (all points' shape rows side by side) and
     /// `U_ab[(p, c), J] = w_p Σ_d H_p,cd[a, b] b_pd,J`, `K_ab = B U_ab` for the components
     /// `a ≤ b` (`K_ba = K_abᵀ` by the symmetry of the kinematic Hessian), by a blocked GEMM
-    /// (`matrixmultiply`). Cheapest for elements with many shape functions.
+    /// ([`crate::linalg::matmul`]). Cheapest for elements with many shape functions.
     Gemm,
 }
 

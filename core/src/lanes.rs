@@ -41,10 +41,11 @@
 use crate::density::Density;
 use crate::invariant::Primitive;
 use crate::kernels::{add_dense_upper, Accumulation};
-use crate::linalg::axpy;
+use crate::linalg::{axpy, matmul};
 use crate::point::TermPoint;
 use crate::quadratic::Expansion;
 use crate::scratch;
+use faer::{Accum, MatMut, MatRef};
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use wide::f64x8;
 
@@ -436,13 +437,11 @@ impl<const N: usize> Batch<N> {
             let b: &[f64] = bytemuck::cast_slice(&self.shape_rows);
             // as K_allᵀ = Uᵀ Bᵀ (the same memory): the long dimension 6 ns is the rows of the
             // product, which the GEMM's kernels tile (few rows pad its panels)
-            faer::linalg::matmul::matmul(
-                faer::MatMut::from_column_major_slice_mut(&mut kall, width, ns),
-                faer::Accum::Replace,
-                faer::MatRef::from_row_major_slice(right_f, width, lanes_rows),
-                faer::MatRef::from_column_major_slice(b, lanes_rows, ns),
-                1.0,
-                faer::Par::Seq,
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut kall, width, ns),
+                Accum::Replace,
+                MatRef::from_row_major_slice(right_f, width, lanes_rows),
+                MatRef::from_column_major_slice(b, lanes_rows, ns),
             );
             // K[3I + a, 3J + b] = K_ab[I, J] (a ≤ b), K[3I + b, 3J + a] = K_ab[J, I], row by
             // row of `k` (the upper block triangle J ≥ I)
@@ -467,13 +466,11 @@ impl<const N: usize> Batch<N> {
             // K = Σ_p G_pᵀ P_p, one product over all points, plus S ⊗ I₃
             let mut kfull = vec![0.0; ndof * ndof];
             let left_f: &[f64] = bytemuck::cast_slice(&left);
-            faer::linalg::matmul::matmul(
-                faer::MatMut::from_row_major_slice_mut(&mut kfull, ndof, ndof),
-                faer::Accum::Replace,
-                faer::MatRef::from_row_major_slice(left_f, ndof, lanes_rows),
-                faer::MatRef::from_column_major_slice(right_f, lanes_rows, ndof),
-                1.0,
-                faer::Par::Seq,
+            matmul(
+                MatMut::from_row_major_slice_mut(&mut kfull, ndof, ndof),
+                Accum::Replace,
+                MatRef::from_row_major_slice(left_f, ndof, lanes_rows),
+                MatRef::from_column_major_slice(right_f, lanes_rows, ndof),
             );
             add_dense_upper(k, &kfull, |i, j| smat[i * ns + j].reduce_add(), ns);
         }

@@ -1,7 +1,16 @@
 //! Small dense products of the fast path: `a bᵀ`, dot products and `axpy` that vectorize,
 //! and the one matrix-product backend (faer) of the dense and GEMM accumulations.
 
+use faer::{Accum, MatMut, MatRef};
 use nalgebra::{Matrix3, Vector3};
+
+/// `C = A B` (`Accum::Replace`) or `C += A B` (`Accum::Add`) on one thread: the one dense
+/// matrix-product backend of the accumulations (faer's blocked GEMM). The element
+/// assembly is already parallel over elements, so the product itself stays sequential.
+#[inline]
+pub fn matmul(c: MatMut<'_, f64>, accum: Accum, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+    faer::linalg::matmul::matmul(c, accum, a, b, 1.0, faer::Par::Seq);
+}
 
 /// `a bᵀ`.
 #[inline(always)]

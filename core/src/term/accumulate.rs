@@ -11,8 +11,9 @@ use crate::kernels::{
     accumulate_tangent_upper, add_dense_upper, give_back, take_zeroed, Accumulation, ForceComponents,
 };
 use crate::lanes::Batch;
-use crate::linalg::axpy;
+use crate::linalg::{axpy, matmul};
 use crate::point::Coordinates;
+use faer::{Accum, MatMut, MatRef};
 use nalgebra::{Matrix3, Vector3};
 
 impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
@@ -116,50 +117,23 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         // K = Σ_p G_pᵀ P_p = G_allᵀ P_all, one matrix product over all points.
         let mut kfull = take_zeroed(ndof * ndof);
         let rows = np * N;
-        // SAFETY: `g_all` is rows × ndof (strides ndof, 1), read as its transpose ndof × rows
-        // (strides 1, ndof); `p_all` is rows × ndof (ndof, 1); `kfull` ndof × ndof (ndof, 1):
-        // every index the GEMM touches is inside the three slices, which do not overlap.
-        unsafe {
-            matrixmultiply::dgemm(
-                ndof,
-                rows,
-                ndof,
-                1.0,
-                g_all.as_ptr(),
-                1,
-                ndof as isize,
-                p_all.as_ptr(),
-                ndof as isize,
-                1,
-                0.0,
-                kfull.as_mut_ptr(),
-                ndof as isize,
-                1,
-            );
-        }
+        // `g_all` is rows × ndof row-major, i.e. G_allᵀ (ndof × rows) column-major.
+        let g_all_t = MatRef::from_column_major_slice(&g_all, ndof, rows);
+        matmul(
+            MatMut::from_row_major_slice_mut(&mut kfull, ndof, ndof),
+            Accum::Replace,
+            g_all_t,
+            MatRef::from_row_major_slice(&p_all, rows, ndof),
+        );
         if let Some(e) = enhanced {
             if na > 0 {
-                // SAFETY: as above, with `d_all` rows × na (na, 1) and `e.gamma` ndof × na
-                // (na, 1), beta = 1 accumulating into it.
-                assert_eq!(e.gamma.len(), ndof * na, "Γ has the wrong size");
-                unsafe {
-                    matrixmultiply::dgemm(
-                        ndof,
-                        rows,
-                        na,
-                        1.0,
-                        g_all.as_ptr(),
-                        1,
-                        ndof as isize,
-                        d_all.as_ptr(),
-                        na as isize,
-                        1,
-                        1.0,
-                        e.gamma.as_mut_ptr(),
-                        na as isize,
-                        1,
-                    );
-                }
+                // Γ += G_allᵀ D_all
+                matmul(
+                    MatMut::from_row_major_slice_mut(&mut e.gamma, ndof, na),
+                    Accum::Add,
+                    g_all_t,
+                    MatRef::from_row_major_slice(&d_all, rows, na),
+                );
             }
         }
         add_dense_upper(k, &kfull, |i, j| smat[i * ns + j], ns);
@@ -173,7 +147,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
     /// component for [`Accumulation::Gemm`] terms) from any kernel that
     /// supplies `ψ, ∂ψ/∂g, ∂²ψ/∂g²` at a point. `f` has length `ndof`; `k` is row-major
     /// `ndof × ndof` and receives only its upper block triangle (blocks `J ≥ I`); call
-    /// [`mirror_upper_blocks`] once after all terms. Returns the energy.
+    /// [`mirror_upper_blocks`](crate::kernels::mirror_upper_blocks) once after all terms. Returns the energy.
     pub fn drive<F>(&self, q: &[f64], f: &mut [f64], mut k: Option<&mut [f64]>, mut kernel: F) -> f64
     where
         F: PointKernel<Den::Point>,
@@ -256,27 +230,13 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         fc.flush(f);
         // K_all = B U: all six components in one product, K_ab[I, J] at I · 6ns + ab · ns + J
         let mut kall = take_zeroed(ns * width);
-        // SAFETY: `bcat` is ns × rows with strides (1, ns), `u` rows × 6ns with strides
-        // (6ns, 1) and `kall` ns × 6ns with strides (6ns, 1): every index the GEMM touches is
-        // inside the three slices, which do not overlap.
-        unsafe {
-            matrixmultiply::dgemm(
-                ns,
-                rows,
-                width,
-                1.0,
-                bcat.as_ptr(),
-                1,
-                ns as isize,
-                u.as_ptr(),
-                width as isize,
-                1,
-                0.0,
-                kall.as_mut_ptr(),
-                width as isize,
-                1,
-            );
-        }
+        // `bcat` is B (ns × rows) column-major; `u` and `kall` are row-major.
+        matmul(
+            MatMut::from_row_major_slice_mut(&mut kall, ns, width),
+            Accum::Replace,
+            MatRef::from_column_major_slice(bcat, ns, rows),
+            MatRef::from_row_major_slice(&u, rows, width),
+        );
         // Scatter the upper block triangle: K[3I + a, 3J + b] = K_ab[I, J] (a ≤ b), K_ba[J, I].
         for i in 0..ns {
             for j in i..ns {
