@@ -6,6 +6,7 @@
 //! tangents with the Kronecker structure of the interpolation ([`term`]), and the oracle
 //! ([`oracle`]) differentiates the same energy over all element coordinates.
 pub mod arguments;
+pub mod compose;
 pub mod density;
 pub mod eas;
 pub mod element;

@@ -37,8 +37,9 @@
 //! the nodes and interpolated with the element's shape functions.
 
 use crate::kirchhoff::plane_stress_energy;
+use ancf_core::compose::Composite;
 use ancf_core::density::{Density, KinematicVector, Prepared, Site};
-use ancf_core::element::{AncfElement, EnergyModel};
+use ancf_core::element::AncfElement;
 use ancf_core::frame::SurfaceFrame;
 use ancf_core::interpolation::{shape_derivatives, Interpolation, ShapeDerivatives};
 use ancf_core::invariant::{InvariantTerm, Invariants, Primitive};
@@ -56,6 +57,7 @@ pub const SHEAR_CORRECTION: f64 = 5.0 / 6.0;
 /// components: `v_cart = P v_cov`, `P = J⁻¹`, `J_αβ = R_α · e_β`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShellFrame {
+    /// The local orthonormal frame `e₁, e₂, e₃` of the reference surface.
     pub surface: SurfaceFrame,
     /// `P = J⁻¹`, row-major.
     pub p: [[f64; 2]; 2],
@@ -89,19 +91,25 @@ impl ShellFrame {
 /// Which parts of eq. 17.49 a density integrates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ShellParts {
+    /// The membrane strains `E₁₁, E₂₂, E₁₂` (eq. 17.51).
     pub membrane: bool,
+    /// The transverse shear strains `γ₁, γ₂` (eq. 17.52, with `SHEAR_CORRECTION`).
     pub shear: bool,
+    /// The thickness strain `ε_zz` (eq. 17.53).
     pub thickness: bool,
+    /// The curvature strains `K₁₁, K₂₂, K₁₂` (eq. 17.54).
     pub bending: bool,
 }
 
 impl ShellParts {
+    /// Every part: the whole of eq. 17.49.
     pub const ALL: Self = Self {
         membrane: true,
         shear: true,
         thickness: true,
         bending: true,
     };
+    /// No part (to be completed with struct update syntax).
     pub const NONE: Self = Self {
         membrane: false,
         shear: false,
@@ -113,6 +121,7 @@ impl ShellParts {
 /// Reference data of the midplane density at an integration point.
 #[derive(Clone, Debug)]
 pub struct ShellPoint {
+    /// The reference frame at the point.
     pub frame: ShellFrame,
     /// The nine invariants in the reference configuration.
     pub inv0: [f64; 9],
@@ -163,8 +172,11 @@ impl ShellPoint {
 /// The elastic midplane density of eq. 17.49 (any subset of its parts).
 #[derive(Clone, Debug)]
 pub struct ShellMidplane {
+    /// Isotropic material.
     pub material: Elastic,
+    /// Thickness `h`.
     pub thickness: f64,
+    /// Which parts of eq. 17.49 the density integrates.
     pub parts: ShellParts,
 }
 
@@ -358,9 +370,11 @@ impl ShearTyingScheme {
 /// Reference data of the ANS shear density at an integration point.
 #[derive(Clone, Debug)]
 pub struct AnsPoint {
+    /// The reference frame at the integration point.
     pub frame: ShellFrame,
     /// The assumed covariant shear strains of the reference configuration.
     pub gamma0: [f64; 2],
+    /// `|R_z|` at the integration point.
     pub rz0: f64,
 }
 
@@ -374,8 +388,11 @@ pub struct AnsPoint {
 /// the local frame at the integration point as in [`ShellMidplane`].
 #[derive(Clone, Debug)]
 pub struct AnsShear {
+    /// Isotropic material.
     pub material: Elastic,
+    /// Thickness `h`.
     pub thickness: f64,
+    /// The tying points and interpolation of the assumed strains (MITC8 or MITC9).
     pub scheme: ShearTyingScheme,
 }
 
@@ -479,6 +496,7 @@ pub enum Remedy {
 }
 
 impl Remedy {
+    /// Every remedy, in the order of thesis Table 3.
     pub const ALL: [Remedy; 5] = [
         Remedy::Unmodified,
         Remedy::RiMembrane,
@@ -487,6 +505,7 @@ impl Remedy {
         Remedy::AnsShearFull,
     ];
 
+    /// The remedy's name in scenes and on the command line (`"ri-membrane"`, ...).
     pub fn name(&self) -> &'static str {
         match self {
             Remedy::Unmodified => "unmodified",
@@ -497,6 +516,7 @@ impl Remedy {
         }
     }
 
+    /// The remedy of a name ([`Remedy::name`]); the error lists the names.
     pub fn parse(s: &str) -> Result<Self, String> {
         Self::ALL.iter().copied().find(|r| r.name() == s).ok_or_else(|| {
             format!(
@@ -511,6 +531,7 @@ impl Remedy {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShellOptions {
+    /// The locking remedy of thesis Table 3.
     pub remedy: Remedy,
     /// Assumed natural strain for the thickness strain (the remedy for curvature thickness
     /// locking proposed in thesis Section 19.3, see [`AnsThickness`]): `r_z·r_z` is sampled
@@ -584,7 +605,9 @@ pub struct AnsThicknessPoint {
 /// where the interpolated `r_z` of eq. 17.53 shortens between the nodes.
 #[derive(Clone, Debug)]
 pub struct AnsThickness {
+    /// Isotropic material.
     pub material: Elastic,
+    /// Thickness `h`.
     pub thickness: f64,
     /// The nodes `(ξ_n, η_n)` of the interpolation.
     pub nodes: Vec<[f64; 2]>,
@@ -670,74 +693,40 @@ impl Density<1> for AnsThickness {
 /// [`Remedy::AnsShear`] and the thickness ANS term of [`ShellOptions::thickness_ans`].
 #[derive(Clone, Debug)]
 pub struct ShellModel<I: Interpolation> {
-    midplane: Vec<Term<I, ShellMidplane, 9>>,
-    ans_shear: Option<Term<I, AnsShear, 2>>,
-    ans_thickness: Option<Term<I, AnsThickness, 1>>,
+    terms: ShellTerms<I>,
 }
+
+/// The terms of a [`ShellModel`]: midplane terms, MITC shear term, thickness ANS term.
+type ShellTerms<I> = (
+    Vec<Term<I, ShellMidplane, 9>>,
+    Option<Term<I, AnsShear, 2>>,
+    Option<Term<I, AnsThickness, 1>>,
+);
 
 impl<I: Interpolation> ShellModel<I> {
     /// The midplane terms (for inspection in tests).
     pub fn midplane_terms(&self) -> Vec<&Term<I, ShellMidplane, 9>> {
-        self.midplane.iter().collect()
+        self.terms.0.iter().collect()
     }
 
     /// The ANS shear term, if any.
     pub fn ans_term(&self) -> Option<&Term<I, AnsShear, 2>> {
-        self.ans_shear.as_ref()
+        self.terms.1.as_ref()
     }
 
     /// The thickness ANS term, if any.
     pub fn ans_thickness_term(&self) -> Option<&Term<I, AnsThickness, 1>> {
-        self.ans_thickness.as_ref()
+        self.terms.2.as_ref()
     }
 }
 
-/// `Σ_t t.method(args)` over the terms of a [`ShellModel`].
-macro_rules! sum_terms {
-    ($model:expr, $method:ident($($arg:expr),*)) => {{
-        let m = $model;
-        let mut w = 0.0;
-        for t in &m.midplane {
-            w += t.$method($($arg),*);
-        }
-        if let Some(t) = &m.ans_shear {
-            w += t.$method($($arg),*);
-        }
-        if let Some(t) = &m.ans_thickness {
-            w += t.$method($($arg),*);
-        }
-        w
-    }};
-}
-
-impl<I: Interpolation> EnergyModel<I> for ShellModel<I> {
-    fn energy(&self, q: &[f64]) -> f64 {
-        sum_terms!(self, energy(q))
-    }
-    fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
-        sum_terms!(self, add_force(q, f))
-    }
-    fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
-        sum_terms!(self, add_force_tangent_upper(q, f, k))
-    }
-    fn add_force_pointwise(&self, q: &[f64], f: &mut [f64]) -> f64 {
-        sum_terms!(self, add_force_pointwise(q, f))
-    }
-    fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
-        sum_terms!(self, add_force_tangent_pointwise(q, f, k))
-    }
-    fn energy_generic<D: Scalar>(&self, q: &[Vector3<D>]) -> D {
-        let mut w = D::zero();
-        for t in &self.midplane {
-            w += t.energy_generic(q);
-        }
-        if let Some(t) = &self.ans_shear {
-            w += t.energy_generic(q);
-        }
-        if let Some(t) = &self.ans_thickness {
-            w += t.energy_generic(q);
-        }
-        w
+/// The energy of a shell model is the sum of its terms, in order (the
+/// [`EnergyModel`](ancf_core::element::EnergyModel) of
+/// the composition, [`ancf_core::compose`]).
+impl<I: Interpolation> Composite for ShellModel<I> {
+    type Parts = ShellTerms<I>;
+    fn parts(&self) -> &ShellTerms<I> {
+        &self.terms
     }
 }
 
@@ -881,9 +870,7 @@ pub fn shell<I: Interpolation>(
         None
     };
     let model = ShellModel {
-        midplane: midplane_terms,
-        ans_shear,
-        ans_thickness,
+        terms: (midplane_terms, ans_shear, ans_thickness),
     };
     let name = format!("{} midplane {}", I::NAME, options.name());
     Ok(AncfElement::new(name, model, half, q0))
