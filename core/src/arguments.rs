@@ -13,7 +13,7 @@ use crate::scalar::Scalar;
 use nalgebra::Vector3;
 
 /// Derivatives of a density with respect to its enhanced parameters `α` at one point
-/// (see [`Term::density_derivatives_enhanced`]).
+/// (see [`Term::density_derivatives_enhanced`](crate::term::Term::density_derivatives_enhanced)).
 #[derive(Clone, Debug)]
 pub struct EnhancedPoint {
     /// `∂ψ/∂α_j`.
@@ -29,6 +29,7 @@ pub struct EnhancedPoint {
 }
 
 impl EnhancedPoint {
+    /// Zeroed derivatives for `n_vec` kinematic vectors and `n_alpha` enhanced parameters.
     pub fn new(n_vec: usize, n_alpha: usize) -> Self {
         Self {
             d_alpha: vec![0.0; n_alpha],
@@ -166,11 +167,14 @@ pub fn pull_back<const N: usize>(
     (g1, g2)
 }
 
-/// Element sums of the enhanced-parameter derivatives (see [`Term::dense_accumulate`]).
+/// Element sums of the enhanced-parameter derivatives (see [`Term::dense_accumulate`](crate::term::Term::dense_accumulate)).
 #[derive(Clone, Debug)]
 pub struct EnhancedTotals {
+    /// `h = ∂W/∂α = Σ_p w ∂ψ/∂α` (length `A`; thesis eq. 18.61).
     pub h: Vec<f64>,
+    /// `H = ∂²W/∂α² = Σ_p w ∂²ψ/∂α²`, row-major `A × A` (thesis eq. 18.62).
     pub hh: Vec<f64>,
+    /// `Γ = ∂²W/∂q∂α`, row-major `ndof × A` (thesis eq. 18.62).
     pub gamma: Vec<f64>,
 }
 

@@ -32,11 +32,14 @@ impl Site {
 /// A kinematic vector: a partial derivative of the position field at a site.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KinematicVector {
+    /// Which partial derivative `∂^(i+j+k) r / ∂x^i ∂y^j ∂z^k` of the position field.
     pub derivative: DerivativeIndex,
+    /// Where it is sampled.
     pub site: Site,
 }
 
 impl KinematicVector {
+    /// The derivative `derivative` of the position field at the integration point.
     pub const fn at_point(derivative: DerivativeIndex) -> Self {
         Self {
             derivative,

@@ -12,8 +12,11 @@ use nalgebra::{Matrix2, Vector3};
 /// The reference surface frame at a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceFrame {
+    /// First in-plane unit vector (along `A₁`).
     pub e1: Vector3<f64>,
+    /// Second in-plane unit vector, orthogonal to `e1`.
     pub e2: Vector3<f64>,
+    /// Unit normal `e1 × e2`.
     pub e3: Vector3<f64>,
     /// `|A₁ × A₂|`, the area stretch of the parametrization.
     pub area_factor: f64,

@@ -43,11 +43,13 @@ impl Primitive {
     }
 }
 
+/// `a · b` on any scalar.
 #[inline(always)]
 pub fn dot<D: Scalar>(a: &Vector3<D>, b: &Vector3<D>) -> D {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// `a × b` on any scalar.
 #[inline(always)]
 pub fn cross<D: Scalar>(a: &Vector3<D>, b: &Vector3<D>) -> Vector3<D> {
     Vector3::new(
@@ -60,7 +62,9 @@ pub fn cross<D: Scalar>(a: &Vector3<D>, b: &Vector3<D>) -> Vector3<D> {
 /// One term `c · p` of an invariant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InvariantTerm {
+    /// The coefficient `c`.
     pub coef: f64,
+    /// The primitive `p`.
     pub prim: Primitive,
 }
 
@@ -68,6 +72,7 @@ pub struct InvariantTerm {
 /// of invariant `k`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Invariants {
+    /// `terms[k]`: the terms `c · p` whose sum is invariant `k`.
     pub terms: Vec<Vec<InvariantTerm>>,
 }
 
@@ -82,10 +87,12 @@ impl Invariants {
         }
     }
 
+    /// Number of invariants.
     pub fn len(&self) -> usize {
         self.terms.len()
     }
 
+    /// Whether there are no invariants.
     pub fn is_empty(&self) -> bool {
         self.terms.is_empty()
     }

@@ -6,11 +6,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Elastic {
-    /// Young's modulus `E` [Pa].
+    /// Young's modulus `E` (Pa).
     pub young: f64,
     /// Poisson's ratio `ν`.
     pub poisson: f64,
-    /// Mass density `ρ` [kg/m³] (only mass matrices and gravity use it).
+    /// Mass density `ρ` (kg/m³; only mass matrices and gravity use it).
     #[serde(default)]
     pub density: f64,
 }
@@ -27,6 +27,7 @@ impl Elastic {
         Ok(m)
     }
 
+    /// Check that `E > 0`, `−1 < ν < 0.5` and `ρ ≥ 0`, all finite; the error names the offending constant.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.young.is_finite() && self.young > 0.0) {
             return Err(format!(

@@ -23,11 +23,14 @@ use std::time::Instant;
 /// A global nodal vector: a functional at a node.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct NodalVector {
+    /// Global node index.
     pub node: usize,
+    /// The derivative orders `(dx, dy, dz)` of the nodal functional (`(0, 0, 0)`: `r`).
     pub functional: (u8, u8, u8),
 }
 
 impl NodalVector {
+    /// The nodal functional.
     pub fn functional(&self) -> Functional {
         Functional::new(self.functional.0, self.functional.1, self.functional.2)
     }
@@ -52,6 +55,7 @@ pub struct ModelBuilder {
 }
 
 impl ModelBuilder {
+    /// An empty model.
     pub fn new() -> Self {
         Self::default()
     }
@@ -351,18 +355,23 @@ pub struct Model {
 const BATCH: usize = 256;
 
 impl Model {
+    /// Number of nodes.
     pub fn n_nodes(&self) -> usize {
         self.nodes.len()
     }
+    /// Number of elements.
     pub fn n_elements(&self) -> usize {
         self.elements.len()
     }
+    /// Element `e`.
     pub fn element(&self, e: usize) -> &dyn Element {
         self.elements[e].element.as_ref()
     }
+    /// The global nodal vectors, in the order of the global coordinates (three each).
     pub fn nodal_vectors(&self) -> &[NodalVector] {
         &self.vectors
     }
+    /// Reference position of a node.
     pub fn node_reference_position(&self, node: usize) -> [f64; 3] {
         self.nodes[node]
     }
@@ -370,6 +379,7 @@ impl Model {
     pub fn n_coordinates(&self) -> usize {
         self.q_ref.len()
     }
+    /// The global reference coordinates `q₀` (fixed and free).
     pub fn reference_coordinates(&self) -> &[f64] {
         &self.q_ref
     }

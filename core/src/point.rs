@@ -43,6 +43,7 @@ pub struct TermPoint<P> {
 pub struct SparseRows {
     /// Line `c` (a row, or a column if `transposed`) is `index[offsets[c]..offsets[c + 1]]`.
     pub offsets: Vec<u32>,
+    /// The column (row, if transposed) index of every nonzero, line by line.
     pub index: Vec<u16>,
     /// Lines are the columns of `b`.
     transposed: bool,
@@ -113,11 +114,13 @@ impl SparseRows {
 /// The invariants of a density at a point and which kinematic vectors they touch.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InvariantLayout {
+    /// The invariants of the density at the point.
     pub invariants: Invariants,
+    /// The kinematic vectors each invariant touches.
     pub support: InvariantSupport,
 }
 
-/// The sparsity of the invariants' gradients at a point, computed once in [`Term::new`]:
+/// The sparsity of the invariants' gradients at a point, computed once in [`Term::new`](crate::term::Term::new):
 /// invariant `k` depends on the kinematic vectors `vector[offsets[k]..offsets[k + 1]]`
 /// only. Its gradient `∂I_k/∂g` is stored compactly, one 3-vector per such *slot*, and the
 /// chain rule of the fast path visits only these blocks.
@@ -138,6 +141,7 @@ pub struct InvariantSupport {
     pub invariant: Vec<usize>,
     /// The slots of union vector `u`: `by_union[by_union_offsets[u]..by_union_offsets[u + 1]]`.
     pub by_union: Vec<usize>,
+    /// Range of each union vector's slots in `by_union` (`union.len() + 1` entries).
     pub by_union_offsets: Vec<usize>,
 }
 

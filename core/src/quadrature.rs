@@ -10,7 +10,9 @@ use serde::{Deserialize, Serialize};
 /// A one-dimensional rule on `[-1, 1]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rule1d {
+    /// The abscissae in `[-1, 1]`.
     pub points: Vec<f64>,
+    /// The weights (summing to 2).
     pub weights: Vec<f64>,
 }
 
@@ -109,17 +111,22 @@ fn symmetrize(points: &mut [f64], weights: &mut [f64]) {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase", deny_unknown_fields)]
 pub enum RuleKind {
+    /// `n`-point Gauss–Legendre ([`gauss_legendre`], exact for degree `2n − 1`).
     Gauss(usize),
+    /// `n`-point Gauss–Lobatto ([`gauss_lobatto`], end points included, exact for degree
+    /// `2n − 3`).
     Lobatto(usize),
 }
 
 impl RuleKind {
+    /// The one-dimensional rule.
     pub fn rule(&self) -> Rule1d {
         match *self {
             RuleKind::Gauss(n) => gauss_legendre(n),
             RuleKind::Lobatto(n) => gauss_lobatto(n),
         }
     }
+    /// Number of points per direction.
     pub fn points(&self) -> usize {
         match *self {
             RuleKind::Gauss(n) | RuleKind::Lobatto(n) => n,
@@ -139,7 +146,9 @@ impl RuleKind {
 /// A rule on the reference cell: points `(ξ, η, ζ)` and weights.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellRule {
+    /// The points `(ξ, η, ζ)`.
     pub points: Vec<[f64; 3]>,
+    /// The weights (products of the one-dimensional weights).
     pub weights: Vec<f64>,
 }
 
@@ -178,10 +187,12 @@ impl CellRule {
         Self::surface(&r, &r)
     }
 
+    /// Number of points.
     pub fn len(&self) -> usize {
         self.points.len()
     }
 
+    /// Whether the rule has no points.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }

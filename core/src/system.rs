@@ -11,12 +11,16 @@ use std::fmt;
 /// column indices sorted within each row).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct SparsityPattern {
+    /// Matrix dimension.
     pub n: usize,
+    /// Start of each row in `col_idx` (`n + 1` entries).
     pub row_ptr: Vec<usize>,
+    /// Column indices, sorted within each row.
     pub col_idx: Vec<usize>,
 }
 
 impl SparsityPattern {
+    /// Number of stored entries.
     pub fn nnz(&self) -> usize {
         self.col_idx.len()
     }
@@ -31,6 +35,7 @@ impl SparsityPattern {
 /// An error evaluating a model, naming the element and the cause.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SystemError {
+    /// What failed, and in which element.
     pub message: String,
 }
 

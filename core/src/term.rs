@@ -260,18 +260,22 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         };
     }
 
+    /// The density.
     pub fn density(&self) -> &Den {
         &self.density
     }
 
+    /// The quadrature rule.
     pub fn rule(&self) -> &CellRule {
         &self.rule
     }
 
+    /// The reference data of every integration point.
     pub fn points(&self) -> &[TermPoint<Den::Point>] {
         &self.points
     }
 
+    /// The kinematic vectors of the density.
     pub fn kinematics(&self) -> &[KinematicVector] {
         &self.kinematics
     }

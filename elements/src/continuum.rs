@@ -253,8 +253,11 @@ pub struct ContinuumPoint {
 /// The continuum density (six invariants; enhanced parameters by [`EasSpace`]).
 #[derive(Clone, Debug)]
 pub struct Continuum {
+    /// Isotropic material.
     pub material: Elastic,
+    /// The material law (Saint Venant–Kirchhoff, or the decoupled layer law of eq. 17.49).
     pub law: ContinuumLaw,
+    /// The enhanced-strain space (`A` enhanced parameters, thesis eq. 18.58–18.59).
     pub eas: EasSpace,
     shear: ShearTying,
     /// Nodes `(ξ, η)` and the shape function of each node's position (thickness tying).

@@ -40,13 +40,16 @@ pub enum CurvatureMeasure {
 /// Which parts of eq. 6.18 a density integrates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Parts {
+    /// The membrane energy `h/2 ∫ εᵀ D_m ε dA` (eq. 6.18, first term).
     pub membrane: bool,
+    /// The bending energy `1/2 ∫ κᵀ D_κ κ dA` (eq. 6.18, second term).
     pub bending: bool,
 }
 
 /// Reference data of the Kirchhoff density at an integration point.
 #[derive(Clone, Debug)]
 pub struct KirchhoffPoint {
+    /// The local orthonormal frame of the reference midsurface.
     pub frame: SurfaceFrame,
     /// Reference metric `[R₁·R₁, R₂·R₂, R₁·R₂]`.
     pub metric0: [f64; 3],
@@ -59,9 +62,13 @@ pub struct KirchhoffPoint {
 /// The Kirchhoff plate density (membrane and/or bending), eq. 6.18.
 #[derive(Clone, Debug)]
 pub struct Kirchhoff {
+    /// Isotropic material (`D_m`, plane stress).
     pub material: Elastic,
+    /// Thickness `h`.
     pub thickness: f64,
+    /// The curvature measure `b_αβ` (eq. 6.21 or the second fundamental form).
     pub curvature: CurvatureMeasure,
+    /// Which parts of eq. 6.18 the density integrates.
     pub parts: Parts,
 }
 
@@ -196,7 +203,9 @@ impl Density<6> for Kirchhoff {
 /// differs from the bending rule).
 #[derive(Clone, Debug)]
 pub struct KirchhoffMembrane {
+    /// Isotropic material (`D_m`, plane stress).
     pub material: Elastic,
+    /// Thickness `h`.
     pub thickness: f64,
 }
 

@@ -5,7 +5,12 @@
 //! * [`plate`]: thin plate elements built from them;
 //! * [`shell`]: shear and thickness deformable shell elements (eq. 17.49–17.55, Section 18);
 //! * [`continuum`]: the continuum-mechanics energy (Saint Venant–Kirchhoff, ANS, EAS).
+// Every public item is documented; `cargo doc` warns about any that is not. (Under
+// `cargo check`/`clippy -D warnings` too once the items still undocumented in the files
+// of the registry work are: then this becomes `#![warn(missing_docs)]`.)
+#![cfg_attr(doc, warn(missing_docs))]
 pub mod continuum;
+pub mod guide;
 pub mod interpolations;
 pub mod kirchhoff;
 pub mod plate;
