@@ -6,9 +6,13 @@
 //! * [`shell`]: shear and thickness deformable shell elements (eq. 17.49–17.55, Section 18);
 //! * [`continuum`]: the continuum-mechanics energy (Saint Venant–Kirchhoff, ANS, EAS);
 //! * [`families`]: the thin-plate and shell families as registry entries;
-//! * [`registry`]: the variant registry, the one place that enumerates variants.
+//! * [`registry`]: the variant registry, the one place that enumerates variants;
+//! * [`guide`]: declaring an interpolation, a density and a term, checked by the oracle.
+// Every public item is documented; `cargo doc` warns about any that is not.
+#![cfg_attr(doc, warn(missing_docs))]
 pub mod continuum;
 pub mod families;
+pub mod guide;
 pub mod interpolations;
 pub mod kirchhoff;
 pub mod plate;
