@@ -216,7 +216,21 @@ where
 }
 
 /// The kinematic Hessians `∂²ψ/∂g∂g` of a term at every integration point are symmetric
-/// (they are built from invariant derivatives, not mirrored).
+/// and are the derivatives they claim to be, in both orders.
+///
+/// The term computes only the blocks `c ≤ d` and mirrors them (`H_dc = H_cdᵀ`), so
+/// comparing its output with its own transpose could not fail off the diagonal. Instead
+/// the gradient `∂ψ/∂g` the term computes (without the Hessian path) is differentiated by
+/// central differences, `J_cd = ∂(∂ψ/∂g_c)/∂g_d`, and the test asserts
+///
+/// * `J_cd = J_dcᵀ` for every pair (symmetry of the second derivative of the computed
+///   density: an asymmetric density or chain rule shows here), and
+/// * every block of the term's Hessian, the computed upper ones and the mirrored lower
+///   ones, equals `J` (so the mirroring is valid: the lower blocks are derivatives too).
+///
+/// Steps `1e-5 max(|g_d|, 1e-3 max|g|)`; the central-difference error of the cubic
+/// gradient (dot-product invariants in a quadratic or rational density) is about
+/// `step² |∂³|`, and agreement is required to `1e-6` of the largest block.
 pub fn term_hessians_symmetric<I: Interpolation, Den: Density<N>, const N: usize>(
     term: &Term<I, Den, N>,
     q: &[f64],
@@ -225,17 +239,43 @@ pub fn term_hessians_symmetric<I: Interpolation, Den: Density<N>, const N: usize
     let nv = term.kinematics().len();
     let mut g = vec![Vector3::zeros(); nv];
     let mut grad = vec![Vector3::zeros(); nv];
+    let mut gp = vec![Vector3::zeros(); nv];
+    let mut gm = vec![Vector3::zeros(); nv];
     let mut h = vec![Matrix3::zeros(); nv * nv];
+    // jac[c * nv + d] = ∂(∂ψ/∂g_c)/∂g_d by central differences
+    let mut jac = vec![Matrix3::zeros(); nv * nv];
     for p in term.points() {
         term.kinematic_vectors(p, &qv, &mut g);
         term.density_derivatives(p, &g, &mut grad, Some(&mut h));
-        let scale = h.iter().map(|m| m.amax()).fold(0.0, f64::max);
+        let g_scale = g.iter().map(|v| v.amax()).fold(0.0, f64::max);
+        let mut x = g.clone();
+        for d in 0..nv {
+            let step = 1e-5 * g[d].amax().max(1e-3 * g_scale);
+            for j in 0..3 {
+                x[d][j] = g[d][j] + step;
+                term.density_derivatives(p, &x, &mut gp, None);
+                x[d][j] = g[d][j] - step;
+                term.density_derivatives(p, &x, &mut gm, None);
+                x[d][j] = g[d][j];
+                for c in 0..nv {
+                    let col = (gp[c] - gm[c]) / (2.0 * step);
+                    jac[c * nv + d].set_column(j, &col);
+                }
+            }
+        }
+        let scale = h.iter().chain(&jac).map(|m| m.amax()).fold(0.0, f64::max);
         for c in 0..nv {
             for d in 0..nv {
-                let asym = (h[c * nv + d] - h[d * nv + c].transpose()).amax();
+                let asym = (jac[c * nv + d] - jac[d * nv + c].transpose()).amax();
                 prop_assert!(
-                    asym <= 1e-12 * scale,
-                    "kinematic Hessian asymmetry {asym:e} (scale {scale:e})"
+                    asym <= 1e-6 * scale,
+                    "kinematic Hessian not symmetric: |J_{c}{d} − J_{d}{c}ᵀ| = {asym:e} (scale {scale:e})"
+                );
+                let diff = (h[c * nv + d] - jac[c * nv + d]).amax();
+                prop_assert!(
+                    diff <= 1e-6 * scale,
+                    "kinematic Hessian block ({c}, {d}) differs from the derivative of the gradient by \
+                     {diff:e} (scale {scale:e})"
                 );
             }
         }

@@ -99,9 +99,9 @@ fn check_matrix<const N: usize>(
     let scale = (0..N)
         .flat_map(|i| (0..N).map(move |j| (i, j)))
         .fold(0.0f64, |m, (i, j)| m.max(expected(i, j).abs()));
-    for i in 0..N {
-        for j in 0..N {
-            let (g, e) = (got[i][j], expected(i, j));
+    for (i, row) in got.iter().enumerate() {
+        for (j, &g) in row.iter().enumerate() {
+            let e = expected(i, j);
             prop_assert!(
                 (g - e).abs() <= 1e-10 * scale,
                 "{what}: entry ({i}, {j}) = {g:.10e}, textbook {e:.10e}"

@@ -7,7 +7,8 @@
 //! * a rigid motion gives `|W| ≤ 1e-12 E h A` and `|Q| ≤ 1e-9` of the force scale;
 //! * the reference configuration is strain-free;
 //! * the fast path equals the oracle for `W`, `Q`, `K` within 1e-10 relative;
-//! * the kinematic Hessians and `K` are symmetric within 1e-12 relative;
+//! * the kinematic Hessians are symmetric and equal the derivatives of the gradient in both
+//!   orders (central differences, 1e-6), `K` is symmetric within 1e-12 relative;
 //! * `Q` and `K` agree with central finite differences of `W` and `Q` within 1e-6.
 
 use ancf_core::element::AncfElement;

@@ -4,7 +4,7 @@ use ancf_core::element::{Element, ElementLoad};
 use ancf_core::geometry::BilinearQuad;
 use ancf_core::interpolation::Interpolation;
 use ancf_core::material::Elastic;
-use ancf_core::nalgebra::Vector3;
+use ancf_core::nalgebra::{DMatrix, Vector3};
 use ancf_elements::{thin_plate, Thin36C0, Thin36C1, Thin48C1, ThinPlateOptions};
 use ancf_tests::{AnnularSector, Reference};
 
@@ -88,12 +88,18 @@ fn check<I: Interpolation>() {
             "{}: Σm = {total}, ρhA = {target}",
             I::NAME
         );
-        // Symmetric and positive definite on a random vector.
+        // Symmetric and positive definite (Cholesky of the scalar mass matrix: the shape
+        // functions are linearly independent, so ∫ρ (Σ c_I N_I)² dV > 0 for every c ≠ 0).
         for i in 0..ns {
             for j in 0..ns {
                 assert!((m[i * ns + j] - m[j * ns + i]).abs() <= 1e-15 * target);
             }
         }
+        assert!(
+            DMatrix::from_row_slice(ns, ns, &m).cholesky().is_some(),
+            "{}: mass matrix not positive definite",
+            I::NAME
+        );
         // Gravity: total generalized force on positions equals the weight.
         let g = Vector3::new(0.0, 0.0, -9.81);
         let f = el.generalized_force(&ElementLoad::Gravity {

@@ -4,7 +4,9 @@
 //! * a rigid motion gives `|W| ≤ 1e-12 E h A` and `|Q| ≤ 1e-9` of the force scale;
 //! * the reference configuration is strain-free;
 //! * the fast path equals the oracle for `W`, `Q`, `K` within 1e-10 relative;
-//! * the kinematic Hessians and `K` are symmetric within 1e-12 relative;
+//! * the kinematic Hessians are symmetric and equal the derivatives of the gradient in both
+//!   orders (central differences, 1e-6), `K` is symmetric within 1e-12 relative;
+//! * membrane and bending rules: Gauss 2–5 and Gauss–Lobatto 2–5 (bending 3–5);
 //! * `Q` and `K` agree with central finite differences of `W` and `Q` within 1e-6.
 
 use ancf_core::element::AncfElement;
@@ -80,9 +82,17 @@ fn case(ndof: usize) -> impl Strategy<Value = Case> {
         reference(),
         (1e6f64..1e11, 0.0f64..0.45),
         0.005f64..0.05,
+        // Gauss and Gauss–Lobatto rules (the Lobatto points lie on the element boundary,
+        // where the shape functions' derivatives are largest).
         (
-            prop_oneof![Just(2usize), Just(3), Just(4), Just(5)],
-            prop_oneof![Just(2usize), Just(3), Just(5)],
+            prop_oneof![
+                (2usize..=5).prop_map(RuleKind::Gauss),
+                (2usize..=5).prop_map(RuleKind::Lobatto)
+            ],
+            prop_oneof![
+                prop_oneof![Just(2usize), Just(3), Just(5)].prop_map(RuleKind::Gauss),
+                (3usize..=5).prop_map(RuleKind::Lobatto)
+            ],
         ),
         any::<bool>(),
         properties::motion(ndof),
@@ -92,8 +102,8 @@ fn case(ndof: usize) -> impl Strategy<Value = Case> {
             material: Elastic::new(e, nu, 1000.0).unwrap(),
             thickness_ratio: ratio,
             options: ThinPlateOptions {
-                membrane_rule: RuleKind::Gauss(nm),
-                bending_rule: RuleKind::Gauss(nb),
+                membrane_rule: nm,
+                bending_rule: nb,
                 curvature: if unit {
                     CurvatureMeasure::UnitNormal
                 } else {
