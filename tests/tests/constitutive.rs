@@ -300,16 +300,22 @@ fn decoupled_density(m: &Elastic, e: &[f64; 6]) -> f64 {
 
 /// `|W − W_textbook| ≤ 1e-10 W_textbook`, with a floor `1e-24 E V` (round-off of strains
 /// of order 1e-16 when `F` shrinks to a rotation).
-fn check_energy(what: &str, w: f64, expected: f64, floor: f64) -> Result<(), TestCaseError> {
-    prop_assert!(
-        (w - expected).abs() <= 1e-10 * expected.abs() + floor,
-        "{what}: W = {w:.12e}, textbook ½ εᵀCε V = {expected:.12e} (ratio {:.9})",
-        w / expected
-    );
-    Ok(())
+/// Every variant is checked and every failing one reported (not only the first).
+fn check_energy(what: &str, w: f64, expected: f64, floor: f64, failures: &mut Vec<String>) {
+    if (w - expected).abs() > 1e-10 * expected.abs() + floor || w.is_nan() {
+        failures.push(format!(
+            "{what}: W = {w:.12e}, textbook ½ εᵀCε V = {expected:.12e} (ratio {:.9})",
+            w / expected
+        ));
+    }
 }
 
-fn shell_energies<I: Interpolation>(m: Elastic, h: f64, f: &Matrix3<f64>) -> Result<usize, TestCaseError> {
+fn shell_energies<I: Interpolation>(
+    m: Elastic,
+    h: f64,
+    f: &Matrix3<f64>,
+    failures: &mut Vec<String>,
+) -> usize {
     let (q0, q) = coordinates::<I>(h, f);
     // A homogeneous F has no curvature change (r_zx = r_zy = 0): the textbook energy is
     // the membrane, transverse shear and thickness parts of eq. 17.49 (per unit area × h).
@@ -331,17 +337,19 @@ fn shell_energies<I: Interpolation>(m: Elastic, h: f64, f: &Matrix3<f64>) -> Res
                 w,
                 expected,
                 1e-24 * m.young * h * SIZE.0 * SIZE.1,
-            )?;
+                failures,
+            );
         }
     }
-    Ok(built)
+    built
 }
 
 fn continuum_energies<I: Interpolation>(
     m: Elastic,
     h: f64,
     f: &Matrix3<f64>,
-) -> Result<usize, TestCaseError> {
+    failures: &mut Vec<String>,
+) -> usize {
     let (q0, q) = coordinates::<I>(h, f);
     let e = green_lagrange(f);
     let ev = ancf_core::nalgebra::Vector6::from_row_slice(&e);
@@ -364,7 +372,7 @@ fn continuum_energies<I: Interpolation>(
                     // The 9-parameter thickness space needs the 3 × 3 in-plane rule of the
                     // quadratic elements: on the 4-node element (2 × 2) its condensation
                     // matrix is singular (the builder accepts it; the energy is NaN).
-                    if eas == EasSpace::SolidShell9 && I::N_NODES == 4 {
+                    if eas == EasSpace::SolidShell9 && I::NAME == <Shell4 as Interpolation>::NAME {
                         continue;
                     }
                     let Ok(element) = continuum::<I>(m, h, SIZE.0, SIZE.1, q0.clone(), options) else {
@@ -377,12 +385,13 @@ fn continuum_energies<I: Interpolation>(
                         w,
                         expected,
                         1e-24 * m.young * volume,
-                    )?;
+                        failures,
+                    );
                 }
             }
         }
     }
-    Ok(built)
+    built
 }
 
 proptest! {
@@ -394,8 +403,11 @@ proptest! {
     #[test]
     fn shell_elements_store_the_textbook_energy((m, h) in material(), f in deformation()) {
         let h = h.min(0.1);
-        let built = shell_energies::<Shell4>(m, h, &f)? + shell_energies::<Shell8>(m, h, &f)?
-            + shell_energies::<Shell9>(m, h, &f)?;
+        let mut failures = Vec::new();
+        let built = shell_energies::<Shell4>(m, h, &f, &mut failures)
+            + shell_energies::<Shell8>(m, h, &f, &mut failures)
+            + shell_energies::<Shell9>(m, h, &f, &mut failures);
+        prop_assert!(failures.is_empty(), "{} of {built} variants:\n{}", failures.len(), failures.join("\n"));
         // 4-node: 3 RI remedies (ANS shear needs 8/9 nodes); 8/9-node: all 5; × thickness ANS.
         prop_assert!(built >= 2 * (3 + 5 + 5), "only {built} variants built");
     }
@@ -406,9 +418,13 @@ proptest! {
     #[test]
     fn continuum_elements_store_the_textbook_energy((m, h) in material(), f in deformation()) {
         let h = h.min(0.1);
-        let built = continuum_energies::<Shell4>(m, h, &f)? + continuum_energies::<Shell8>(m, h, &f)?
-            + continuum_energies::<Shell9>(m, h, &f)? + continuum_energies::<Shell8Q>(m, h, &f)?
-            + continuum_energies::<ShellFp48>(m, h, &f)?;
+        let mut failures = Vec::new();
+        let built = continuum_energies::<Shell4>(m, h, &f, &mut failures)
+            + continuum_energies::<Shell8>(m, h, &f, &mut failures)
+            + continuum_energies::<Shell9>(m, h, &f, &mut failures)
+            + continuum_energies::<Shell8Q>(m, h, &f, &mut failures)
+            + continuum_energies::<ShellFp48>(m, h, &f, &mut failures);
+        prop_assert!(failures.is_empty(), "{} of {built} variants:\n{}", failures.len(), failures.join("\n"));
         prop_assert!(built >= 2 * 4 * 5, "only {built} variants built");
     }
 }
