@@ -331,5 +331,11 @@ fn cantilever_strip_table() {
     if std::env::var("ANCF_WRITE_DOCS").as_deref() == Ok("1") {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/benchmarks/cantilever-strip.md");
         std::fs::write(&path, md).expect("write the strip table");
+    } else {
+        // Every number of the published table is reproduced (to its last printed digit; the
+        // relative errors to 1e-6, the precision of the 7-digit displacements they derive
+        // from: measured −5.194e-7 / −5.052e-7 against the published −5.187e-7 / −5.191e-7
+        // for the two shell4 reduced-membrane rows, whose axial error is at that level).
+        ancf_tests::assert_table_matches_published(&md, "cantilever-strip.md", &[(2, 1e-6), (4, 1e-6)]);
     }
 }

@@ -372,5 +372,8 @@ fn b7_table() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../docs/benchmarks/b7-curvature-thickness-locking.md");
         std::fs::write(&path, md).expect("write the B7 table");
+    } else {
+        // Every number of the published table is reproduced (to its last printed digit).
+        ancf_tests::assert_table_matches_published(&md, "b7-curvature-thickness-locking.md", &[]);
     }
 }

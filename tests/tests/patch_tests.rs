@@ -1238,5 +1238,8 @@ fn patch_test_table() {
     if std::env::var("ANCF_WRITE_DOCS").as_deref() == Ok("1") {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/benchmarks/patch-tests.md");
         std::fs::write(&path, md).expect("write the patch test table");
+    } else {
+        // Every number of the published table is reproduced (to its last printed digit).
+        ancf_tests::assert_table_matches_published(&md, "patch-tests.md", &[]);
     }
 }
