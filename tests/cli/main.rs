@@ -164,7 +164,7 @@ fn unknown_eas_space_lists_the_known_ones() {
     rejects(
         "eas-space.toml",
         &shell_scene("energy = \"continuum\"\neas = \"bogus\""),
-        &["unknown variant `bogus`", "solid-shell9"],
+        &["unknown EAS space \"bogus\"", "yamashita5", "solid-shell9"],
     );
 }
 
@@ -182,7 +182,7 @@ fn ans_shear_on_the_bilinear_midplane_element_is_rejected() {
     rejects(
         "ans-shell4.toml",
         &shell_scene("remedy = \"ans-shear\"").replace("variant = \"shell8\"", "variant = \"shell4\""),
-        &["applies to shell8 and shell9, not shell4"],
+        &["applies to the 8- and 9-node elements, not shell4"],
     );
 }
 
