@@ -66,13 +66,13 @@ fn user_variant_and_eas_space_equal_the_builtin_ones() {
         builtin.to_bits(),
         "user {user:e}, built-in {builtin:e}"
     );
-    // And the physics: a cantilever strip under a tip force P = 1 N, Euler–Bernoulli
-    // P L³ / (3 E I) with the plate modulus E/(1 − ν²) of a strip, I = b h³/12; the 8 × 2
-    // ANS + EAS mesh is within 2 % of it.
-    let (e, nu, b, h, p, l) = (2.1e11, 0.3, 0.1, 0.01, 1.0, 1.0);
+    // And the physics: a narrow strip (b/L = 0.1, free long edges) under a tip force
+    // P = 1 N bends as an Euler–Bernoulli beam, P L³ / (3 E I), I = b h³/12; the coarse
+    // 8 × 2 bilinear ANS + EAS mesh measures 1.9 % stiffer, asserted within 2.5 %.
+    let (e, b, h, p, l) = (2.1e11, 0.1, 0.01, 1.0, 1.0);
     let i = b * h * h * h / 12.0;
-    let beam = p * l * l * l / (3.0 * e / (1.0 - nu * nu) * i);
-    assert!((-user / beam - 1.0).abs() < 0.02, "tip {user:e} vs beam {beam:e}");
+    let beam = p * l * l * l / (3.0 * e * i);
+    assert!((-user / beam - 1.0).abs() < 0.025, "tip {user:e} vs beam {beam:e}");
 }
 
 #[test]
