@@ -19,6 +19,7 @@ use std::fmt;
 /// A failure to evaluate an element, naming the cause.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ElementError {
+    /// What is wrong, naming the element.
     pub message: String,
 }
 
@@ -60,17 +61,29 @@ impl Edge {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ElementLoad {
     /// A force at the reference point `(ξ, η)`.
-    Point { xi: [f64; 2], force: Vector3<f64> },
+    Point {
+        /// Reference coordinates `(ξ, η)` of the point on the midplane.
+        xi: [f64; 2],
+        /// The force, in newtons.
+        force: Vector3<f64>,
+    },
     /// A force per unit reference length along an edge.
     Edge {
+        /// The loaded edge.
         edge: Edge,
+        /// Force per unit reference length [N/m].
         force_per_length: Vector3<f64>,
     },
     /// A force per unit reference midplane area.
-    Surface { force_per_area: Vector3<f64> },
+    Surface {
+        /// Force per unit reference area [N/m²].
+        force_per_area: Vector3<f64>,
+    },
     /// Gravity: acceleration `g` acting on mass density `ρ` over the volume.
     Gravity {
+        /// The acceleration of gravity [m/s²].
         acceleration: Vector3<f64>,
+        /// Mass density [kg/m³].
         density: f64,
     },
 }
@@ -82,7 +95,9 @@ pub trait Element: Send + Sync {
     fn name(&self) -> &str;
     /// The nodal vectors of the element (node and functional of each).
     fn dofs(&self) -> &'static [NodalDof];
+    /// Number of nodes.
     fn n_nodes(&self) -> usize;
+    /// Number of element coordinates (three per nodal vector).
     fn n_dof(&self) -> usize {
         3 * self.dofs().len()
     }
@@ -139,7 +154,9 @@ pub struct Directional {
 
 /// An energy model: a term or a tuple of terms.
 pub trait EnergyModel<I: Interpolation>: Send + Sync + Clone + fmt::Debug + 'static {
+    /// The strain energy `W(q)`.
     fn energy(&self, q: &[f64]) -> f64;
+    /// Add `Q = ∂W/∂q` to `f`; returns `W`.
     fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64;
     /// Accumulate forces and the *upper block triangle* of the tangent.
     fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64;
@@ -271,6 +288,8 @@ fn check_finite(what: &str, name: &str, v: &[f64]) -> Result<(), ElementError> {
 }
 
 impl<I: Interpolation, M: EnergyModel<I>> AncfElement<I, M> {
+    /// An element of energy model `model`, half extents `(L/2, W/2, h/2)` and reference
+    /// coordinates `q0`.
     pub fn new(name: impl Into<String>, model: M, half: [f64; 3], q0: Vec<f64>) -> Self {
         Self {
             name: name.into(),
@@ -281,6 +300,7 @@ impl<I: Interpolation, M: EnergyModel<I>> AncfElement<I, M> {
         }
     }
 
+    /// The energy model.
     pub fn model(&self) -> &M {
         &self.model
     }

@@ -24,6 +24,7 @@ pub trait Geometry {
 /// from `(ξ, η) = (−1, −1)`), with straight normals through the thickness.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BilinearQuad {
+    /// The corners, counter-clockwise from `(ξ, η) = (−1, −1)`.
     pub corners: [Vector3<f64>; 4],
     /// Half thickness `h/2`: `ζ` moves along the unit normal of the bilinear surface.
     pub half_thickness: f64,

@@ -29,12 +29,16 @@ use nalgebra::DimName;
 /// evaluated at a node. `(0, 0, 0)` is the nodal position.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Functional {
+    /// Order of the derivative along `x`.
     pub dx: u8,
+    /// Order along `y`.
     pub dy: u8,
+    /// Order along `z` (through the thickness).
     pub dz: u8,
 }
 
 impl Functional {
+    /// The functional `∂^{dx+dy+dz} / ∂x^dx ∂y^dy ∂z^dz`.
     pub const fn new(dx: u8, dy: u8, dz: u8) -> Self {
         Self { dx, dy, dz }
     }
@@ -60,7 +64,9 @@ impl Functional {
 /// One degree of freedom (one nodal vector): the node it sits at and its functional.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NodalDof {
+    /// Index of the node in the interpolation's `NODES`.
     pub node: usize,
+    /// The derivative taken at the node.
     pub functional: Functional,
 }
 
@@ -100,15 +106,25 @@ pub trait Interpolation: Copy + Default + Send + Sync + std::fmt::Debug + 'stati
 /// Index `k` of each array runs over the shape functions.
 #[derive(Clone, Debug)]
 pub struct ShapeDerivatives<T> {
+    /// `N_k`.
     pub n: Vec<T>,
+    /// `∂N_k/∂x`.
     pub n_x: Vec<T>,
+    /// `∂N_k/∂y`.
     pub n_y: Vec<T>,
+    /// `∂N_k/∂z`.
     pub n_z: Vec<T>,
+    /// `∂²N_k/∂x²`.
     pub n_xx: Vec<T>,
+    /// `∂²N_k/∂y²`.
     pub n_yy: Vec<T>,
+    /// `∂²N_k/∂z²`.
     pub n_zz: Vec<T>,
+    /// `∂²N_k/∂x∂y`.
     pub n_xy: Vec<T>,
+    /// `∂²N_k/∂x∂z`.
     pub n_xz: Vec<T>,
+    /// `∂²N_k/∂y∂z`.
     pub n_yz: Vec<T>,
 }
 

@@ -5,10 +5,8 @@
 //! them over a few kinematic invariants ([`invariant`]) and accumulates forces and exact
 //! tangents with the Kronecker structure of the interpolation ([`term`]), and the oracle
 //! ([`oracle`]) differentiates the same energy over all element coordinates.
-// Every public item is documented; `cargo doc` warns about any that is not. (Under
-// `cargo check`/`clippy -D warnings` too once the items still undocumented in the files
-// of the registry work are: then this becomes `#![warn(missing_docs)]`.)
-#![cfg_attr(doc, warn(missing_docs))]
+// Every public item is documented (and `clippy -D warnings` keeps it so).
+#![warn(missing_docs)]
 pub mod arguments;
 pub mod compose;
 pub mod density;

@@ -150,7 +150,7 @@ impl EasSpace {
     };
     /// `E₃₃ = ζ (α₁ + α₂ ξ + α₃ η + α₄ ξη + α₅ ξ² + α₆ η² + α₇ ξ²η + α₈ ξη² + α₉ ξ²η²)`:
     /// the 9-parameter thickness enhancement of quadratic solid shells (thesis eq. 18.65,
-    /// reference [32]; the polynomial missing from the thesis text is the biquadratic
+    /// reference \[32\]; the polynomial missing from the thesis text is the biquadratic
     /// Lagrange space times ζ, after Hauptmann and Schweizerhof's 9-node solid shell).
     pub const SOLID_SHELL9: Self = Self {
         name: "solid-shell9",
@@ -246,6 +246,7 @@ impl ContinuumOptions {
         }
     }
 
+    /// A label of the options, e.g. `continuum svk + ans-shear + eas-yamashita5`.
     pub fn name(&self) -> String {
         let mut s = format!(
             "continuum {}",
@@ -750,12 +751,45 @@ pub fn continuum<I: Interpolation>(
             }
         };
     }
-    Ok(by_size!(1 2 3 4 5 6 7 8 9))
+    let element: Box<dyn Element> = by_size!(1 2 3 4 5 6 7 8 9);
+    // An enhanced space the rule cannot resolve (e.g. nine thickness modes on a 2 × 2 rule)
+    // makes ∂²W/∂α² singular: refuse it here rather than return an element whose energy
+    // is not a number.
+    if !options.eas.is_empty() {
+        let q0 = element.reference_coordinates().to_vec();
+        if let Err(e) = element.energy(&q0) {
+            return Err(format!(
+                "{}: the EAS space \"{}\" ({} parameters) is singular on this element and rule: {e}",
+                I::NAME,
+                options.eas.name,
+                options.eas.len()
+            ));
+        }
+    }
+    Ok(element)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_singular_eas_space_is_refused_when_built() {
+        use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
+        let m = Elastic::new(2.1e11, 0.3, 0.0).unwrap();
+        let q0 = nodal_coordinates::<crate::Shell4, _>(
+            &BilinearQuad::rectangle(1.0, 1.0, 0.05),
+            [0.5, 0.5, 0.025],
+        );
+        let options = ContinuumOptions {
+            eas: EasSpace::SOLID_SHELL9,
+            ..Default::default()
+        };
+        let e = continuum::<crate::Shell4>(m, 0.05, 1.0, 1.0, q0, options)
+            .err()
+            .expect("refused");
+        assert!(e.contains("solid-shell9") && e.contains("singular"), "{e}");
+    }
 
     #[test]
     fn every_eas_space_satisfies_the_patch_condition() {

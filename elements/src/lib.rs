@@ -3,13 +3,13 @@
 //! * [`interpolations`]: the declared interpolations (thesis Sections 5, 8);
 //! * [`kirchhoff`]: the Kirchhoff plate energy (eq. 6.18–6.21);
 //! * [`plate`]: thin plate elements built from them;
-//! * [`shell`]: shear and thickness deformable shell elements (eq. 17.49–17.55, Section 18);
+//! * [`shell`](mod@shell): shear and thickness deformable shell elements (eq. 17.49–17.55, Section 18);
 //! * [`continuum`]: the continuum-mechanics energy (Saint Venant–Kirchhoff, ANS, EAS);
 //! * [`families`]: the thin-plate and shell families as registry entries;
 //! * [`registry`]: the variant registry, the one place that enumerates variants;
 //! * [`guide`]: declaring an interpolation, a density and a term, checked by the oracle.
 // Every public item is documented; `cargo doc` warns about any that is not.
-#![cfg_attr(doc, warn(missing_docs))]
+#![warn(missing_docs)]
 pub mod continuum;
 pub mod families;
 pub mod guide;

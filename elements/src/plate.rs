@@ -53,7 +53,9 @@ impl ThinPlateOptions {
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum KirchhoffModel<I: Interpolation> {
+    /// Membrane and bending on one rule.
     Combined(Term<I, Kirchhoff, 6>),
+    /// Membrane and bending on their own rules.
     Split(Term<I, KirchhoffMembrane, 3>, Term<I, Kirchhoff, 6>),
 }
 

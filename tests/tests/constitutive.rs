@@ -371,7 +371,7 @@ fn continuum_energies<I: Interpolation>(
                     let options = ContinuumOptions::new(law, ans_shear, thickness_ans, eas);
                     // The 9-parameter thickness space needs the 3 × 3 in-plane rule of the
                     // quadratic elements: on the 4-node element (2 × 2) its condensation
-                    // matrix is singular (the builder accepts it; the energy is NaN).
+                    // matrix is singular (the builder refuses it, naming the space).
                     if eas == EasSpace::SOLID_SHELL9 && I::NAME == <Shell4 as Interpolation>::NAME {
                         continue;
                     }

@@ -72,7 +72,10 @@ fn user_variant_and_eas_space_equal_the_builtin_ones() {
     let (e, b, h, p, l) = (2.1e11, 0.1, 0.01, 1.0, 1.0);
     let i = b * h * h * h / 12.0;
     let beam = p * l * l * l / (3.0 * e * i);
-    assert!((-user / beam - 1.0).abs() < 0.025, "tip {user:e} vs beam {beam:e}");
+    assert!(
+        (-user / beam - 1.0).abs() < 0.025,
+        "tip {user:e} vs beam {beam:e}"
+    );
 }
 
 #[test]
