@@ -186,10 +186,10 @@ impl Family for ShellFamily {
     ) -> Result<Box<dyn Element>, String> {
         let ([l, w, h], q0) = reference.coordinates::<I>();
         let m = reference.material;
-        if let Some(co) = options.continuum(registry)? {
-            return continuum::<I>(m, h, l, w, q0, co);
+        match (options.midplane(), options.continuum(registry)?) {
+            (Some(so), _) => Ok(Box::new(shell::<I>(m, h, l, w, q0, so)?)),
+            (None, Some(co)) => continuum::<I>(m, h, l, w, q0, co),
+            (None, None) => unreachable!("the energy is midplane or continuum"),
         }
-        let so = options.midplane().unwrap_or_default();
-        Ok(Box::new(shell::<I>(m, h, l, w, q0, so)?))
     }
 }

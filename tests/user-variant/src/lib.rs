@@ -20,32 +20,40 @@ ancf_derive::interpolation! {
     }
 }
 
-/// A user's enhanced-strain space: the in-plane modes of Andelfinger and Ramm (1993) and
-/// the linear thickness mode, as in Yamashita et al. (2015).
+/// The in-plane modes of Andelfinger and Ramm (1993): `E₁₁: ξ`, `E₂₂: η`, `2E₁₂: ξ, η`.
+const IN_PLANE: [EasMode; 4] = [
+    EasMode {
+        component: 0,
+        powers: [1, 0, 0],
+        factor: 1.0,
+    },
+    EasMode {
+        component: 1,
+        powers: [0, 1, 0],
+        factor: 1.0,
+    },
+    EasMode {
+        component: 3,
+        powers: [1, 0, 0],
+        factor: 0.5,
+    },
+    EasMode {
+        component: 3,
+        powers: [0, 1, 0],
+        factor: 0.5,
+    },
+];
+
+/// A user's enhanced-strain space: the in-plane modes and the linear thickness mode
+/// `E₃₃: ζ`, as in Yamashita et al. (2015).
 pub const MY_EAS: EasSpace = EasSpace {
     name: "my-eas5",
     description: "a user's copy of the 5-mode space of Yamashita et al. (2015)",
     modes: &[
-        EasMode {
-            component: 0,
-            powers: [1, 0, 0],
-            factor: 1.0,
-        },
-        EasMode {
-            component: 1,
-            powers: [0, 1, 0],
-            factor: 1.0,
-        },
-        EasMode {
-            component: 3,
-            powers: [1, 0, 0],
-            factor: 0.5,
-        },
-        EasMode {
-            component: 3,
-            powers: [0, 1, 0],
-            factor: 0.5,
-        },
+        IN_PLANE[0],
+        IN_PLANE[1],
+        IN_PLANE[2],
+        IN_PLANE[3],
         EasMode {
             component: 2,
             powers: [0, 0, 1],
@@ -58,28 +66,7 @@ pub const MY_EAS: EasSpace = EasSpace {
 pub const MY_INPLANE_EAS: EasSpace = EasSpace {
     name: "my-inplane4",
     description: "the in-plane modes of Andelfinger and Ramm (1993)",
-    modes: &[
-        EasMode {
-            component: 0,
-            powers: [1, 0, 0],
-            factor: 1.0,
-        },
-        EasMode {
-            component: 1,
-            powers: [0, 1, 0],
-            factor: 1.0,
-        },
-        EasMode {
-            component: 3,
-            powers: [1, 0, 0],
-            factor: 0.5,
-        },
-        EasMode {
-            component: 3,
-            powers: [0, 1, 0],
-            factor: 0.5,
-        },
-    ],
+    modes: &IN_PLANE,
 };
 
 /// The standard registry with this crate's variant and spaces added.
