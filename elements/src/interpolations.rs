@@ -75,6 +75,41 @@ interpolation! {
 }
 
 interpolation! {
+    /// Cubic 12-node serendipity shear and thickness deformable element: the 12-term cubic
+    /// serendipity space (Zienkiewicz and Taylor, *The Finite Element Method*, Vol. 1,
+    /// Section 6.5) for the midplane and the transverse slope, corners then two nodes per
+    /// edge at the thirds, nodal `r, r_z` (72 dof).
+    pub struct Shell12 {
+        monomials: [1, x, y, x^2, x*y, y^2, x^3, x^2*y, x*y^2, y^3, x^3*y, x*y^3] * [1, z],
+        nodes: [
+            (-1, -1), (1, -1), (1, 1), (-1, 1),
+            (-1/3, -1), (1/3, -1), (1, -1/3), (1, 1/3),
+            (1/3, 1), (-1/3, 1), (-1, 1/3), (-1, -1/3),
+        ],
+        dofs: [r, r_z],
+        name: "shell12",
+    }
+}
+
+interpolation! {
+    /// Bicubic 16-node Lagrange shear and thickness deformable element: the tensor-product
+    /// cubic space on the 4 × 4 grid of nodes at `ξ, η ∈ {−1, −⅓, ⅓, 1}` (the cubic member
+    /// of the Lagrange family of the thesis's 9-node element, Fig. 26), nodal `r, r_z`
+    /// (96 dof).
+    pub struct Shell16 {
+        monomials: tensor(3, 3) * [1, z],
+        nodes: [
+            (-1, -1), (1, -1), (1, 1), (-1, 1),
+            (-1/3, -1), (1/3, -1), (1, -1/3), (1, 1/3),
+            (1/3, 1), (-1/3, 1), (-1, 1/3), (-1, -1/3),
+            (-1/3, -1/3), (1/3, -1/3), (1/3, 1/3), (-1/3, 1/3),
+        ],
+        dofs: [r, r_z],
+        name: "shell16",
+    }
+}
+
+interpolation! {
     /// The 8-node serendipity element with a quadratic through-thickness field, nodal
     /// `r, r_z, r_zz` (72 dof; the `r_zz` extension discussed for thickness locking, thesis
     /// Section 19.3).

@@ -20,7 +20,7 @@ pub mod registry;
 pub mod shell;
 
 pub use interpolations::{
-    Shell4, Shell8, Shell8Q, Shell9, ShellFp48, Thin36C0, Thin36C1, Thin48C1,
+    Shell12, Shell16, Shell4, Shell8, Shell8Q, Shell9, ShellFp48, Thin36C0, Thin36C1, Thin48C1,
 };
 pub use plate::{thin_plate, ThinPlate, ThinPlateOptions};
 pub use registry::{Registry, Variant};

@@ -366,6 +366,8 @@ impl Registry {
             r.register::<Shell4, ShellFamily>()?;
             r.register::<Shell8, ShellFamily>()?;
             r.register::<Shell9, ShellFamily>()?;
+            r.register::<Shell12, ShellFamily>()?;
+            r.register::<Shell16, ShellFamily>()?;
             r.register::<Shell8Q, ShellFamily>()?;
             r.register::<ShellFp48, ShellFamily>()?;
             for s in &EasSpace::STANDARD[1..] {
@@ -492,6 +494,8 @@ mod tests {
                 "shell4",
                 "shell8",
                 "shell9",
+                "shell12",
+                "shell16",
                 "shell8q",
                 "fp48"
             ]

@@ -314,4 +314,5 @@ fn the_property_harness_covers_the_registry() {
         tested.push(v.name());
     }
     assert_eq!(tested, registry.names().collect::<Vec<_>>());
+    assert!(tested.contains(&"shell12") && tested.contains(&"shell16"));
 }

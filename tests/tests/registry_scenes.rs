@@ -15,3 +15,31 @@ fn ss_plate_centre_deflection_is_unchanged_to_the_bit() {
     assert_eq!(w.to_bits(), (-0.0012463965375470777f64).to_bits(), "w = {w:e}");
 }
 
+/// The cubic shells on the B5 thin small-deflection cantilever (thesis Table 4; reference
+/// Abaqus S8R on 50 × 50, −2.5637e-3 m) on the bundled 8 × 8 mesh with RI ε_m + γ_t:
+/// the values printed in `docs/benchmarks/b5-thin-sd.md` (6 digits, so 5e-6 relative)
+/// and their distance to S8R (0.114 % and 2.3e-4 %, asserted below 0.15 % and 0.01 %).
+/// The point load is a logarithmic singularity, so the S8R value is a value for its mesh,
+/// not a converged limit; the documented digits pin the elements themselves.
+#[test]
+fn cubic_shells_solve_the_thin_cantilever() {
+    for (variant, documented, to_s8r) in [("shell12", -0.00256078, 0.0015), ("shell16", -0.00256369, 1e-4)] {
+        let file = scene_with(
+            "b5-thin-sd.toml",
+            &[("variant = \"shell8\"", &format!("variant = \"{variant}\""))],
+        );
+        let r = solve_scene(&file);
+        assert!(r.converged, "{variant}");
+        let w = r.points["ne"].displacement[2];
+        assert!(
+            (w / documented - 1.0).abs() < 5e-6,
+            "{variant}: w = {w:e}, documented {documented:e}"
+        );
+        let err = (w / -2.5637e-3 - 1.0).abs();
+        assert!(
+            err < to_s8r,
+            "{variant}: w = {w:e}, {:.3} % from S8R",
+            100.0 * err
+        );
+    }
+}
