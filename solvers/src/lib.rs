@@ -38,6 +38,12 @@
 //! [`SolveError`] with the last converged load factor and unknowns. A singular tangent at
 //! the converged starting state of a step cannot be cured by cutting and ends the solve.
 //!
+//! # Linear analysis
+//!
+//! [`solve_linear`] is the small-displacement solution about the reference state: the
+//! first Newton iterate with the whole load and no line search, one factorization
+//! ([`linear_static`]).
+//!
 //! # Linear solves
 //!
 //! [`linear::SparseSymmetricSolver`] performs the fill-reducing symbolic analysis of the
@@ -53,11 +59,15 @@
 #![warn(missing_docs)]
 
 pub mod linear;
+pub mod linear_static;
 pub mod newton;
 
 pub use linear::{
     LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
     SupernodalMode,
+};
+pub use linear_static::{
+    solve_linear, solve_linear_with_solver, LinearStaticError, LinearStaticReport, LinearStaticSolution,
 };
 pub use newton::{
     convergence_orders, convergence_ratios, solve_static, solve_static_controlled, solve_static_with_solver,
