@@ -5,10 +5,12 @@
 //! This facade re-exports the library crates and holds what the command-line tool needs:
 //! scene files ([`scene`]) with the element variants of the registry
 //! ([`ancf_elements::registry`]), runs, studies and output.
+pub mod alloc;
 pub mod output;
 pub mod reference;
 pub mod run;
 pub mod scene;
+pub mod size;
 pub mod study;
 
 pub use ancf_core as core;

@@ -16,6 +16,10 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+/// Counts the bytes one element keeps, for the size estimate (off otherwise).
+#[global_allocator]
+static ALLOCATOR: ancf::alloc::CountingAllocator = ancf::alloc::CountingAllocator;
+
 /// Set by the SIGINT handler: the solve stops at the next iteration.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
@@ -58,6 +62,10 @@ enum Command {
         /// without a terminal; on a terminal the default is a progress bar).
         #[arg(long, conflicts_with = "quiet")]
         progress: bool,
+        /// Refuse models whose estimated memory exceeds this (e.g. 64G, 512M; default: the
+        /// available memory; `none`: no limit).
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
     },
     /// Validate a scene without solving it (names, options, mesh, supports, loads).
     ///
@@ -65,6 +73,10 @@ enum Command {
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
+        /// Refuse models whose estimated memory exceeds this (e.g. 64G, 512M; default: the
+        /// available memory; `none`: no limit).
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
     },
     /// Run a sweep over meshes, variants, rules and loads; write a table and plots.
     ///
@@ -113,11 +125,12 @@ fn main() -> ExitCode {
             force,
             quiet,
             progress,
-        } => match run(scene, out, force, quiet, progress) {
+            max_memory,
+        } => match memory_limit(max_memory.as_deref()).and_then(|limit| run(scene, out, force, quiet, progress, limit)) {
             Ok(code) => return code,
             Err(e) => Err(e),
         },
-        Command::Check { scene } => check(scene),
+        Command::Check { scene, max_memory } => memory_limit(max_memory.as_deref()).and_then(|limit| check(scene, limit)),
         Command::Study {
             study,
             out,
@@ -162,9 +175,24 @@ fn init(variant: &str, file: Option<PathBuf>, force: bool) -> Result<(), String>
     Ok(())
 }
 
-fn check(scene: PathBuf) -> Result<(), String> {
+/// The memory limit: `--max-memory SIZE`, `none`, or by default the available memory.
+fn memory_limit(arg: Option<&str>) -> Result<Option<u64>, String> {
+    match arg {
+        None => Ok(ancf::size::available_memory_bytes()),
+        Some(s) if s.eq_ignore_ascii_case("none") => Ok(None),
+        Some(s) => ancf::size::parse_bytes(s).map(Some).map_err(|e| format!("--max-memory: {e}")),
+    }
+}
+
+fn check(scene: PathBuf, limit: Option<u64>) -> Result<(), String> {
     let file = SceneFile::read(&scene).map_err(|e| e.to_string())?;
-    let built = file.build().map_err(|e| e.to_string())?;
+    let registry = Registry::standard();
+    let estimate = file.estimate(&registry).map_err(|e| e.to_string())?;
+    println!("{}: estimate: {estimate}", scene.display());
+    if let Some(limit) = limit {
+        file.check_memory(&estimate, limit).map_err(|e| e.to_string())?;
+    }
+    let built = file.build_limited(&registry, None).map_err(|e| e.to_string())?;
     preflight(&built)?;
     println!(
         "{}: ok ({}, {} elements, {} nodes, {} unknowns)",
@@ -204,6 +232,7 @@ fn run(
     force: bool,
     quiet: bool,
     progress: bool,
+    max_memory: Option<u64>,
 ) -> Result<ExitCode, String> {
     let t = Instant::now();
     let file = SceneFile::read(&scene).map_err(|e| e.to_string())?;
@@ -224,7 +253,7 @@ fn run(
             .map_err(|e| format!("removing the old {}: {e}", stale_vtu.display()))?;
     }
     let built = match file
-        .build()
+        .build_limited(&Registry::standard(), max_memory)
         .map_err(|e| e.to_string())
         .and_then(|b| preflight(&b).map(|_| b))
     {
@@ -306,7 +335,8 @@ fn run(
     let t_out = Instant::now();
     let mut vtu_error = None;
     if file.scene.output.vtu {
-        let m = file.scene.output.resample.clamp(1, 64);
+        // Checked to lie in 1 … MAX_RESAMPLE when the scene was built.
+        let m = *file.scene.output.resample.get_ref();
         let grid = deformed_grid(&built, &q, m);
         if let Err(e) = ancf::output::vtu::write_vtu(&out.join("deformed.vtu"), &grid) {
             let msg = format!("writing {}: {e}", out.join("deformed.vtu").display());

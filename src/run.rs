@@ -159,13 +159,10 @@ pub const PROGRAM_VERSION: &str = env!("CARGO_PKG_VERSION");
 pub const UNITS_NOTE: &str = "the scene's own consistent units: lengths and displacements in its \
     length unit, forces in its force unit, energies in force × length";
 
-/// Names unknown `i` of a model as `node N, r_x, component y`.
-pub fn unknown_name(model: &Model, i: usize) -> String {
-    let Some(c) = model.coordinate_of_unknown(i) else {
-        return format!("unknown {i}");
-    };
+/// Names global coordinate `c` of a model as `node N at (x, y, z), r_x, component y`.
+pub fn coordinate_name(model: &Model, c: usize) -> String {
     let Some(v) = model.nodal_vectors().get(c / 3) else {
-        return format!("unknown {i}");
+        return format!("coordinate {c}");
     };
     let p = model.node_reference_position(v.node);
     format!(
@@ -177,6 +174,14 @@ pub fn unknown_name(model: &Model, i: usize) -> String {
         v.functional().name(),
         ["x", "y", "z"][c % 3]
     )
+}
+
+/// Names unknown `i` of a model as `node N at (x, y, z), r_x, component y`.
+pub fn unknown_name(model: &Model, i: usize) -> String {
+    match model.coordinate_of_unknown(i) {
+        Some(c) => coordinate_name(model, c),
+        None => format!("unknown {i}"),
+    }
 }
 
 /// A sentence naming the unknowns (collapsed pivots) and the likely missing support.
@@ -208,128 +213,225 @@ pub fn name_unknowns(model: &Model, unknowns: &[usize]) -> String {
     )
 }
 
-/// The rigid-body motions (translations, infinitesimal rotations about the centroid, and
-/// their combinations) that leave every fixed or prescribed coordinate unchanged, each
-/// described in words (e.g. `rotation about z combined with translation in x, y`).
-pub fn free_rigid_modes(model: &Model) -> Vec<String> {
-    let q0 = model.reference_coordinates();
-    let vectors = model.nodal_vectors();
-    // Centroid and size of the nodes.
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    let mut c = [0.0; 3];
-    let mut count = 0.0;
-    for (k, v) in vectors.iter().enumerate() {
-        if v.functional == (0, 0, 0) {
-            for a in 0..3 {
-                let x = q0[3 * k + a];
-                lo[a] = lo[a].min(x);
-                hi[a] = hi[a].max(x);
-                c[a] += x;
-            }
-            count += 1.0;
-        }
-    }
-    if count == 0.0 {
-        return Vec::new();
-    }
-    c.iter_mut().for_each(|x| *x /= count);
-    let size = (0..3).map(|a| (hi[a] - lo[a]).powi(2)).sum::<f64>().sqrt();
-    let size = if size > 0.0 && size.is_finite() { size } else { 1.0 };
-    let cross = |b: usize, g: [f64; 3]| -> [f64; 3] {
-        let mut e = [0.0; 3];
-        e[b] = 1.0;
-        [
-            e[1] * g[2] - e[2] * g[1],
-            e[2] * g[0] - e[0] * g[2],
-            e[0] * g[1] - e[1] * g[0],
-        ]
-    };
-    // Gram matrix G = Aᵀ A of the rigid motions' values at the fixed coordinates.
-    let mut gram = [[0.0f64; 6]; 6];
-    for (k, v) in vectors.iter().enumerate() {
-        let fixed: Vec<usize> = (0..3).filter(|a| model.is_fixed(3 * k + a)).collect();
-        if fixed.is_empty() {
-            continue;
-        }
-        let g = if v.functional == (0, 0, 0) {
-            [q0[3 * k] - c[0], q0[3 * k + 1] - c[1], q0[3 * k + 2] - c[2]]
-        } else {
-            [q0[3 * k], q0[3 * k + 1], q0[3 * k + 2]]
-        };
-        for &a in &fixed {
-            let mut row = [0.0; 6];
+/// A rigid-body motion the supports leave free (see [`free_rigid_modes`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FreeRigidMode {
+    /// The motion in words, e.g. `rotation about z combined with translation in x, y`.
+    pub motion: String,
+    /// The free global coordinate the motion moves most (positions before slopes, the
+    /// first such coordinate on ties).
+    pub coordinate: usize,
+}
+
+/// The six rigid motions of a model, `δr = t + θ × (r − c)` at the positions and
+/// `δr_α = θ × r_α` at the slopes, about the centroid `c` of the nodes, rotations scaled by
+/// the model size so that all six are commensurate.
+struct RigidMotions<'a> {
+    model: &'a Model,
+    centroid: [f64; 3],
+    size: f64,
+}
+
+const MOTION_NAMES: [&str; 6] = [
+    "translation in x",
+    "translation in y",
+    "translation in z",
+    "rotation about x",
+    "rotation about y",
+    "rotation about z",
+];
+
+impl<'a> RigidMotions<'a> {
+    fn new(model: &'a Model) -> Option<Self> {
+        let q0 = model.reference_coordinates();
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        let mut c = [0.0; 3];
+        let mut count = 0.0;
+        for (k, v) in model.nodal_vectors().iter().enumerate() {
             if v.functional == (0, 0, 0) {
-                row[a] = 1.0;
+                for a in 0..3 {
+                    let x = q0[3 * k + a];
+                    lo[a] = lo[a].min(x);
+                    hi[a] = hi[a].max(x);
+                    c[a] += x;
+                }
+                count += 1.0;
             }
-            for b in 0..3 {
-                row[3 + b] = cross(b, g)[a] / size;
-            }
+        }
+        if count == 0.0 {
+            return None;
+        }
+        c.iter_mut().for_each(|x| *x /= count);
+        let size = (0..3).map(|a| (hi[a] - lo[a]).powi(2)).sum::<f64>().sqrt();
+        let size = if size > 0.0 && size.is_finite() { size } else { 1.0 };
+        Some(Self {
+            model,
+            centroid: c,
+            size,
+        })
+    }
+
+    /// The motion of global coordinate `coord` per unit of each of the six motions.
+    fn row(&self, coord: usize) -> [f64; 6] {
+        let (k, a) = (coord / 3, coord % 3);
+        let q0 = self.model.reference_coordinates();
+        let position = self.model.nodal_vectors()[k].functional == (0, 0, 0);
+        let c = if position { self.centroid } else { [0.0; 3] };
+        let g = [0, 1, 2].map(|d| q0[3 * k + d] - c[d]);
+        let mut row = [0.0; 6];
+        if position {
+            row[a] = 1.0;
+        }
+        for b in 0..3 {
+            // (e_b × g)_a
+            let (b1, b2) = ((b + 1) % 3, (b + 2) % 3);
+            let cross = if a == b1 {
+                -g[b2]
+            } else if a == b2 {
+                g[b1]
+            } else {
+                0.0
+            };
+            row[3 + b] = cross / self.size;
+        }
+        row
+    }
+
+    /// The Gram matrix `AᵀA` of the motions' values at the coordinates `coords`.
+    fn gram(&self, coords: impl Iterator<Item = usize>) -> [[f64; 6]; 6] {
+        let mut gram = [[0.0f64; 6]; 6];
+        for coord in coords {
+            let row = self.row(coord);
             for i in 0..6 {
                 for j in 0..6 {
                     gram[i][j] += row[i] * row[j];
                 }
             }
         }
+        gram
     }
-    // Null space of G by Gauss–Jordan elimination with full pivoting on the diagonal.
-    let scale = (0..6).map(|i| gram[i][i]).fold(0.0f64, f64::max);
-    let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
-    let mut m = gram;
-    let mut pivot_cols = Vec::new();
-    let mut row = 0;
-    for col in 0..6 {
-        let Some(p) = (row..6).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs())) else {
-            break;
-        };
-        if m[p][col].abs() <= tol {
-            continue;
+
+    /// A basis of the null space of `gram` by Gauss–Jordan elimination with partial
+    /// pivoting, one vector per free motion (its own coefficient 1).
+    fn null_space(gram: [[f64; 6]; 6]) -> Vec<(usize, [f64; 6])> {
+        let scale = (0..6).map(|i| gram[i][i]).fold(0.0f64, f64::max);
+        let tol = 1e-10 * scale.max(f64::MIN_POSITIVE);
+        let mut m = gram;
+        let mut pivot_cols = Vec::new();
+        let mut row = 0;
+        for col in 0..6 {
+            let Some(p) = (row..6).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs())) else {
+                break;
+            };
+            if m[p][col].abs() <= tol {
+                continue;
+            }
+            m.swap(row, p);
+            let d = m[row][col];
+            m[row].iter_mut().for_each(|x| *x /= d);
+            let pivot_row = m[row];
+            for (i, r) in m.iter_mut().enumerate() {
+                if i != row {
+                    let f = r[col];
+                    for (x, p) in r.iter_mut().zip(&pivot_row) {
+                        *x -= f * p;
+                    }
+                }
+            }
+            pivot_cols.push((row, col));
+            row += 1;
         }
-        m.swap(row, p);
-        let d = m[row][col];
-        m[row].iter_mut().for_each(|x| *x /= d);
-        let pivot_row = m[row];
-        for (i, r) in m.iter_mut().enumerate() {
-            if i != row {
-                let f = r[col];
-                for (x, p) in r.iter_mut().zip(&pivot_row) {
-                    *x -= f * p;
+        (0..6)
+            .filter(|free| !pivot_cols.iter().any(|(_, c)| c == free))
+            .map(|free| {
+                let mut a = [0.0; 6];
+                a[free] = 1.0;
+                for &(r, c) in &pivot_cols {
+                    a[c] = -m[r][free];
+                }
+                (free, a)
+            })
+            .collect()
+    }
+
+    /// The free coordinate the motion `a` moves most: positions first (slopes are in other
+    /// units), the first one on ties.
+    fn most_moved(&self, a: &[f64; 6]) -> usize {
+        let model = self.model;
+        let scale = a.iter().fold(0.0f64, |x, y| x.max(y.abs()));
+        let mut best: Option<(bool, f64, usize)> = None;
+        for (k, v) in model.nodal_vectors().iter().enumerate() {
+            let position = v.functional == (0, 0, 0);
+            for coord in (3 * k..3 * k + 3).filter(|&c| !model.is_fixed(c)) {
+                let row = self.row(coord);
+                let m = (0..6).map(|j| row[j] * a[j]).sum::<f64>().abs();
+                let better = match best {
+                    None => m > 1e-9 * scale,
+                    Some((p, bm, _)) => {
+                        (position && !p && m > 1e-6 * scale) || (position == p && m > bm * (1.0 + 1e-9))
+                    }
+                };
+                if better {
+                    best = Some((position, m, coord));
                 }
             }
         }
-        pivot_cols.push((row, col));
-        row += 1;
+        best.map_or(0, |b| b.2)
     }
-    let names = [
-        "translation in x",
-        "translation in y",
-        "translation in z",
-        "rotation about x",
-        "rotation about y",
-        "rotation about z",
-    ];
-    let mut out = Vec::new();
-    for free in 0..6 {
-        if pivot_cols.iter().any(|(_, c)| *c == free) {
-            continue;
-        }
-        let mut a = [0.0; 6];
-        a[free] = 1.0;
-        for &(r, c) in &pivot_cols {
-            a[c] = -m[r][free];
-        }
-        let max = a.iter().fold(0.0f64, |x, y| x.max(y.abs()));
-        let others: Vec<&str> = (0..6)
-            .filter(|&j| j != free && a[j].abs() > 1e-6 * max)
-            .map(|j| names[j])
-            .collect();
-        out.push(if others.is_empty() {
-            names[free].to_string()
-        } else {
-            format!("{} combined with {}", names[free], others.join(", "))
-        });
+
+    fn fixed(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.model.n_coordinates()).filter(|&c| self.model.is_fixed(c))
     }
-    out
+}
+
+/// The rigid-body motions (translations, infinitesimal rotations about the centroid, and
+/// their combinations) that leave every fixed or prescribed coordinate unchanged: the null
+/// space of the motions' values at the fixed coordinates, each described in words and by
+/// the free coordinate (node, nodal vector, component) it moves most.
+pub fn free_rigid_modes(model: &Model) -> Vec<FreeRigidMode> {
+    let Some(motions) = RigidMotions::new(model) else {
+        return Vec::new();
+    };
+    RigidMotions::null_space(motions.gram(motions.fixed()))
+        .into_iter()
+        .map(|(free, a)| {
+            let max = a.iter().fold(0.0f64, |x, y| x.max(y.abs()));
+            let others: Vec<&str> = (0..6)
+                .filter(|&j| j != free && a[j].abs() > 1e-6 * max)
+                .map(|j| MOTION_NAMES[j])
+                .collect();
+            let motion = if others.is_empty() {
+                MOTION_NAMES[free].to_string()
+            } else {
+                format!("{} combined with {}", MOTION_NAMES[free], others.join(", "))
+            };
+            FreeRigidMode {
+                motion,
+                coordinate: motions.most_moved(&a),
+            }
+        })
+        .collect()
+}
+
+/// Free coordinates whose fixing removes every rigid-body mode, chosen greedily: the
+/// coordinate the first remaining mode moves most, then the modes left with it fixed, and
+/// so on (at most six).
+pub fn missing_supports(model: &Model) -> Vec<usize> {
+    let Some(motions) = RigidMotions::new(model) else {
+        return Vec::new();
+    };
+    let mut chosen: Vec<usize> = Vec::new();
+    while let Some((_, a)) =
+        RigidMotions::null_space(motions.gram(motions.fixed().chain(chosen.iter().copied()))).first()
+    {
+        let coord = motions.most_moved(a);
+        if chosen.contains(&coord) || chosen.len() >= 6 {
+            break;
+        }
+        chosen.push(coord);
+    }
+    chosen
 }
 
 /// Cheap checks after building and before solving: something to solve, and some load.
@@ -344,12 +446,20 @@ pub fn preflight(built: &BuiltScene) -> Result<(), String> {
     }
     let free = free_rigid_modes(model);
     if !free.is_empty() {
+        let modes: Vec<String> = free
+            .iter()
+            .map(|m| format!("{} (moves {})", m.motion, coordinate_name(model, m.coordinate)))
+            .collect();
+        let fixes: Vec<String> = missing_supports(model)
+            .into_iter()
+            .map(|c| coordinate_name(model, c))
+            .collect();
         return Err(format!(
             "the model can move as a rigid body — {} — because the supports fix no coordinate \
-             these motions move; add supports: a translation needs r fixed in its direction at \
-             one node, a rotation needs a second supported node (e.g. fix r in x or y at a second \
-             node for a rotation about z)",
-            free.join("; ")
+             these motions move; likely missing: supports fixing {} (a translation needs r fixed \
+             in its direction at one node, a rotation a second supported node)",
+            modes.join("; "),
+            fixes.join("; ")
         ));
     }
     // Scenes have no prescribed displacements or dead loads: the load is all there is.

@@ -19,7 +19,11 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::Instant;
 use toml::Spanned;
+
+pub use crate::size::{available_memory_bytes, SizeEstimate};
+use crate::size::format_bytes;
 
 /// A scene error: the file, the line (when known) and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
@@ -190,7 +194,7 @@ pub struct OutputSpec {
     /// Subdivisions per element edge in the `.vtu` (cubic elements look curved; 1 … 64,
     /// default 6).
     #[serde(default = "default_resample")]
-    pub resample: usize,
+    pub resample: Spanned<usize>,
 }
 
 fn default_points() -> Vec<Spanned<String>> {
@@ -199,8 +203,8 @@ fn default_points() -> Vec<Spanned<String>> {
 fn yes() -> bool {
     true
 }
-fn default_resample() -> usize {
-    6
+fn default_resample() -> Spanned<usize> {
+    Spanned::new(0..0, 6)
 }
 
 impl Default for OutputSpec {
@@ -248,6 +252,41 @@ pub struct SceneFile {
     pub path: PathBuf,
     pub source: String,
     pub scene: Scene,
+}
+
+/// The magnitudes a length or modulus may have, in the scene's own units (see
+/// `SceneFile::magnitude`).
+pub const MAGNITUDE_RANGE: (f64, f64) = (1e-30, 1e30);
+
+/// An element whose area is below this times `h²` is degenerate.
+pub const DEGENERATE_AREA: f64 = 1e-14;
+
+/// The largest `output.resample`.
+pub const MAX_RESAMPLE: usize = 64;
+
+/// The validated numbers of `[geometry]` and `[mesh]` ([`SceneFile::mesh_shape`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshShape {
+    /// Elements along `x`.
+    pub nx: usize,
+    /// Elements along `y`.
+    pub ny: usize,
+    /// Length along `x`.
+    pub lx: f64,
+    /// Width along `y`.
+    pub ly: f64,
+    /// Thickness `h`.
+    pub thickness: f64,
+    /// The four-area layout's aspect ratio (`None`: the uniform rectangle).
+    pub aspect_ratio: Option<f64>,
+}
+
+/// What the cheap checks establish before anything large is built.
+struct Validated {
+    material: Elastic,
+    variant: Arc<dyn Variant>,
+    options: ParsedOptions,
+    shape: MeshShape,
 }
 
 impl SceneFile {
@@ -298,10 +337,29 @@ impl SceneFile {
         Ok(x)
     }
 
+    /// A positive value within [`MAGNITUDE_RANGE`]: lengths and moduli far outside it
+    /// overflow or underflow once the energies multiply them (moduli by lengths cubed, and
+    /// norms square those).
+    fn magnitude(&self, v: &Spanned<f64>, field: &str) -> Result<f64, SceneError> {
+        let x = self.positive(v, field)?;
+        let (lo, hi) = MAGNITUDE_RANGE;
+        if !(lo..=hi).contains(&x) {
+            return self.err(
+                v.span(),
+                format!(
+                    "{field} = {x:e}: outside the range {lo:e} … {hi:e} the computation can represent \
+                     (the energies multiply moduli by lengths cubed, and the norms square them); \
+                     write the scene in other consistent units (e.g. millimetres and N/mm²)"
+                ),
+            );
+        }
+        Ok(x)
+    }
+
     /// The validated material.
     pub fn material(&self) -> Result<Elastic, SceneError> {
         let m = &self.scene.material;
-        let young = self.positive(&m.young, "material.young")?;
+        let young = self.magnitude(&m.young, "material.young")?;
         let nu = *m.poisson.get_ref();
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
             return self.err(
@@ -329,8 +387,8 @@ impl SceneFile {
         })
     }
 
-    /// The mesh and thickness.
-    pub fn mesh(&self) -> Result<(QuadMesh, f64), SceneError> {
+    /// The validated numbers of `[geometry]` and `[mesh]`, without building the mesh.
+    pub fn mesh_shape(&self) -> Result<MeshShape, SceneError> {
         let nx = *self.scene.mesh.nx.get_ref();
         let ny = *self.scene.mesh.ny.get_ref();
         for (n, s, f) in [
@@ -342,11 +400,20 @@ impl SceneFile {
             }
         }
         let g = &self.scene.geometry;
-        let lx = self.positive(&g.lx, "geometry.lx")?;
-        let ly = self.positive(&g.ly, "geometry.ly")?;
-        let h = self.positive(&g.thickness, "geometry.thickness")?;
-        let mesh = match (g.kind.get_ref().as_str(), &g.aspect_ratio) {
-            ("rectangle", None) => QuadMesh::rectangle(lx, ly, nx, ny),
+        let lx = self.magnitude(&g.lx, "geometry.lx")?;
+        let ly = self.magnitude(&g.ly, "geometry.ly")?;
+        let h = self.magnitude(&g.thickness, "geometry.thickness")?;
+        if h > lx.max(ly) {
+            return self.err(
+                g.thickness.span(),
+                format!(
+                    "geometry.thickness = {h:e} is larger than the plate itself (lx = {lx:e}, ly = {ly:e}): \
+                     a plate or shell needs a thickness well below its span; check the units"
+                ),
+            );
+        }
+        let aspect_ratio = match (g.kind.get_ref().as_str(), &g.aspect_ratio) {
+            ("rectangle", None) => None,
             ("rectangle", Some(a)) => {
                 return self.err(
                     a.span(),
@@ -365,12 +432,13 @@ impl SceneFile {
                         format!("geometry.aspect_ratio = {ar}: must be at least lx/ly = {base} (the uniform layout)"),
                     );
                 }
-                // Split point p = (1 + t)(lx/2, ly/2): area A = [0, px] × [py, ly] has aspect
-                // ratio (lx/ly)(1 + t)/(1 − t).
-                let t = (ar - base) / (ar + base);
-                let split = [0.5 * lx * (1.0 + t), 0.5 * ly * (1.0 + t)];
-                QuadMesh::four_area(lx, ly, nx, ny, split)
-                    .or_else(|m| self.err(self.scene.mesh.nx.span(), m))?
+                if !nx.is_multiple_of(2) || !ny.is_multiple_of(2) {
+                    return self.err(
+                        self.scene.mesh.nx.span(),
+                        format!("mesh.nx = {nx}, mesh.ny = {ny}: the four-area mesh needs even element counts"),
+                    );
+                }
+                Some(ar)
             }
             (other, _) => {
                 return self.err(
@@ -379,16 +447,70 @@ impl SceneFile {
                 )
             }
         };
+        // The uniform element's area against the thickness (the four-area elements are
+        // checked one by one when the mesh is built).
+        let (ex, ey) = (lx / nx as f64, ly / ny as f64);
+        if !(ex * ey > DEGENERATE_AREA * h * h) {
+            let (span, field) = if ex <= ey {
+                (g.lx.span(), "geometry.lx")
+            } else {
+                (g.ly.span(), "geometry.ly")
+            };
+            return self.err(
+                span,
+                format!(
+                    "{field}: the elements ({ex:e} × {ey:e}, lx/nx × ly/ny) are degenerate against the \
+                     thickness h = {h:e} (area below {DEGENERATE_AREA:e} h²); check geometry.lx, \
+                     geometry.ly, geometry.thickness and mesh.nx, mesh.ny"
+                ),
+            );
+        }
+        Ok(MeshShape {
+            nx,
+            ny,
+            lx,
+            ly,
+            thickness: h,
+            aspect_ratio,
+        })
+    }
+
+    /// The corner mesh of a validated shape.
+    fn mesh_of(&self, shape: &MeshShape) -> Result<QuadMesh, SceneError> {
+        let MeshShape {
+            nx, ny, lx, ly, thickness: h, ..
+        } = *shape;
+        let mesh = match shape.aspect_ratio {
+            None => QuadMesh::rectangle(lx, ly, nx, ny),
+            Some(ar) => {
+                // Split point p = (1 + t)(lx/2, ly/2): area A = [0, px] × [py, ly] has aspect
+                // ratio (lx/ly)(1 + t)/(1 − t).
+                let base = lx / ly;
+                let t = (ar - base) / (ar + base);
+                let split = [0.5 * lx * (1.0 + t), 0.5 * ly * (1.0 + t)];
+                QuadMesh::four_area(lx, ly, nx, ny, split)
+                    .or_else(|m| self.err(self.scene.mesh.nx.span(), m))?
+            }
+        };
         for e in 0..mesh.quads.len() {
             let a = mesh.element_area(e);
-            if a.is_nan() || a <= 1e-14 * h * h {
+            if a.is_nan() || a <= DEGENERATE_AREA * h * h {
                 return self.err(
-                    self.scene.mesh.nx.span(),
-                    format!("element {e} has zero or negative area ({a:e})"),
+                    self.scene.geometry.kind.span(),
+                    format!(
+                        "element {e} is degenerate: its area {a:e} is below {DEGENERATE_AREA:e} h² \
+                         (h = {h:e}); check geometry.aspect_ratio, lx, ly, thickness and the mesh counts"
+                    ),
                 );
             }
         }
-        Ok((mesh, h))
+        Ok(mesh)
+    }
+
+    /// The mesh and thickness.
+    pub fn mesh(&self) -> Result<(QuadMesh, f64), SceneError> {
+        let shape = self.mesh_shape()?;
+        Ok((self.mesh_of(&shape)?, shape.thickness))
     }
 
     /// The mesh for a variant: the corner mesh of the geometry with the node layout of the
@@ -457,18 +579,55 @@ impl SceneFile {
             })
     }
 
-    /// Build the model with the standard variant registry (validating everything).
+    /// Build the model with the standard variant registry (validating everything), refusing
+    /// a model whose estimated memory exceeds the available memory.
     pub fn build(&self) -> Result<BuiltScene, SceneError> {
         self.build_with(&Registry::standard())
     }
 
     /// Build the model with the variants of `registry` (validating everything, the cheap
-    /// checks first: no element is built before every name and option is known good).
+    /// checks first: no element is built before every name and option is known good), refusing
+    /// a model whose estimated memory exceeds the available memory
+    /// ([`available_memory_bytes`]).
     pub fn build_with(&self, registry: &Registry) -> Result<BuiltScene, SceneError> {
+        self.build_limited(registry, available_memory_bytes())
+    }
+
+    /// Every check that needs neither the mesh nor an element, cheapest first: material,
+    /// variant and options, geometry and mesh numbers, analysis and output settings, then
+    /// every support, load and output point against a 2 × 2 mesh of the same variant
+    /// (the names of sets and points do not depend on the element counts).
+    fn validate(&self, registry: &Registry) -> Result<Validated, SceneError> {
         let material = self.material()?;
         let variant = self.variant(registry)?;
         let options = self.element_options(variant.as_ref(), registry)?;
-        let (mesh, h) = self.mesh_for(variant.as_ref())?;
+        let shape = self.mesh_shape()?;
+        self.check_analysis()?;
+        self.check_output()?;
+        let probe = QuadMesh::rectangle(shape.lx, shape.ly, 2, 2)
+            .with_layout(variant.nodes())
+            .or_else(|m| {
+                self.err(
+                    self.variant_span(),
+                    format!("element.variant = \"{}\": {m}", variant.name()),
+                )
+            })?;
+        let validated = Validated {
+            material,
+            variant,
+            options,
+            shape,
+        };
+        let mut b = ModelBuilder::new();
+        for p in &probe.nodes {
+            b.add_node([p[0], p[1], 0.0]);
+        }
+        self.apply_supports_and_loads(&probe, &validated, &mut b)?;
+        Ok(validated)
+    }
+
+    /// `[analysis]`: the kind and the Newton options, an option error naming its own line.
+    fn check_analysis(&self) -> Result<(), SceneError> {
         if self.scene.analysis.kind.get_ref() != "static" {
             return self.err(
                 self.scene.analysis.kind.span(),
@@ -482,7 +641,64 @@ impl SceneFile {
             .analysis
             .newton
             .validate()
-            .or_else(|m| self.err(self.scene.analysis.kind.span(), format!("analysis.newton: {m}")))?;
+            .or_else(|m| self.err(self.newton_span(&m), format!("analysis.newton.{m}")))
+    }
+
+    /// The span of the Newton option a validation message starts with (`max_iterations
+    /// must be ≥ 1` → the line `max_iterations = 0`), else of the `[analysis.newton]`
+    /// header, else of `analysis.kind`.
+    fn newton_span(&self, message: &str) -> std::ops::Range<usize> {
+        let field = message.split_whitespace().next().unwrap_or("");
+        let key = field.rsplit('.').next().unwrap_or(field);
+        let src = &self.source;
+        let is_word = |c: char| c.is_alphanumeric() || c == '_';
+        let found = (!key.is_empty())
+            .then(|| {
+                src.match_indices(key).map(|(i, _)| i).find(|&i| {
+                    let before = src[..i].chars().next_back();
+                    let after = src[i + key.len()..].trim_start();
+                    !before.is_some_and(is_word) && after.starts_with('=')
+                })
+            })
+            .flatten()
+            .or_else(|| src.find("[analysis.newton"))
+            .or_else(|| src.find("newton"));
+        match found {
+            Some(i) => i..i + key.len().max(1),
+            None => self.scene.analysis.kind.span(),
+        }
+    }
+
+    /// `[output]`: the resampling within its range.
+    fn check_output(&self) -> Result<(), SceneError> {
+        let r = &self.scene.output.resample;
+        let m = *r.get_ref();
+        if !(1..=MAX_RESAMPLE).contains(&m) {
+            return self.err(
+                r.span(),
+                format!("output.resample = {m}: must be between 1 and {MAX_RESAMPLE} subdivisions per element edge"),
+            );
+        }
+        Ok(())
+    }
+
+    /// Build the model, refusing it first if its estimated memory ([`SceneFile::estimate`])
+    /// exceeds `max_memory` bytes (no limit with `None`).
+    pub fn build_limited(&self, registry: &Registry, max_memory: Option<u64>) -> Result<BuiltScene, SceneError> {
+        let v = self.validate(registry)?;
+        if let Some(limit) = max_memory {
+            let estimate = self.estimate_validated(&v, registry)?;
+            self.check_memory(&estimate, limit)?;
+        }
+        let h = v.shape.thickness;
+        let mesh = self.mesh_of(&v.shape)?.with_layout(v.variant.nodes()).or_else(|m| {
+            self.err(
+                self.variant_span(),
+                format!("element.variant = \"{}\": {m}", v.variant.name()),
+            )
+        })?;
+        let variant = v.variant.clone();
+        let (material, options) = (v.material, &v.options);
         if !mesh.is_rectilinear(1e-12) && variant.has_in_plane_slopes() {
             return self.err(
                 self.scene.mesh.nx.span(),
@@ -494,9 +710,40 @@ impl SceneFile {
         for p in &mesh.nodes {
             b.add_node([p[0], p[1], 0.0]);
         }
+        self.apply_supports_and_loads(&mesh, &v, &mut b)?;
+        // Elements last: every name and option above is checked before any is built.
+        for (e, quad) in mesh.quads.iter().enumerate() {
+            mesh.check_layout(e, variant.nodes(), 1e-9)
+                .or_else(|m| self.err(self.variant_span(), m))?;
+            let geometry = BilinearQuad {
+                corners: quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0)),
+                half_thickness: 0.5 * h,
+            };
+            let reference = ReferenceElement {
+                map: &geometry,
+                material,
+            };
+            let element = variant
+                .build(&reference, &options, registry)
+                .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))?;
+            b.add_element(element, mesh.nodes_of(e));
+        }
+        let model = b.build().or_else(|m| self.err(0..0, m))?;
+        Ok(BuiltScene {
+            model,
+            mesh,
+            thickness: h,
+            variant,
+        })
+    }
+
+    /// The supports, loads and output points of the scene on `mesh` (every name, kind,
+    /// component and load field checked).
+    fn apply_supports_and_loads(&self, mesh: &QuadMesh, v: &Validated, b: &mut ModelBuilder) -> Result<(), SceneError> {
+        let (variant, material) = (&v.variant, v.material);
         // Supports.
         for (i, s) in self.scene.supports.iter().enumerate() {
-            let nodes = self.node_set(&mesh, &s.at, &format!("support[{i}].at"))?;
+            let nodes = self.node_set(mesh, &s.at, &format!("support[{i}].at"))?;
             let kinds = self.kinds(&s.kinds, variant.as_ref(), &format!("support[{i}].kinds"))?;
             let comps = match &s.components {
                 None => [true; 3],
@@ -558,7 +805,7 @@ impl SceneFile {
             match kind {
                 "point" => {
                     let a = at()?;
-                    let node = self.point(&mesh, a, &field("at"))?;
+                    let node = self.point(mesh, a, &field("at"))?;
                     let f = vector(&l.force, "force")?;
                     let position = Functional::new(0, 0, 0);
                     if f.norm() > 0.0 && (0..3).all(|c| f[c] == 0.0 || b.is_fixed(node, position, c)) {
@@ -576,8 +823,8 @@ impl SceneFile {
                 }
                 "line" => {
                     let a = at()?;
-                    let nodes = self.node_set(&mesh, a, &field("at"))?;
-                    let edges = edges_on(&mesh, &nodes);
+                    let nodes = self.node_set(mesh, a, &field("at"))?;
+                    let edges = edges_on(mesh, &nodes);
                     if edges.is_empty() {
                         return self.err(
                             a.span(),
@@ -624,32 +871,71 @@ impl SceneFile {
             return self.err(0..0, "a gravity load needs material.density > 0");
         }
         for p in &self.scene.output.points {
-            self.point(&mesh, p, "output.points")?;
+            self.point(mesh, p, "output.points")?;
         }
-        // Elements last: every name and option above is checked before any is built.
-        for (e, quad) in mesh.quads.iter().enumerate() {
-            mesh.check_layout(e, variant.nodes(), 1e-9)
-                .or_else(|m| self.err(self.variant_span(), m))?;
-            let geometry = BilinearQuad {
-                corners: quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0)),
-                half_thickness: 0.5 * h,
-            };
-            let reference = ReferenceElement {
-                map: &geometry,
-                material,
-            };
-            let element = variant
-                .build(&reference, &options, registry)
-                .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))?;
-            b.add_element(element, mesh.nodes_of(e));
+        Ok(())
+    }
+
+    /// The size estimate of the model (see [`SizeEstimate`]), after every cheap check and
+    /// without building the mesh: one element of the mesh's size is built and evaluated.
+    pub fn estimate(&self, registry: &Registry) -> Result<SizeEstimate, SceneError> {
+        let v = self.validate(registry)?;
+        self.estimate_validated(&v, registry)
+    }
+
+    fn estimate_validated(&self, v: &Validated, registry: &Registry) -> Result<SizeEstimate, SceneError> {
+        let MeshShape {
+            nx, ny, lx, ly, thickness, ..
+        } = v.shape;
+        let (ex, ey) = (lx / nx as f64, ly / ny as f64);
+        let geometry = BilinearQuad {
+            corners: [[0.0, 0.0], [ex, 0.0], [ex, ey], [0.0, ey]].map(|c| Vector3::new(c[0], c[1], 0.0)),
+            half_thickness: 0.5 * thickness,
+        };
+        let reference = ReferenceElement {
+            map: &geometry,
+            material: v.material,
+        };
+        let t = Instant::now();
+        let (element, bytes) = crate::alloc::measure_heap(|| v.variant.build(&reference, &v.options, registry));
+        let build_seconds = t.elapsed().as_secs_f64();
+        let element = element.or_else(|m| self.err(self.variant_span(), format!("element 0: {m}")))?;
+        let n = element.n_dof();
+        let q = element.reference_coordinates().to_vec();
+        let (mut f, mut k) = (vec![0.0; n], vec![0.0; n * n]);
+        let _ = element.force_and_tangent(&q, &mut f, &mut k);
+        let t = Instant::now();
+        let _ = element.force_and_tangent(&q, &mut f, &mut k);
+        let assembly_seconds = t.elapsed().as_secs_f64();
+        Ok(SizeEstimate::new(
+            (nx, ny),
+            v.variant.nodes(),
+            v.variant.functionals().len(),
+            n,
+            bytes,
+            (build_seconds, assembly_seconds),
+        ))
+    }
+
+    /// Refuses an estimate above `limit` bytes, naming the mesh line and how to proceed.
+    pub fn check_memory(&self, estimate: &SizeEstimate, limit: u64) -> Result<(), SceneError> {
+        if estimate.total_bytes <= limit {
+            return Ok(());
         }
-        let model = b.build().or_else(|m| self.err(0..0, m))?;
-        Ok(BuiltScene {
-            model,
-            mesh,
-            thickness: h,
-            variant,
-        })
+        self.err(
+            self.scene.mesh.nx.span(),
+            format!(
+                "mesh.nx = {}, mesh.ny = {}: the model is too large — estimated {} of memory, above the \
+                 limit of {} (the available memory unless --max-memory is given); estimate: {estimate}. \
+                 Use a coarser mesh, or raise the limit with --max-memory (e.g. --max-memory {}G) if the \
+                 machine really has that much",
+                self.scene.mesh.nx.get_ref(),
+                self.scene.mesh.ny.get_ref(),
+                format_bytes(estimate.total_bytes),
+                format_bytes(limit),
+                estimate.total_bytes.div_ceil(1 << 30),
+            ),
+        )
     }
 
     fn known_names(mesh: &QuadMesh) -> String {

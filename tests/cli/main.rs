@@ -264,6 +264,14 @@ fn no_supports_names_the_six_rigid_body_modes() {
             "rotation about x",
             "rotation about y",
             "rotation about z",
+            // Each mode names the node, nodal vector and component it moves most ...
+            "translation in x (moves node 0 at (0, 0, 0), r, component x)",
+            "rotation about z (moves node 0 at (0, 0, 0), r, component x)",
+            // ... and the supports that would remove all six: a node fixed in x, y, z
+            // and z at two more nodes and y at one.
+            "likely missing: supports fixing node 0 at (0, 0, 0), r, component x; node 0 at (0, 0, 0), r, component y; \
+             node 0 at (0, 0, 0), r, component z; node 6 at (0, 1, 0), r, component z; node 2 at (1, 0, 0), r, \
+             component z; node 2 at (1, 0, 0), r, component y (",
         ],
     );
 }
@@ -285,7 +293,18 @@ fn z_supports_only_name_the_in_plane_rigid_body_modes() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(
-        stderr.contains("translation in x; translation in y; rotation about z —"),
+        stderr.contains(
+            "translation in x (moves node 0 at (0, 0, 0), r, component x); translation in y (moves node 0 \
+             at (0, 0, 0), r, component y); rotation about z (moves node 0 at (0, 0, 0), r, component x) —"
+        ),
+        "{stderr}"
+    );
+    // Fixing r in x, y at one node and r in y at a second removes the three modes.
+    assert!(
+        stderr.contains(
+            "likely missing: supports fixing node 0 at (0, 0, 0), r, component x; node 0 at (0, 0, 0), r, \
+             component y; node 2 at (1, 0, 0), r, component y ("
+        ),
         "{stderr}"
     );
     assert!(
