@@ -126,11 +126,15 @@ fn main() -> ExitCode {
             quiet,
             progress,
             max_memory,
-        } => match memory_limit(max_memory.as_deref()).and_then(|limit| run(scene, out, force, quiet, progress, limit)) {
+        } => match memory_limit(max_memory.as_deref())
+            .and_then(|limit| run(scene, out, force, quiet, progress, limit))
+        {
             Ok(code) => return code,
             Err(e) => Err(e),
         },
-        Command::Check { scene, max_memory } => memory_limit(max_memory.as_deref()).and_then(|limit| check(scene, limit)),
+        Command::Check { scene, max_memory } => {
+            memory_limit(max_memory.as_deref()).and_then(|limit| check(scene, limit))
+        }
         Command::Study {
             study,
             out,
@@ -180,7 +184,9 @@ fn memory_limit(arg: Option<&str>) -> Result<Option<u64>, String> {
     match arg {
         None => Ok(ancf::size::available_memory_bytes()),
         Some(s) if s.eq_ignore_ascii_case("none") => Ok(None),
-        Some(s) => ancf::size::parse_bytes(s).map(Some).map_err(|e| format!("--max-memory: {e}")),
+        Some(s) => ancf::size::parse_bytes(s)
+            .map(Some)
+            .map_err(|e| format!("--max-memory: {e}")),
     }
 }
 

@@ -22,8 +22,8 @@ use std::sync::Arc;
 use std::time::Instant;
 use toml::Spanned;
 
-pub use crate::size::{available_memory_bytes, SizeEstimate};
 use crate::size::format_bytes;
+pub use crate::size::{available_memory_bytes, SizeEstimate};
 
 /// A scene error: the file, the line (when known) and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
@@ -307,7 +307,7 @@ impl SceneFile {
             SceneError {
                 file: path.display().to_string(),
                 line,
-                message: e.message().trim().to_string(),
+                message: parse_message(&source, e.span().map(|s| s.start), e.message().trim()),
             }
         })?;
         Ok(Self {
@@ -435,7 +435,9 @@ impl SceneFile {
                 if !nx.is_multiple_of(2) || !ny.is_multiple_of(2) {
                     return self.err(
                         self.scene.mesh.nx.span(),
-                        format!("mesh.nx = {nx}, mesh.ny = {ny}: the four-area mesh needs even element counts"),
+                        format!(
+                            "mesh.nx = {nx}, mesh.ny = {ny}: the four-area mesh needs even element counts"
+                        ),
                     );
                 }
                 Some(ar)
@@ -478,7 +480,12 @@ impl SceneFile {
     /// The corner mesh of a validated shape.
     fn mesh_of(&self, shape: &MeshShape) -> Result<QuadMesh, SceneError> {
         let MeshShape {
-            nx, ny, lx, ly, thickness: h, ..
+            nx,
+            ny,
+            lx,
+            ly,
+            thickness: h,
+            ..
         } = *shape;
         let mesh = match shape.aspect_ratio {
             None => QuadMesh::rectangle(lx, ly, nx, ny),
@@ -684,19 +691,26 @@ impl SceneFile {
 
     /// Build the model, refusing it first if its estimated memory ([`SceneFile::estimate`])
     /// exceeds `max_memory` bytes (no limit with `None`).
-    pub fn build_limited(&self, registry: &Registry, max_memory: Option<u64>) -> Result<BuiltScene, SceneError> {
+    pub fn build_limited(
+        &self,
+        registry: &Registry,
+        max_memory: Option<u64>,
+    ) -> Result<BuiltScene, SceneError> {
         let v = self.validate(registry)?;
         if let Some(limit) = max_memory {
             let estimate = self.estimate_validated(&v, registry)?;
             self.check_memory(&estimate, limit)?;
         }
         let h = v.shape.thickness;
-        let mesh = self.mesh_of(&v.shape)?.with_layout(v.variant.nodes()).or_else(|m| {
-            self.err(
-                self.variant_span(),
-                format!("element.variant = \"{}\": {m}", v.variant.name()),
-            )
-        })?;
+        let mesh = self
+            .mesh_of(&v.shape)?
+            .with_layout(v.variant.nodes())
+            .or_else(|m| {
+                self.err(
+                    self.variant_span(),
+                    format!("element.variant = \"{}\": {m}", v.variant.name()),
+                )
+            })?;
         let variant = v.variant.clone();
         let (material, options) = (v.material, &v.options);
         if !mesh.is_rectilinear(1e-12) && variant.has_in_plane_slopes() {
@@ -739,7 +753,12 @@ impl SceneFile {
 
     /// The supports, loads and output points of the scene on `mesh` (every name, kind,
     /// component and load field checked).
-    fn apply_supports_and_loads(&self, mesh: &QuadMesh, v: &Validated, b: &mut ModelBuilder) -> Result<(), SceneError> {
+    fn apply_supports_and_loads(
+        &self,
+        mesh: &QuadMesh,
+        v: &Validated,
+        b: &mut ModelBuilder,
+    ) -> Result<(), SceneError> {
         let (variant, material) = (&v.variant, v.material);
         // Supports.
         for (i, s) in self.scene.supports.iter().enumerate() {
@@ -885,7 +904,12 @@ impl SceneFile {
 
     fn estimate_validated(&self, v: &Validated, registry: &Registry) -> Result<SizeEstimate, SceneError> {
         let MeshShape {
-            nx, ny, lx, ly, thickness, ..
+            nx,
+            ny,
+            lx,
+            ly,
+            thickness,
+            ..
         } = v.shape;
         let (ex, ey) = (lx / nx as f64, ly / ny as f64);
         let geometry = BilinearQuad {
@@ -897,7 +921,8 @@ impl SceneFile {
             material: v.material,
         };
         let t = Instant::now();
-        let (element, bytes) = crate::alloc::measure_heap(|| v.variant.build(&reference, &v.options, registry));
+        let (element, bytes) =
+            crate::alloc::measure_heap(|| v.variant.build(&reference, &v.options, registry));
         let build_seconds = t.elapsed().as_secs_f64();
         let element = element.or_else(|m| self.err(self.variant_span(), format!("element 0: {m}")))?;
         let n = element.n_dof();
@@ -1042,6 +1067,63 @@ fn edges_on(mesh: &QuadMesh, nodes: &[usize]) -> Vec<(usize, Edge)> {
         }
     }
     out
+}
+
+/// A TOML or schema error in a user's words: type errors, bad values and duplicate keys
+/// name the field (`mesh.nx: …`, `load[0].force: …`) and say what is expected
+/// (`expected usize` → a whole number written without a decimal point).
+fn parse_message(source: &str, offset: Option<usize>, message: &str) -> String {
+    let mut m = message
+        .replace(
+            "expected usize",
+            "expected a whole number ≥ 0 written without a decimal point (e.g. 4)",
+        )
+        .replace("expected f64", "expected a number")
+        .replace("an array of length 3", "an array of length 3 ([x, y, z])");
+    let names_a_field = ["invalid type", "invalid value", "invalid length", "duplicate key"]
+        .iter()
+        .any(|k| m.starts_with(k));
+    if let Some(field) = offset.filter(|_| names_a_field).and_then(|o| field_at(source, o)) {
+        if m == "duplicate key" {
+            m = format!("{field} is given twice (remove one of the two)");
+        } else {
+            m = format!("{field}: {m}");
+        }
+    }
+    m
+}
+
+/// The dotted name of the key on the line of `offset` (`mesh.nx`, `load[1].force`), or the
+/// table a header line opens (`[mesh]` → `table [mesh]`).
+fn field_at(source: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(source.len());
+    let start = source[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = source[start..].lines().next().unwrap_or("").trim();
+    if line.starts_with('[') {
+        return Some(format!("table {}", line.split('#').next().unwrap_or(line).trim()));
+    }
+    let key = line.split('=').next()?.trim();
+    if key.is_empty() || line == key {
+        return None;
+    }
+    // The table the line belongs to: the last header above it, arrays of tables indexed.
+    let mut table = String::new();
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    for l in source[..start].lines().map(str::trim) {
+        if let Some(name) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            let name = name.trim().to_string();
+            let k = counts.entry(name.clone()).or_insert(0);
+            table = format!("{name}[{k}]");
+            *k += 1;
+        } else if let Some(name) = l.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            table = name.trim().to_string();
+        }
+    }
+    Some(if table.is_empty() {
+        key.to_string()
+    } else {
+        format!("{table}.{key}")
+    })
 }
 
 /// 1-based line of a byte offset.

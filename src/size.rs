@@ -93,7 +93,11 @@ impl fmt::Display for SizeEstimate {
             format_bytes(self.total_bytes),
             format_bytes(self.model_bytes),
             format_bytes(self.element_bytes as u64),
-            if self.element_bytes_measured { "" } else { ", bound" },
+            if self.element_bytes_measured {
+                ""
+            } else {
+                ", bound"
+            },
             format_bytes(self.matrix_bytes),
             format_bytes(self.factor_bytes),
             format_seconds(self.build_seconds),

@@ -239,6 +239,14 @@ enum Active {
     Lu,
 }
 
+/// The degree of parallelism the factorizations and solves are split for, whatever the
+/// number of threads: faer partitions its dense kernels by this degree, and a partition
+/// changes the order of the floating-point sums, so a degree following the thread count
+/// (faer's default) made results differ in the last bits between 1 and 2 threads (from
+/// 32 × 32 thin elements on). With a fixed degree the partition, hence every result, is
+/// the same at any thread count; rayon runs the parts on however many threads it has.
+pub const FACTORIZATION_PARALLELISM: usize = 8;
+
 /// A sparse symmetric solver for a fixed pattern: one symbolic analysis, any number of
 /// numeric factorizations and solves. See the [module docs](self).
 pub struct SparseSymmetricSolver {
@@ -347,7 +355,7 @@ impl SparseSymmetricSolver {
             col_idx: pattern.col_idx.clone(),
             diag_pos,
             options,
-            par: faer::get_global_parallelism(),
+            par: Par::rayon(FACTORIZATION_PARALLELISM),
             ldlt_symbolic: None,
             ldlt_values: Vec::new(),
             ldlt_factor_buffer: None,
