@@ -452,7 +452,7 @@ impl SceneFile {
         // The uniform element's area against the thickness (the four-area elements are
         // checked one by one when the mesh is built).
         let (ex, ey) = (lx / nx as f64, ly / ny as f64);
-        if !(ex * ey > DEGENERATE_AREA * h * h) {
+        if ex * ey <= DEGENERATE_AREA * h * h || (ex * ey).is_nan() {
             let (span, field) = if ex <= ey {
                 (g.lx.span(), "geometry.lx")
             } else {
@@ -738,7 +738,7 @@ impl SceneFile {
                 material,
             };
             let element = variant
-                .build(&reference, &options, registry)
+                .build(&reference, options, registry)
                 .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))?;
             b.add_element(element, mesh.nodes_of(e));
         }

@@ -6,7 +6,7 @@
 //! then `preflight`), with a tiny solve every few cases. Every case must end without a
 //! panic; every error must name a line or a field; every solved result must be finite.
 //!
-//! CI runs `ANCF_FUZZ_CASES` cases (default 2000, about ten seconds); a longer run:
+//! CI runs `ANCF_FUZZ_CASES` cases (default 10 000, about ten seconds in release); a longer run:
 //! `ANCF_FUZZ_CASES=100000 cargo test --release -p ancf-tests --test fuzz -- --nocapture`
 //! (prints the counts). `ANCF_FUZZ_SEED` changes the seed.
 
@@ -187,7 +187,7 @@ fn mutated_scenes_never_panic_and_errors_name_a_place() {
     let cases: usize = std::env::var("ANCF_FUZZ_CASES")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(2000);
+        .unwrap_or(10_000);
     let seed: u64 = std::env::var("ANCF_FUZZ_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -248,7 +248,7 @@ fn mutated_scenes_never_panic_and_errors_name_a_place() {
                 counts.solved += 1;
                 if !r.converged {
                     counts.solve_failed += 1;
-                    if r.error.as_deref().map_or(true, str::is_empty) {
+                    if !matches!(r.error.as_deref(), Some(m) if !m.is_empty()) {
                         return Err("a failed solve without a message".into());
                     }
                 }
