@@ -463,3 +463,33 @@ fn name_errors_on_a_large_scene_come_before_building() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// A one-point rule leaves the shell elements with zero-energy modes: `run` fails with the
+/// singular tangent named by node, nodal vector and component, not by an unknown's index
+/// alone (the B5 shell scene on 2 × 2 elements, continuum energy on one point).
+#[test]
+fn one_point_rule_names_the_mechanism_by_node_vector_and_component() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let t = std::fs::read_to_string(root.join("scenes/b5-thin-sd.toml"))
+        .unwrap()
+        .replace("nx = 8", "nx = 2")
+        .replace("ny = 8", "ny = 2")
+        .replace(
+            "remedy = \"ri-membrane-shear\"",
+            "energy = \"continuum\"\nrule = [1, 1, 1]",
+        );
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "one-point.toml", &t);
+    let out_dir = dir.path().join("out");
+    let out = run(&["run", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    for e in [
+        "singular tangent",
+        "mechanism",
+        "the free mode(s) involve node 9 at (0.25, 0, 0), r_z, component y",
+        "likely missing: a support fixing",
+    ] {
+        assert!(stderr.contains(e), "{e:?} not in {stderr}");
+    }
+}
