@@ -594,3 +594,49 @@ impl StaticSystem for Model {
         self.load_norm
     }
 }
+
+impl crate::system::InertialSystem for Model {
+    /// Assembles `M = Σ_e m_e ⊗ I₃` (thesis eq. 6.13) over the free unknowns: element
+    /// coordinate `3 I + a` is component `a` of the element's `I`-th nodal vector.
+    fn mass_values(&self, density: f64, m_values: &mut [f64]) -> Result<(), SystemError> {
+        if !(density.is_finite() && density > 0.0) {
+            return Err(SystemError {
+                message: format!(
+                    "the mass matrix needs a positive, finite mass density (material.density = {density})"
+                ),
+            });
+        }
+        m_values.iter_mut().for_each(|x| *x = 0.0);
+        for (e, me) in self.elements.iter().enumerate() {
+            let m = me.element.scalar_mass_matrix(density);
+            let ns = me.coords.len() / 3;
+            if m.len() != ns * ns || m.iter().any(|x| !x.is_finite()) {
+                return Err(SystemError {
+                    message: format!(
+                        "element {e} ({}): invalid scalar mass matrix ({} entries for {ns} shape functions)",
+                        me.element.name(),
+                        m.len()
+                    ),
+                });
+            }
+            for i in 0..ns {
+                for a in 0..3 {
+                    let ui = self.unknown_of[me.coords[3 * i + a]];
+                    if ui == usize::MAX {
+                        continue;
+                    }
+                    for j in 0..ns {
+                        let uj = self.unknown_of[me.coords[3 * j + a]];
+                        if uj == usize::MAX {
+                            continue;
+                        }
+                        // The pattern holds every pair of an element's unknowns.
+                        let pos = self.pattern.find(ui, uj).unwrap_or_else(|| unreachable!());
+                        m_values[pos] += m[i * ns + j];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

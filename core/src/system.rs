@@ -86,3 +86,16 @@ pub trait StaticSystem: Sync {
     /// A norm of the external load at `λ = 1`, for relative residual tolerances.
     fn load_norm(&self) -> f64;
 }
+
+/// A model with inertia: the constant ANCF mass matrix in the unknowns.
+///
+/// In the absolute nodal coordinate formulation the kinetic energy is
+/// `T = ½ q̇ᵀ M q̇` with the constant element mass matrix `M = m ⊗ I₃`,
+/// `m_IJ = ρ ∫_V N_I N_J dV` (thesis eq. 6.13), so a dynamic or modal solver needs `M`
+/// once; a static solver never asks for it. `M` couples unknowns of the same element only,
+/// so its entries lie in the tangent's [`SparsityPattern`].
+pub trait InertialSystem: StaticSystem {
+    /// Mass matrix values in pattern order (overwrites `m_values`), for mass density
+    /// `density` [kg/m³]: the rows and columns of the unknowns of `M = m ⊗ I₃`.
+    fn mass_values(&self, density: f64, m_values: &mut [f64]) -> Result<(), SystemError>;
+}

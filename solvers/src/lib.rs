@@ -1,4 +1,5 @@
-//! `ancf-solvers`: nonlinear static solution of [`ancf_core::system::StaticSystem`]s.
+//! `ancf-solvers`: nonlinear static solution of [`ancf_core::system::StaticSystem`]s, and
+//! natural frequencies of [`ancf_core::system::InertialSystem`]s ([`eigen`]).
 //!
 //! # Algorithm
 //!
@@ -52,9 +53,11 @@
 
 #![warn(missing_docs)]
 
+pub mod eigen;
 pub mod linear;
 pub mod newton;
 
+pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
 pub use linear::{
     LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
     SupernodalMode,
