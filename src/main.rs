@@ -23,7 +23,7 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 #[command(
     name = "ancf",
     version,
-    about = "ANCF plate and shell finite elements: static nonlinear analysis",
+    about = "ANCF plate and shell finite elements: static nonlinear and eigen analysis",
     after_help = "Examples:\n  ancf variants                          list element variants, options, references\n  \
                   ancf init --variant shell8 plate.toml   write a commented starting scene\n  \
                   ancf check plate.toml                  validate a scene without solving it\n  \
@@ -165,7 +165,11 @@ fn init(variant: &str, file: Option<PathBuf>, force: bool) -> Result<(), String>
 fn check(scene: PathBuf) -> Result<(), String> {
     let file = SceneFile::read(&scene).map_err(|e| e.to_string())?;
     let built = file.build().map_err(|e| e.to_string())?;
-    preflight(&built)?;
+    // A static solve (also the prestress of an eigen analysis) needs supports and a load;
+    // free vibration needs neither.
+    if file.scene.analysis.kind.get_ref() != "eigen" || file.scene.analysis.prestress {
+        preflight(&built)?;
+    }
     println!(
         "{}: ok ({}, {} elements, {} nodes, {} unknowns)",
         scene.display(),
@@ -208,6 +212,9 @@ fn run(
     let t = Instant::now();
     let file = SceneFile::read(&scene).map_err(|e| e.to_string())?;
     let out = out.unwrap_or_else(|| default_out_dir(&scene));
+    if file.scene.analysis.kind.get_ref() == "eigen" {
+        return run_eigen(file, t, out, force, quiet);
+    }
     let files = ["result.json", "deformed.vtu"];
     let files = if file.scene.output.vtu {
         &files[..]
@@ -324,6 +331,51 @@ fn run(
         println!("  wrote {}", out.display());
     }
     finish(&result, vtu_error)
+}
+
+/// `ancf run` of an eigen scene: `result.json` (the marker first), the frequency table, one
+/// VTU per mode and `modes.pvd`.
+fn run_eigen(file: SceneFile, t: Instant, out: PathBuf, force: bool, quiet: bool) -> Result<ExitCode, String> {
+    let options = file.scene.analysis.eigen.clone().unwrap_or_default();
+    let files = ancf::modal::output_files(&options);
+    let names: Vec<&str> = files.iter().map(String::as_str).collect();
+    let names = if file.scene.output.vtu { &names[..] } else { &names[..1] };
+    prepare_output_dir(&out, force, names)?;
+    write_marker(&out, &file, "running", None)
+        .map_err(|e| format!("the output folder {} is not writable: {e}", out.display()))?;
+    for stale in &names[1..] {
+        let p = out.join(stale);
+        if p.is_file() {
+            std::fs::remove_file(&p).map_err(|e| format!("removing the old {}: {e}", p.display()))?;
+        }
+    }
+    let built = match file.build().map_err(|e| e.to_string()) {
+        Ok(b) => b,
+        Err(e) => {
+            let _ = write_marker(&out, &file, "failed", Some(&e));
+            return Err(e);
+        }
+    };
+    let (mut result, solution, state) = ancf::modal::solve_modes(&file, &built, t.elapsed().as_secs_f64());
+    write_json(&out.join("result.json"), &result)?;
+    if let (Some(solution), true) = (&solution, file.scene.output.vtu) {
+        let t_out = Instant::now();
+        let m = file.scene.output.resample.clamp(1, 64);
+        if let Err(e) = ancf::modal::write_mode_files(&out, &built, &state, solution, m, &mut result) {
+            result.error = Some(e);
+            result.status = RunStatus::Failed;
+        }
+        result.timings.output = t_out.elapsed().as_secs_f64();
+        write_json(&out.join("result.json"), &result)?;
+    }
+    if !quiet {
+        print!("{}", result.summary());
+        println!("  wrote {}", out.display());
+    }
+    match &result.error {
+        Some(e) => Err(format!("the eigen analysis failed: {e}")),
+        None => Ok(ExitCode::SUCCESS),
+    }
 }
 
 fn finish(result: &RunResult, vtu_error: Option<String>) -> Result<ExitCode, String> {

@@ -275,6 +275,17 @@ pub fn scene_reference(registry: &Registry) -> String {
         }
     }
     let _ = writeln!(s, "```\n");
+    let _ = writeln!(
+        s,
+        "### `[analysis.eigen]`\n\nWith `kind = \"eigen\"`: the fields of `ancf_solvers::eigen::EigenOptions` (see its \
+         documentation), with their defaults (`shift` omitted: the lowest modes):\n\n```toml\n[analysis.eigen]"
+    );
+    if let Ok(serde_json::Value::Object(o)) = serde_json::to_value(ancf_solvers::eigen::EigenOptions::default()) {
+        for (k, v) in o.iter().filter(|(_, v)| !v.is_null()) {
+            let _ = writeln!(s, "{k} = {}", toml_literal(v));
+        }
+    }
+    let _ = writeln!(s, "```\n");
     section::<OutputSpec>(&mut s, "`[output]`");
     s
 }

@@ -13,6 +13,7 @@ use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
 use ancf_elements::registry::{ParsedOptions, ReferenceElement, Registry, RegistryError, Variant};
+use ancf_solvers::eigen::EigenOptions;
 use ancf_solvers::NewtonOptions;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -109,7 +110,7 @@ pub struct MaterialSpec {
     pub young: Spanned<f64>,
     /// Poisson's ratio `ν` (−1 < ν < 0.5).
     pub poisson: Spanned<f64>,
-    /// Mass density `ρ` [kg/m³] (needed by gravity loads; default 0).
+    /// Mass density `ρ` [kg/m³] (needed by gravity loads and by eigen analyses; default 0).
     #[serde(default)]
     pub density: Option<Spanned<f64>>,
 }
@@ -152,17 +153,32 @@ pub struct LoadSpec {
     pub acceleration: Option<[f64; 3]>,
 }
 
-/// The analysis: static nonlinear equilibrium by Newton's method with exact tangents.
+/// The analysis: static nonlinear equilibrium by Newton's method with exact tangents, or
+/// natural frequencies and mode shapes (`kind = "eigen"`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysisSpec {
-    /// `static` (the default): nonlinear equilibrium at the full load.
+    /// `static` (the default): nonlinear equilibrium at the full load; `eigen`: natural
+    /// frequencies `K φ = ω² M φ` (about the reference, or the loaded equilibrium with
+    /// `prestress = true`).
     #[serde(default = "default_kind")]
     pub kind: Spanned<String>,
     /// Newton settings (see `ancf_solvers::NewtonOptions`); defaults apply to omitted fields.
     #[serde(default)]
     pub newton: NewtonOptions,
+    /// `kind = "eigen"`: the eigensolver settings (see `ancf_solvers::eigen::EigenOptions`);
+    /// defaults apply to omitted fields.
+    #[serde(default)]
+    pub eigen: Option<EigenOptions>,
+    /// `kind = "eigen"`: the frequencies about the loaded static equilibrium (prestress;
+    /// the `[[load]]`s are solved first with `[analysis.newton]`) instead of the reference
+    /// configuration (default `false`).
+    #[serde(default)]
+    pub prestress: bool,
 }
+
+/// The analysis kinds a scene may ask for.
+pub const ANALYSIS_KINDS: [&str; 2] = ["static", "eigen"];
 
 fn default_kind() -> Spanned<String> {
     Spanned::new(0..0, "static".to_string())
@@ -173,6 +189,8 @@ impl Default for AnalysisSpec {
         Self {
             kind: default_kind(),
             newton: NewtonOptions::default(),
+            eigen: None,
+            prestress: false,
         }
     }
 }
@@ -469,15 +487,7 @@ impl SceneFile {
         let variant = self.variant(registry)?;
         let options = self.element_options(variant.as_ref(), registry)?;
         let (mesh, h) = self.mesh_for(variant.as_ref())?;
-        if self.scene.analysis.kind.get_ref() != "static" {
-            return self.err(
-                self.scene.analysis.kind.span(),
-                format!(
-                    "analysis.kind = \"{}\": only \"static\" is available",
-                    self.scene.analysis.kind.get_ref()
-                ),
-            );
-        }
+        self.check_analysis_kind(&material)?;
         self.scene
             .analysis
             .newton
@@ -650,6 +660,41 @@ impl SceneFile {
             thickness: h,
             variant,
         })
+    }
+
+    /// The analysis kind is known, and its own settings are valid (an eigen analysis needs
+    /// a mass density; eigen settings only with `kind = "eigen"`).
+    fn check_analysis_kind(&self, material: &Elastic) -> Result<(), SceneError> {
+        let a = &self.scene.analysis;
+        let kind = a.kind.get_ref().as_str();
+        if !ANALYSIS_KINDS.contains(&kind) {
+            return self.err(
+                a.kind.span(),
+                format!(
+                    "analysis.kind = \"{kind}\": must be one of {}",
+                    ANALYSIS_KINDS.map(|k| format!("\"{k}\"")).join(", ")
+                ),
+            );
+        }
+        if kind != "eigen" && (a.eigen.is_some() || a.prestress) {
+            return self.err(
+                a.kind.span(),
+                format!("[analysis.eigen] and analysis.prestress apply to kind = \"eigen\" only (kind = \"{kind}\")"),
+            );
+        }
+        if kind == "eigen" {
+            if let Some(o) = &a.eigen {
+                o.validate()
+                    .or_else(|m| self.err(a.kind.span(), format!("analysis.eigen: {m}")))?;
+            }
+            if material.density <= 0.0 {
+                return self.err(
+                    a.kind.span(),
+                    "analysis.kind = \"eigen\" needs the mass matrix: set material.density > 0",
+                );
+            }
+        }
+        Ok(())
     }
 
     fn known_names(mesh: &QuadMesh) -> String {

@@ -127,7 +127,7 @@ pub struct Mode {
     /// Whether this is a rigid-body mode (`|λ|` at round-off level, see
     /// [`EigenOptions::rigid_tolerance`]).
     pub rigid: bool,
-    /// `‖K φ − λ M φ‖ / (‖K φ‖ + |λ| ‖M φ‖)` (Euclidean norms).
+    /// The normwise backward error `‖K φ − λ M φ‖₂ / ((‖K‖_∞ + |λ| ‖M‖_∞) ‖φ‖₂)`.
     pub relative_residual: f64,
     /// The mode shape over the unknowns, `φᵀ M φ = 1`.
     #[serde(skip)]
@@ -202,6 +202,13 @@ pub fn sparse_matvec(pattern: &SparsityPattern, values: &[f64], x: &[f64], y: &m
     }
 }
 
+/// `‖A‖_∞` (largest absolute row sum).
+fn inf_norm(pattern: &SparsityPattern, values: &[f64]) -> f64 {
+    (0..pattern.n)
+        .map(|i| values[pattern.row_ptr[i]..pattern.row_ptr[i + 1]].iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -272,6 +279,8 @@ pub fn eigen_pencil(
     };
     solution.solve_seconds = t.elapsed().as_secs_f64();
     let center = target.unwrap_or(sigma_auto);
+    let k_norm = inf_norm(pattern, k);
+    let m_norm = inf_norm(pattern, m);
     let mut kx = vec![0.0; n];
     let mut mx = vec![0.0; n];
     for mode in &mut solution.modes {
@@ -284,7 +293,8 @@ pub fn eigen_pencil(
             .map(|(a, b)| (a - mode.omega_squared * b).powi(2))
             .sum::<f64>()
             .sqrt();
-        mode.relative_residual = r / (norm(&kx) + mode.omega_squared.abs() * norm(&mx)).max(f64::MIN_POSITIVE);
+        mode.relative_residual =
+            r / ((k_norm + mode.omega_squared.abs() * m_norm) * norm(&mode.shape)).max(f64::MIN_POSITIVE);
     }
     solution
         .modes
