@@ -21,7 +21,7 @@ pub struct ModeResult {
     pub frequency: f64,
     /// `ω²` [1/s²].
     pub omega_squared: f64,
-    /// A rigid-body mode (`|ω²|` at round-off level).
+    /// A zero-energy mode (`|ω²|` at round-off level): rigid-body, or spurious.
     pub rigid: bool,
     /// Backward error `‖K φ − ω² M φ‖₂ / ((‖K‖_∞ + |ω²| ‖M‖_∞) ‖φ‖₂)`.
     pub relative_residual: f64,
@@ -62,7 +62,7 @@ pub struct ModalResult {
     pub sigma: f64,
     /// The modes.
     pub modes: Vec<ModeResult>,
-    /// How many of them are rigid-body modes.
+    /// How many of them are zero-energy (rigid-body or spurious) modes.
     pub rigid_modes: usize,
     /// Sparse path: the Sturm count confirmed no eigenvalue in the range was missed.
     pub sturm_verified: bool,
@@ -112,7 +112,7 @@ impl ModalResult {
                 m.frequency,
                 m.omega_squared,
                 m.relative_residual,
-                if m.rigid { "  rigid-body mode" } else { "" }
+                if m.rigid { "  zero-energy (rigid-body) mode" } else { "" }
             );
         }
         s += &format!(

@@ -124,7 +124,8 @@ pub struct Mode {
     pub omega_squared: f64,
     /// `f = sign(λ) √|λ| / 2π` [Hz].
     pub frequency: f64,
-    /// Whether this is a rigid-body mode (`|λ|` at round-off level, see
+    /// Whether this is a zero-energy mode — a rigid-body mode, or a spurious mode of an
+    /// under-integrated element (`|λ|` at round-off level, see
     /// [`EigenOptions::rigid_tolerance`]).
     pub rigid: bool,
     /// The normwise backward error `‖K φ − λ M φ‖₂ / ((‖K‖_∞ + |λ| ‖M‖_∞) ‖φ‖₂)`.

@@ -140,6 +140,45 @@ fn b6_free_plate_against_thesis_tables() {
         sparse.subspace,
         if worst < 1e-9 { "< 1e-9".to_string() } else { format!("{worst:.1e}") }
     ));
+    // Other elements on 16 × 16 against Rayleigh–Ritz (a Kirchhoff-plate solution): the thin
+    // element converges to it; the shear-deformable ones to slightly below it (transverse shear
+    // flexibility), the bilinear one from above (coarse, locking-free only through ANS + EAS).
+    // Bounds: the measured deviations rounded up to the next printed decade step, so that a
+    // regression of the element or the eigensolver fails.
+    md.push_str(
+        "## 16 × 16: other elements against Rayleigh–Ritz\n\nRelative difference to RR per mode \
+         (bound asserted per element).\n\n| element | zero-energy modes | bound | 1 | 2 | 3 | 4 | 5 | 6 | \
+         7 | 8 | 9 | 10 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let others: [(&str, &str, &str, f64); 4] = [
+        ("thin48-c1", "", "thin 48 C1", 2e-4),
+        ("thin36-c0", "", "thin 36 C0", 2e-3),
+        ("shell9", "remedy = \"ans-shear-full\"", "shell9 MITC9 (ans-shear-full)", 5e-3),
+        (
+            "shell4",
+            "energy = \"continuum\"\nans_shear = true\nthickness_ans = true\neas = \"yamashita5\"",
+            "shell4 continuum ANS + EAS5 (3423-like)",
+            3e-2,
+        ),
+    ];
+    for (variant, options, label, bound) in others {
+        let s = modes(&plate(16, variant, options), EigenMethod::Auto);
+        let f = split(&s, label);
+        let mut row = format!("| {label} | 6 | {bound:.0e} |");
+        for i in 0..10 {
+            let d = rel(f[i], RAYLEIGH_RITZ[i]);
+            assert!(d.abs() < bound, "{label} mode {}: {} vs RR {} Hz", i + 1, f[i], RAYLEIGH_RITZ[i]);
+            row.push_str(&format!(" {d:+.1e} |"));
+        }
+        md.push_str(&row);
+        md.push('\n');
+    }
+    md.push_str(
+        "\nNot in the table: `shell9` with `remedy = \"ans-shear\"` (reduced membrane rule + MITC9) has \
+         nine zero-energy modes on the free plate — the six rigid-body modes and the three spurious \
+         membrane modes its documentation warns of — and `shell4` with `ri-membrane-shear` ten (four \
+         hourglass modes); the eigensolver reports them as zero-energy modes.\n\n",
+    );
     md.push_str(
         "Both columns reproduce the thesis to within 2e-6 — the rounding of its four printed decimals; ρ = 7200 kg/m³ \
          is then evidently the thesis's unstated density — so its \
