@@ -640,3 +640,38 @@ impl crate::system::InertialSystem for Model {
         Ok(())
     }
 }
+
+impl Model {
+    /// Linear momentum `P = ∫ ρ ṙ dV` and angular momentum about the origin
+    /// `L = ∫ ρ r × ṙ dV` for global coordinates `q` and velocities `q̇`: with `r = Σ_I N_I q_I`,
+    /// `L = Σ_e Σ_IJ m_IJ q_I × q̇_J` and `P = Σ_e Σ_{I ∈ r} Σ_J m_IJ q̇_J` (a translation
+    /// moves the position vectors `r` only, so `Σ_{I ∈ r} N_I = 1`); `m` is the scalar mass
+    /// matrix of thesis eq. 6.13.
+    pub fn momentum(&self, density: f64, q: &[f64], q_dot: &[f64]) -> ([f64; 3], [f64; 3]) {
+        let mut p = [0.0; 3];
+        let mut l = [0.0; 3];
+        for (e, me) in self.elements.iter().enumerate() {
+            let m = me.element.scalar_mass_matrix(density);
+            let dofs = me.element.dofs();
+            let ns = dofs.len();
+            let qe = self.element_coordinates(e, q);
+            let ve = self.element_coordinates(e, q_dot);
+            for i in 0..ns {
+                let is_position = dofs[i].functional == Functional::new(0, 0, 0);
+                for j in 0..ns {
+                    let mij = m[i * ns + j];
+                    let (a, b) = (&qe[3 * i..3 * i + 3], &ve[3 * j..3 * j + 3]);
+                    if is_position {
+                        for c in 0..3 {
+                            p[c] += mij * b[c];
+                        }
+                    }
+                    l[0] += mij * (a[1] * b[2] - a[2] * b[1]);
+                    l[1] += mij * (a[2] * b[0] - a[0] * b[2]);
+                    l[2] += mij * (a[0] * b[1] - a[1] * b[0]);
+                }
+            }
+        }
+        (p, l)
+    }
+}

@@ -53,6 +53,7 @@
 
 #![warn(missing_docs)]
 
+pub mod dynamics;
 pub mod eigen;
 pub mod linear;
 pub mod newton;
