@@ -11,6 +11,7 @@ pub mod reference;
 pub mod run;
 pub mod scene;
 pub mod study;
+pub mod transient;
 
 pub use ancf_core as core;
 pub use ancf_elements as elements;

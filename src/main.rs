@@ -23,7 +23,7 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 #[command(
     name = "ancf",
     version,
-    about = "ANCF plate and shell finite elements: static nonlinear and eigen analysis",
+    about = "ANCF plate and shell finite elements: static nonlinear, eigen and dynamic analysis",
     after_help = "Examples:\n  ancf variants                          list element variants, options, references\n  \
                   ancf init --variant shell8 plate.toml   write a commented starting scene\n  \
                   ancf check plate.toml                  validate a scene without solving it\n  \
@@ -167,7 +167,13 @@ fn check(scene: PathBuf) -> Result<(), String> {
     let built = file.build().map_err(|e| e.to_string())?;
     // A static solve (also the prestress of an eigen analysis) needs supports and a load;
     // free vibration needs neither.
-    if file.scene.analysis.kind.get_ref() != "eigen" || file.scene.analysis.prestress {
+    let a = &file.scene.analysis;
+    let needs_static = match a.kind.get_ref().as_str() {
+        "eigen" => a.prestress,
+        "dynamic" => a.initial_state.as_ref().is_some_and(|s| s.get_ref() == "static"),
+        _ => true,
+    };
+    if needs_static {
         preflight(&built)?;
     }
     println!(
@@ -214,6 +220,9 @@ fn run(
     let out = out.unwrap_or_else(|| default_out_dir(&scene));
     if file.scene.analysis.kind.get_ref() == "eigen" {
         return run_eigen(file, t, out, force, quiet);
+    }
+    if file.scene.analysis.kind.get_ref() == "dynamic" {
+        return run_dynamic(file, out, force, quiet);
     }
     let files = ["result.json", "deformed.vtu"];
     let files = if file.scene.output.vtu {
@@ -335,11 +344,21 @@ fn run(
 
 /// `ancf run` of an eigen scene: `result.json` (the marker first), the frequency table, one
 /// VTU per mode and `modes.pvd`.
-fn run_eigen(file: SceneFile, t: Instant, out: PathBuf, force: bool, quiet: bool) -> Result<ExitCode, String> {
+fn run_eigen(
+    file: SceneFile,
+    t: Instant,
+    out: PathBuf,
+    force: bool,
+    quiet: bool,
+) -> Result<ExitCode, String> {
     let options = file.scene.analysis.eigen.clone().unwrap_or_default();
     let files = ancf::modal::output_files(&options);
     let names: Vec<&str> = files.iter().map(String::as_str).collect();
-    let names = if file.scene.output.vtu { &names[..] } else { &names[..1] };
+    let names = if file.scene.output.vtu {
+        &names[..]
+    } else {
+        &names[..1]
+    };
     prepare_output_dir(&out, force, names)?;
     write_marker(&out, &file, "running", None)
         .map_err(|e| format!("the output folder {} is not writable: {e}", out.display()))?;
@@ -375,6 +394,37 @@ fn run_eigen(file: SceneFile, t: Instant, out: PathBuf, force: bool, quiet: bool
     match &result.error {
         Some(e) => Err(format!("the eigen analysis failed: {e}")),
         None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// `ancf run` of a dynamic scene: `result.json` (the marker first), `energy.csv`, a VTU
+/// series with `dynamic.pvd`; one log line per output step on stderr unless quiet.
+fn run_dynamic(file: SceneFile, out: PathBuf, force: bool, quiet: bool) -> Result<ExitCode, String> {
+    prepare_output_dir(&out, force, &["result.json", "energy.csv", "dynamic.pvd"])?;
+    write_marker(&out, &file, "running", None)
+        .map_err(|e| format!("the output folder {} is not writable: {e}", out.display()))?;
+    let built = match file.build().map_err(|e| e.to_string()) {
+        Ok(b) => b,
+        Err(e) => {
+            let _ = write_marker(&out, &file, "failed", Some(&e));
+            return Err(e);
+        }
+    };
+    let _ = ctrlc::set_handler(|| {
+        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    let result = ancf::transient::run_transient(&file, &built, &out, !quiet, Some(&INTERRUPTED));
+    write_json(&out.join("result.json"), &result)?;
+    if !quiet {
+        print!("{}", result.summary());
+        println!("  wrote {}", out.display());
+    }
+    match (&result.error, result.status) {
+        (Some(e), _) => Err(format!("the dynamic analysis failed: {e}")),
+        (None, RunStatus::Interrupted) => Ok(ExitCode::from(130)),
+        _ => Ok(ExitCode::SUCCESS),
     }
 }
 

@@ -112,7 +112,11 @@ impl ModalResult {
                 m.frequency,
                 m.omega_squared,
                 m.relative_residual,
-                if m.rigid { "  zero-energy (rigid-body) mode" } else { "" }
+                if m.rigid {
+                    "  zero-energy (rigid-body) mode"
+                } else {
+                    ""
+                }
             );
         }
         s += &format!(
@@ -127,7 +131,11 @@ impl ModalResult {
                 format!(
                     " ({} vectors, Sturm check {})",
                     self.subspace,
-                    if self.sturm_verified { "passed" } else { "not available" }
+                    if self.sturm_verified {
+                        "passed"
+                    } else {
+                        "not available"
+                    }
                 )
             } else {
                 String::new()
@@ -182,14 +190,20 @@ pub fn solve_modes(
         analysis: "eigen".into(),
         program_version: PROGRAM_VERSION.to_string(),
         scene_hash: text_hash(&file.source),
-        units: "frequencies in Hz and ω² in 1/s² for the scene's consistent SI units (kg, m, s, N, Pa)".into(),
+        units: "frequencies in Hz and ω² in 1/s² for the scene's consistent SI units (kg, m, s, N, Pa)"
+            .into(),
         scene: file.path.display().to_string(),
         title: file.scene.title.clone(),
         variant: built.variant.name().to_string(),
         elements: model.n_elements(),
         nodes: model.n_nodes(),
         unknowns: model.n_unknowns(),
-        about: if prestress { "loaded equilibrium" } else { "reference" }.into(),
+        about: if prestress {
+            "loaded equilibrium"
+        } else {
+            "reference"
+        }
+        .into(),
         method: None,
         sigma: f64::NAN,
         modes: Vec::new(),
@@ -277,11 +291,16 @@ pub fn write_mode_files(
         let q = mode_coordinates(built, state, &m.shape, 0.1);
         let grid = deformed_grid(built, &q, resample);
         let name = format!("mode-{:02}.vtu", i + 1);
-        write_vtu(&out.join(&name), &grid).map_err(|e| format!("writing {}: {e}", out.join(&name).display()))?;
+        write_vtu(&out.join(&name), &grid)
+            .map_err(|e| format!("writing {}: {e}", out.join(&name).display()))?;
         result.modes[i].vtu = Some(name.clone());
         names.push(name);
     }
-    let steps: Vec<(f64, &str)> = names.iter().enumerate().map(|(i, n)| ((i + 1) as f64, n.as_str())).collect();
+    let steps: Vec<(f64, &str)> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| ((i + 1) as f64, n.as_str()))
+        .collect();
     write_pvd(&out.join("modes.pvd"), &steps).map_err(|e| format!("writing modes.pvd: {e}"))
 }
 

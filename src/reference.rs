@@ -280,8 +280,23 @@ pub fn scene_reference(registry: &Registry) -> String {
         "### `[analysis.eigen]`\n\nWith `kind = \"eigen\"`: the fields of `ancf_solvers::eigen::EigenOptions` (see its \
          documentation), with their defaults (`shift` omitted: the lowest modes):\n\n```toml\n[analysis.eigen]"
     );
-    if let Ok(serde_json::Value::Object(o)) = serde_json::to_value(ancf_solvers::eigen::EigenOptions::default()) {
+    if let Ok(serde_json::Value::Object(o)) =
+        serde_json::to_value(ancf_solvers::eigen::EigenOptions::default())
+    {
         for (k, v) in o.iter().filter(|(_, v)| !v.is_null()) {
+            let _ = writeln!(s, "{k} = {}", toml_literal(v));
+        }
+    }
+    let _ = writeln!(s, "```\n");
+    let _ = writeln!(
+        s,
+        "### `[analysis.dynamic]`\n\nWith `kind = \"dynamic\"`: the fields of `ancf_solvers::dynamics::DynamicsOptions` \
+         (see its documentation), with their defaults:\n\n```toml\n[analysis.dynamic]"
+    );
+    if let Ok(serde_json::Value::Object(o)) =
+        serde_json::to_value(ancf_solvers::dynamics::DynamicsOptions::default())
+    {
+        for (k, v) in &o {
             let _ = writeln!(s, "{k} = {}", toml_literal(v));
         }
     }

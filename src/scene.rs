@@ -13,6 +13,7 @@ use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
 use ancf_elements::registry::{ParsedOptions, ReferenceElement, Registry, RegistryError, Variant};
+use ancf_solvers::dynamics::DynamicsOptions;
 use ancf_solvers::eigen::EigenOptions;
 use ancf_solvers::NewtonOptions;
 use serde::{Deserialize, Serialize};
@@ -160,7 +161,7 @@ pub struct LoadSpec {
 pub struct AnalysisSpec {
     /// `static` (the default): nonlinear equilibrium at the full load; `eigen`: natural
     /// frequencies `K φ = ω² M φ` (about the reference, or the loaded equilibrium with
-    /// `prestress = true`).
+    /// `prestress = true`); `dynamic`: implicit time integration (generalized-α).
     #[serde(default = "default_kind")]
     pub kind: Spanned<String>,
     /// Newton settings (see `ancf_solvers::NewtonOptions`); defaults apply to omitted fields.
@@ -175,10 +176,33 @@ pub struct AnalysisSpec {
     /// configuration (default `false`).
     #[serde(default)]
     pub prestress: bool,
+    /// `kind = "dynamic"`: the integrator settings (see
+    /// `ancf_solvers::dynamics::DynamicsOptions`: `time_step`, `end_time`,
+    /// `spectral_radius`, `mass_damping`, Newton tolerances).
+    #[serde(default)]
+    pub dynamic: Option<DynamicsOptions>,
+    /// `kind = "dynamic"`: the motion's start, `reference` (default) or `static` (the
+    /// static equilibrium under the `[[load]]`s, solved with `[analysis.newton]`).
+    #[serde(default)]
+    pub initial_state: Option<Spanned<String>>,
+    /// `kind = "dynamic"`: initial rigid velocity `[vx, vy, vz]` [m/s] (default zero).
+    #[serde(default)]
+    pub initial_velocity: Option<[f64; 3]>,
+    /// `kind = "dynamic"`: initial rigid spin `[ωx, ωy, ωz]` [rad/s] about the nodes'
+    /// centroid (default zero).
+    #[serde(default)]
+    pub initial_spin: Option<[f64; 3]>,
+    /// `kind = "dynamic"`: the load factor over time, `constant` (λ = 1, default), `ramp`
+    /// (λ = t / end_time) or `off` (λ = 0: e.g. released from `initial_state = "static"`).
+    #[serde(default)]
+    pub load_history: Option<Spanned<String>>,
+    /// `kind = "dynamic"`: write a VTU every this many steps (0: none; default 10).
+    #[serde(default)]
+    pub output_every: Option<usize>,
 }
 
 /// The analysis kinds a scene may ask for.
-pub const ANALYSIS_KINDS: [&str; 2] = ["static", "eigen"];
+pub const ANALYSIS_KINDS: [&str; 3] = ["static", "eigen", "dynamic"];
 
 fn default_kind() -> Spanned<String> {
     Spanned::new(0..0, "static".to_string())
@@ -191,6 +215,12 @@ impl Default for AnalysisSpec {
             newton: NewtonOptions::default(),
             eigen: None,
             prestress: false,
+            dynamic: None,
+            initial_state: None,
+            initial_velocity: None,
+            initial_spin: None,
+            load_history: None,
+            output_every: None,
         }
     }
 }
@@ -681,6 +711,63 @@ impl SceneFile {
                 a.kind.span(),
                 format!("[analysis.eigen] and analysis.prestress apply to kind = \"eigen\" only (kind = \"{kind}\")"),
             );
+        }
+        let dynamic_fields = a.dynamic.is_some()
+            || a.initial_state.is_some()
+            || a.initial_velocity.is_some()
+            || a.initial_spin.is_some()
+            || a.load_history.is_some()
+            || a.output_every.is_some();
+        if kind != "dynamic" && dynamic_fields {
+            return self.err(
+                a.kind.span(),
+                format!(
+                    "[analysis.dynamic], initial_state, initial_velocity, initial_spin, load_history and \
+                     output_every apply to kind = \"dynamic\" only (kind = \"{kind}\")"
+                ),
+            );
+        }
+        if kind == "dynamic" {
+            if let Some(o) = &a.dynamic {
+                o.validate()
+                    .or_else(|m| self.err(a.kind.span(), format!("analysis.dynamic: {m}")))?;
+            } else {
+                return self.err(
+                    a.kind.span(),
+                    "analysis.kind = \"dynamic\" needs [analysis.dynamic] with time_step and end_time",
+                );
+            }
+            for (field, value, allowed) in [
+                ("initial_state", &a.initial_state, &["reference", "static"][..]),
+                ("load_history", &a.load_history, &["constant", "ramp", "off"][..]),
+            ] {
+                if let Some(v) = value {
+                    if !allowed.contains(&v.get_ref().as_str()) {
+                        return self.err(
+                            v.span(),
+                            format!(
+                                "analysis.{field} = \"{}\": must be one of {}",
+                                v.get_ref(),
+                                allowed.join(", ")
+                            ),
+                        );
+                    }
+                }
+            }
+            for (field, v) in [
+                ("initial_velocity", a.initial_velocity),
+                ("initial_spin", a.initial_spin),
+            ] {
+                if v.is_some_and(|x| x.iter().any(|c| !c.is_finite())) {
+                    return self.err(a.kind.span(), format!("analysis.{field} is not finite"));
+                }
+            }
+            if material.density <= 0.0 {
+                return self.err(
+                    a.kind.span(),
+                    "analysis.kind = \"dynamic\" needs the mass matrix: set material.density > 0",
+                );
+            }
         }
         if kind == "eigen" {
             if let Some(o) = &a.eigen {

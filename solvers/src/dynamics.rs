@@ -99,7 +99,10 @@ impl DynamicsOptions {
             ));
         }
         if !(self.mass_damping.is_finite() && self.mass_damping >= 0.0) {
-            return Err(format!("mass_damping = {}: must be non-negative", self.mass_damping));
+            return Err(format!(
+                "mass_damping = {}: must be non-negative",
+                self.mass_damping
+            ));
         }
         if self.max_iterations == 0 {
             return Err("max_iterations = 0: must be at least 1".into());
@@ -293,7 +296,9 @@ pub fn integrate<S: InertialSystem>(
     }
     let pattern = system.pattern();
     let mut m = vec![0.0; pattern.nnz()];
-    system.mass_values(density, &mut m).map_err(|e| fail(e.message, 0.0))?;
+    system
+        .mass_values(density, &mut m)
+        .map_err(|e| fail(e.message, 0.0))?;
     let c_m = options.mass_damping;
     let ga = GeneralizedAlpha::new(options.spectral_radius);
     let h = options.time_step;
@@ -312,7 +317,9 @@ pub fn integrate<S: InertialSystem>(
         .map_err(|e| fail(format!("factorizing the mass matrix: {e}"), 0.0))?;
     let mut factorizations = 1;
     let lambda0 = load_factor(0.0);
-    system.residual(d0, lambda0, &mut r0).map_err(|e| sys_err(e, 0.0))?;
+    system
+        .residual(d0, lambda0, &mut r0)
+        .map_err(|e| sys_err(e, 0.0))?;
     let mut mv = vec![0.0; n];
     sparse_matvec(pattern, &m, v0, &mut mv);
     let rhs: Vec<f64> = r0.iter().zip(&mv).map(|(r, v)| -r - c_m * v).collect();
@@ -390,8 +397,12 @@ pub fn integrate<S: InertialSystem>(
             system
                 .residual_and_tangent(&d_mid, lambda_mid, &mut r, &mut k)
                 .map_err(|e| sys_err(e, t0))?;
-            let a_mid: Vec<f64> = (0..n).map(|i| (1.0 - ga.alpha_m) * a1[i] + ga.alpha_m * a_n[i]).collect();
-            let v_mid: Vec<f64> = (0..n).map(|i| (1.0 - ga.alpha_f) * v1[i] + ga.alpha_f * v_n[i]).collect();
+            let a_mid: Vec<f64> = (0..n)
+                .map(|i| (1.0 - ga.alpha_m) * a1[i] + ga.alpha_m * a_n[i])
+                .collect();
+            let v_mid: Vec<f64> = (0..n)
+                .map(|i| (1.0 - ga.alpha_f) * v1[i] + ga.alpha_f * v_n[i])
+                .collect();
             sparse_matvec(pattern, &m, &a_mid, &mut mv);
             sparse_matvec(pattern, &m, &v_mid, &mut cv);
             for i in 0..n {
@@ -404,7 +415,8 @@ pub fn integrate<S: InertialSystem>(
             // Round-off: the correction is at the rounding level of d, or it has stopped
             // shrinking (Newton's quadratic convergence lost) while negligible against the step.
             let stagnant = last.1 >= 0.5 * previous_increment && last.1 <= 1e-8 * last.0;
-            let at_round_off = last.1 <= 4.0 * f64::EPSILON * norm(&d1) || last.1 <= 1e-13 * last.0 || stagnant;
+            let at_round_off =
+                last.1 <= 4.0 * f64::EPSILON * norm(&d1) || last.1 <= 1e-13 * last.0 || stagnant;
             let increment_ok = last.1 <= options.increment_tolerance * last.0 || at_round_off;
             if res_ok && iterations > 0 && increment_ok {
                 converged = true;
@@ -415,7 +427,9 @@ pub fn integrate<S: InertialSystem>(
                 // further. Accepted (and counted) only when it is at its round-off floor
                 // ε (‖|K| |d|‖ + ‖|M| |a|‖ + ‖|r|‖), never above.
                 let floor = f64::EPSILON
-                    * (abs_matvec_norm(pattern, &k, &d_mid) + abs_matvec_norm(pattern, &m, &a_mid) + norm(&r));
+                    * (abs_matvec_norm(pattern, &k, &d_mid)
+                        + abs_matvec_norm(pattern, &m, &a_mid)
+                        + norm(&r));
                 last_floor = (res_norm, floor, scale);
                 if res_norm <= ROUND_OFF_FACTOR * floor {
                     round_off_steps += 1;
@@ -444,7 +458,12 @@ pub fn integrate<S: InertialSystem>(
             }
             iterations += 1;
             previous_increment = last.1;
-            let step_size: f64 = d1.iter().zip(d_n).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            let step_size: f64 = d1
+                .iter()
+                .zip(d_n)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt();
             last = (step_size, norm(&delta));
             if !last.1.is_finite() {
                 break;
@@ -483,7 +502,11 @@ pub fn integrate<S: InertialSystem>(
         let dd: Vec<f64> = d1.iter().zip(d_n).map(|(a, b)| a - b).collect();
         let work = 0.5 * (lambda0 + lambda1) * dot(&q_f, &dd);
         let v_half: Vec<f64> = v1.iter().zip(v_n).map(|(a, b)| 0.5 * (a + b)).collect();
-        let dissipated = if c_m > 0.0 { 2.0 * c_m * kinetic(&v_half, &mut mv) * h } else { 0.0 };
+        let dissipated = if c_m > 0.0 {
+            2.0 * c_m * kinetic(&v_half, &mut mv) * h
+        } else {
+            0.0
+        };
         state = DynamicState {
             time: t1,
             displacement: d1,

@@ -206,7 +206,12 @@ pub fn sparse_matvec(pattern: &SparsityPattern, values: &[f64], x: &[f64], y: &m
 /// `‖A‖_∞` (largest absolute row sum).
 fn inf_norm(pattern: &SparsityPattern, values: &[f64]) -> f64 {
     (0..pattern.n)
-        .map(|i| values[pattern.row_ptr[i]..pattern.row_ptr[i + 1]].iter().map(|v| v.abs()).sum::<f64>())
+        .map(|i| {
+            values[pattern.row_ptr[i]..pattern.row_ptr[i + 1]]
+                .iter()
+                .map(|v| v.abs())
+                .sum::<f64>()
+        })
         .fold(0.0, f64::max)
 }
 
@@ -231,7 +236,7 @@ fn spectral_scale(pattern: &SparsityPattern, k: &[f64], m: &[f64]) -> Result<f64
         let p = pattern.find(i, i).ok_or_else(|| EigenError {
             message: format!("the pattern has no diagonal entry in row {i}"),
         })?;
-        if !(m[p] > 0.0) {
+        if m[p].is_nan() || m[p] <= 0.0 {
             return err(format!(
                 "the mass matrix has a non-positive diagonal entry at unknown {i} ({}): every unknown \
                  needs mass",
@@ -297,11 +302,15 @@ pub fn eigen_pencil(
         mode.relative_residual =
             r / ((k_norm + mode.omega_squared.abs() * m_norm) * norm(&mode.shape)).max(f64::MIN_POSITIVE);
     }
-    solution
-        .modes
-        .sort_by(|a, b| (a.omega_squared - center).abs().total_cmp(&(b.omega_squared - center).abs()));
+    solution.modes.sort_by(|a, b| {
+        (a.omega_squared - center)
+            .abs()
+            .total_cmp(&(b.omega_squared - center).abs())
+    });
     if target.is_none() {
-        solution.modes.sort_by(|a, b| a.omega_squared.total_cmp(&b.omega_squared));
+        solution
+            .modes
+            .sort_by(|a, b| a.omega_squared.total_cmp(&b.omega_squared));
     }
     Ok(solution)
 }
@@ -462,9 +471,12 @@ fn lanczos(
     let shifted: Vec<f64> = k.iter().zip(m).map(|(a, b)| a - sigma * b).collect();
     let mut solver = SparseSymmetricSolver::new(pattern, LinearSolverOptions::default())
         .map_err(|e| linear_err("the symbolic analysis of K − σM", e))?;
-    solver
-        .factorize(&shifted)
-        .map_err(|e| linear_err(&format!("factorizing K − σM (σ = {sigma:.6e} 1/s²; choose another shift)"), e))?;
+    solver.factorize(&shifted).map_err(|e| {
+        linear_err(
+            &format!("factorizing K − σM (σ = {sigma:.6e} 1/s²; choose another shift)"),
+            e,
+        )
+    })?;
     let below_sigma = solver.negative_pivots();
     let mut op = ShiftInvert {
         pattern,
@@ -558,7 +570,11 @@ fn lanczos(
             let s = eig.eigenvectors.column(i);
             let mut sum = 0.0;
             for r in dim..basis.len() {
-                let v: f64 = h.iter().enumerate().map(|(c, col)| col.get(r).copied().unwrap_or(0.0) * s[c]).sum();
+                let v: f64 = h
+                    .iter()
+                    .enumerate()
+                    .map(|(c, col)| col.get(r).copied().unwrap_or(0.0) * s[c])
+                    .sum();
                 sum += v * v;
             }
             sum.sqrt()
@@ -595,10 +611,20 @@ fn lanczos(
                 })
                 .collect();
             // Sturm check: no eigenvalue in [lo, hi] missed.
-            let lo = modes.iter().map(|x| x.omega_squared).fold(f64::INFINITY, f64::min);
-            let hi = modes.iter().map(|x| x.omega_squared).fold(f64::NEG_INFINITY, f64::max);
+            let lo = modes
+                .iter()
+                .map(|x| x.omega_squared)
+                .fold(f64::INFINITY, f64::min);
+            let hi = modes
+                .iter()
+                .map(|x| x.omega_squared)
+                .fold(f64::NEG_INFINITY, f64::max);
             let gap = 1e-6 * (hi - lo).abs().max(hi.abs()).max(sigma.abs());
-            let count_lo = if lo >= sigma { below_sigma } else { op.count_below(k, lo - gap) };
+            let count_lo = if lo >= sigma {
+                below_sigma
+            } else {
+                op.count_below(k, lo - gap)
+            };
             let count_hi = op.count_below(k, hi + gap);
             let verified = match (count_lo, count_hi) {
                 (Some(a), Some(c)) => {

@@ -20,7 +20,10 @@ fn scene(n: usize, extra: &str) -> BuiltScene {
          [element]\nvariant = \"shell8\"\nremedy = \"ri-membrane-shear\"\n[material]\nyoung = 2.1e11\npoisson = 0.3\n\
          density = {RHO}\n{extra}"
     );
-    SceneFile::parse(Path::new("dynamics.toml"), text).unwrap().build().unwrap()
+    SceneFile::parse(Path::new("dynamics.toml"), text)
+        .unwrap()
+        .build()
+        .unwrap()
 }
 
 /// The unknown holding component `c` of the position of `node`.
@@ -45,10 +48,16 @@ fn cantilever() -> BuiltScene {
 fn release(steps_per_period: f64, periods: f64) -> (f64, Vec<(f64, f64)>, Vec<f64>) {
     let built = cantilever();
     let model = &built.model;
-    let f1 = solve_eigen(model, &model.initial_unknowns(), 0.0, RHO, &EigenOptions {
-        modes: 1,
-        ..Default::default()
-    })
+    let f1 = solve_eigen(
+        model,
+        &model.initial_unknowns(),
+        0.0,
+        RHO,
+        &EigenOptions {
+            modes: 1,
+            ..Default::default()
+        },
+    )
     .unwrap()
     .modes[0]
         .frequency;
@@ -90,7 +99,10 @@ fn released_cantilever_vibrates_at_its_first_eigenfrequency() {
     let half_periods = (crossings.len() - 1) as f64;
     let period = 2.0 * (crossings[crossings.len() - 1] - crossings[0]) / half_periods;
     let error = period * f1 - 1.0;
-    eprintln!("f1 = {f1} Hz, measured period {period} s, 1/f1 = {} s, error {error:+.3e}", 1.0 / f1);
+    eprintln!(
+        "f1 = {f1} Hz, measured period {period} s, 1/f1 = {} s, error {error:+.3e}",
+        1.0 / f1
+    );
     // Midpoint-rule period elongation (ωh)²/12 = 1.3e-3 at 50 steps per period.
     assert!(error.abs() < 5e-3, "period error {error:e}");
 }
@@ -101,7 +113,10 @@ fn undamped_energy_is_conserved_over_100_periods() {
     let (_, _, totals) = release(20.0, 100.0);
     let e0 = totals[0];
     let worst = totals.iter().map(|e| (e - e0).abs() / e0).fold(0.0, f64::max);
-    eprintln!("{} steps, initial energy {e0:e} J, largest relative drift {worst:e}", totals.len() - 1);
+    eprintln!(
+        "{} steps, initial energy {e0:e} J, largest relative drift {worst:e}",
+        totals.len() - 1
+    );
     assert!(worst < 1e-3, "energy drift {worst:e}");
 }
 
@@ -155,7 +170,10 @@ fn free_plate_spins_and_translates_rigidly_and_conserves_momentum() {
     ];
     let norm = |x: [f64; 3]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
     let rotational = 0.5 * (spin[0] * omega[0] + spin[1] * omega[1] + spin[2] * omega[2]);
-    assert!((norm(p0) - mass * norm(translation)).abs() < 1e-12 * norm(p0), "P0 = m v");
+    assert!(
+        (norm(p0) - mass * norm(translation)).abs() < 1e-12 * norm(p0),
+        "P0 = m v"
+    );
     let run = |h: f64, steps: usize| {
         let options = DynamicsOptions {
             time_step: h,
@@ -194,7 +212,14 @@ fn free_plate_spins_and_translates_rigidly_and_conserves_momentum() {
     let (dp, dl, w_fine) = run(1e-3, 1000);
     assert!(dp < 1e-10, "linear momentum drift {dp:e}");
     assert!(dl < 1e-10, "angular momentum drift {dl:e}");
-    assert!(w_fine < 1e-6, "strain energy / rotational kinetic energy {w_fine:e}");
+    assert!(
+        w_fine < 1e-6,
+        "strain energy / rotational kinetic energy {w_fine:e}"
+    );
     let (_, _, w_coarse) = run(2e-3, 500);
-    assert!(w_coarse / w_fine > 8.0, "strain energy ratio under step halving {}", w_coarse / w_fine);
+    assert!(
+        w_coarse / w_fine > 8.0,
+        "strain energy ratio under step halving {}",
+        w_coarse / w_fine
+    );
 }

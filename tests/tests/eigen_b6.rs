@@ -24,18 +24,30 @@ const RAYLEIGH_RITZ: [f64; 10] = [
 const THESIS: [(usize, [f64; 10], [f64; 10]); 3] = [
     (
         2,
-        [35.4369, 58.3303, 79.4337, 105.6134, 105.6134, 187.1687, 187.1687, 197.1301, 242.9386, 579.1054],
-        [35.4199, 52.9955, 67.1298, 92.9102, 92.9102, 184.9904, 184.9904, 168.0171, 195.5332, 241.8092],
+        [
+            35.4369, 58.3303, 79.4337, 105.6134, 105.6134, 187.1687, 187.1687, 197.1301, 242.9386, 579.1054,
+        ],
+        [
+            35.4199, 52.9955, 67.1298, 92.9102, 92.9102, 184.9904, 184.9904, 168.0171, 195.5332, 241.8092,
+        ],
     ),
     (
         4,
-        [35.3735, 52.2516, 65.6350, 93.1212, 93.1212, 180.0979, 180.0979, 189.3308, 195.3062, 226.0742],
-        [35.0590, 51.1259, 63.3909, 90.1701, 90.1701, 163.0633, 163.0633, 170.3540, 183.6735, 207.2303],
+        [
+            35.3735, 52.2516, 65.6350, 93.1212, 93.1212, 180.0979, 180.0979, 189.3308, 195.3062, 226.0742,
+        ],
+        [
+            35.0590, 51.1259, 63.3909, 90.1701, 90.1701, 163.0633, 163.0633, 170.3540, 183.6735, 207.2303,
+        ],
     ),
     (
         8,
-        [35.0783, 51.2525, 63.6873, 90.9773, 90.9773, 163.2497, 163.2497, 167.0145, 183.2945, 205.6709],
-        [34.9128, 50.9599, 63.1134, 90.1403, 90.1403, 159.0071, 159.0071, 164.7070, 179.7501, 200.6514],
+        [
+            35.0783, 51.2525, 63.6873, 90.9773, 90.9773, 163.2497, 163.2497, 167.0145, 183.2945, 205.6709,
+        ],
+        [
+            34.9128, 50.9599, 63.1134, 90.1403, 90.1403, 159.0071, 159.0071, 164.7070, 179.7501, 200.6514,
+        ],
     ),
 ];
 
@@ -45,7 +57,10 @@ fn plate(n: usize, variant: &str, options: &str) -> BuiltScene {
          [element]\nvariant = \"{variant}\"\n{options}\n[material]\nyoung = 2.1e11\npoisson = 0.3\ndensity = {RHO}\n\
          [analysis]\nkind = \"eigen\"\n"
     );
-    SceneFile::parse(Path::new("b6.toml"), text).unwrap().build().unwrap()
+    SceneFile::parse(Path::new("b6.toml"), text)
+        .unwrap()
+        .build()
+        .unwrap()
 }
 
 fn modes(built: &BuiltScene, method: EigenMethod) -> EigenSolution {
@@ -62,10 +77,18 @@ fn modes(built: &BuiltScene, method: EigenMethod) -> EigenSolution {
 fn split(s: &EigenSolution, label: &str) -> [f64; 10] {
     assert_eq!(s.modes.len(), 16, "{label}");
     for m in &s.modes[..6] {
-        assert!(m.rigid && m.frequency.abs() < 1e-3, "{label}: rigid mode at {} Hz", m.frequency);
+        assert!(
+            m.rigid && m.frequency.abs() < 1e-3,
+            "{label}: rigid mode at {} Hz",
+            m.frequency
+        );
     }
     for m in &s.modes[6..] {
-        assert!(!m.rigid && m.frequency > 1.0, "{label}: {} Hz flagged rigid", m.frequency);
+        assert!(
+            !m.rigid && m.frequency > 1.0,
+            "{label}: {} Hz flagged rigid",
+            m.frequency
+        );
     }
     std::array::from_fn(|i| s.modes[6 + i].frequency)
 }
@@ -98,7 +121,10 @@ fn b6_free_plate_against_thesis_tables() {
             5 + n.trailing_zeros()
         ));
         let su = modes(&plate(n, "shell8", "remedy = \"unmodified\""), EigenMethod::Dense);
-        let sr = modes(&plate(n, "shell8", "remedy = \"ri-membrane-shear\""), EigenMethod::Dense);
+        let sr = modes(
+            &plate(n, "shell8", "remedy = \"ri-membrane-shear\""),
+            EigenMethod::Dense,
+        );
         // The thesis lists modes by shape (Table 6's RI mode 8, 168.02 Hz, lies below its
         // modes 6–7, 184.99 Hz); ours come by increasing frequency: compare sorted values.
         let sorted = |mut v: [f64; 10]| {
@@ -119,8 +145,20 @@ fn b6_free_plate_against_thesis_tables() {
                 fr[i],
                 ri[i]
             ));
-            assert!(du.abs() < 1e-2, "unmodified {n}×{n} mode {}: {} vs {} Hz", i + 1, fu[i], unmod[i]);
-            assert!(dr.abs() < 1e-3, "RI {n}×{n} mode {}: {} vs {} Hz", i + 1, fr[i], ri[i]);
+            assert!(
+                du.abs() < 1e-2,
+                "unmodified {n}×{n} mode {}: {} vs {} Hz",
+                i + 1,
+                fu[i],
+                unmod[i]
+            );
+            assert!(
+                dr.abs() < 1e-3,
+                "RI {n}×{n} mode {}: {} vs {} Hz",
+                i + 1,
+                fr[i],
+                ri[i]
+            );
         }
         md.push('\n');
         if n == 8 {
@@ -129,7 +167,10 @@ fn b6_free_plate_against_thesis_tables() {
     }
     // Sparse shift-invert Lanczos = dense on 8 × 8.
     let dense = dense8.expect("8 × 8");
-    let sparse = modes(&plate(8, "shell8", "remedy = \"ri-membrane-shear\""), EigenMethod::Sparse);
+    let sparse = modes(
+        &plate(8, "shell8", "remedy = \"ri-membrane-shear\""),
+        EigenMethod::Sparse,
+    );
     assert!(sparse.sturm_verified, "the Sturm check ran");
     let (fd, fs) = (split(&dense, "dense"), split(&sparse, "sparse"));
     let worst = (0..10).map(|i| rel(fs[i], fd[i]).abs()).fold(0.0, f64::max);
@@ -138,7 +179,11 @@ fn b6_free_plate_against_thesis_tables() {
         "Sparse shift-invert block Lanczos (Sturm-verified, {} Krylov vectors) and dense paths on 8 × 8 RI: \
          largest relative difference of the ten frequencies {} (asserted < 1e-8).\n\n",
         sparse.subspace,
-        if worst < 1e-9 { "< 1e-9".to_string() } else { format!("{worst:.1e}") }
+        if worst < 1e-9 {
+            "< 1e-9".to_string()
+        } else {
+            format!("{worst:.1e}")
+        }
     ));
     // Other elements on 16 × 16 against Rayleigh–Ritz (a Kirchhoff-plate solution): the thin
     // element converges to it; the shear-deformable ones to slightly below it (transverse shear
@@ -153,7 +198,12 @@ fn b6_free_plate_against_thesis_tables() {
     let others: [(&str, &str, &str, f64); 4] = [
         ("thin48-c1", "", "thin 48 C1", 2e-4),
         ("thin36-c0", "", "thin 36 C0", 2e-3),
-        ("shell9", "remedy = \"ans-shear-full\"", "shell9 MITC9 (ans-shear-full)", 5e-3),
+        (
+            "shell9",
+            "remedy = \"ans-shear-full\"",
+            "shell9 MITC9 (ans-shear-full)",
+            5e-3,
+        ),
         (
             "shell4",
             "energy = \"continuum\"\nans_shear = true\nthickness_ans = true\neas = \"yamashita5\"",
@@ -167,7 +217,13 @@ fn b6_free_plate_against_thesis_tables() {
         let mut row = format!("| {label} | 6 | {bound:.0e} |");
         for i in 0..10 {
             let d = rel(f[i], RAYLEIGH_RITZ[i]);
-            assert!(d.abs() < bound, "{label} mode {}: {} vs RR {} Hz", i + 1, f[i], RAYLEIGH_RITZ[i]);
+            assert!(
+                d.abs() < bound,
+                "{label} mode {}: {} vs RR {} Hz",
+                i + 1,
+                f[i],
+                RAYLEIGH_RITZ[i]
+            );
             row.push_str(&format!(" {d:+.1e} |"));
         }
         md.push_str(&row);
