@@ -6,12 +6,14 @@
 //! scene files ([`scene`]) with the element variants of the registry
 //! ([`ancf_elements::registry`]), runs, studies and output.
 pub mod alloc;
+pub mod modal;
 pub mod output;
 pub mod reference;
 pub mod run;
 pub mod scene;
 pub mod size;
 pub mod study;
+pub mod transient;
 
 pub use ancf_core as core;
 pub use ancf_elements as elements;

@@ -13,6 +13,8 @@ use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
 use ancf_elements::registry::{ParsedOptions, ReferenceElement, Registry, RegistryError, Variant};
+use ancf_solvers::dynamics::DynamicsOptions;
+use ancf_solvers::eigen::EigenOptions;
 use ancf_solvers::NewtonOptions;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -113,7 +115,7 @@ pub struct MaterialSpec {
     pub young: Spanned<f64>,
     /// Poisson's ratio `ν` (−1 < ν < 0.5).
     pub poisson: Spanned<f64>,
-    /// Mass density `ρ` [kg/m³] (needed by gravity loads; default 0).
+    /// Mass density `ρ` [kg/m³] (needed by gravity loads and by eigen analyses; default 0).
     #[serde(default)]
     pub density: Option<Spanned<f64>>,
 }
@@ -156,17 +158,55 @@ pub struct LoadSpec {
     pub acceleration: Option<[f64; 3]>,
 }
 
-/// The analysis: static nonlinear equilibrium by Newton's method with exact tangents.
+/// The analysis: static nonlinear equilibrium by Newton's method with exact tangents, or
+/// natural frequencies and mode shapes (`kind = "eigen"`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysisSpec {
-    /// `static` (the default): nonlinear equilibrium at the full load.
+    /// `static` (the default): nonlinear equilibrium at the full load; `eigen`: natural
+    /// frequencies `K φ = ω² M φ` (about the reference, or the loaded equilibrium with
+    /// `prestress = true`); `dynamic`: implicit time integration (generalized-α).
     #[serde(default = "default_kind")]
     pub kind: Spanned<String>,
     /// Newton settings (see `ancf_solvers::NewtonOptions`); defaults apply to omitted fields.
     #[serde(default)]
     pub newton: NewtonOptions,
+    /// `kind = "eigen"`: the eigensolver settings (see `ancf_solvers::eigen::EigenOptions`);
+    /// defaults apply to omitted fields.
+    #[serde(default)]
+    pub eigen: Option<EigenOptions>,
+    /// `kind = "eigen"`: the frequencies about the loaded static equilibrium (prestress;
+    /// the `[[load]]`s are solved first with `[analysis.newton]`) instead of the reference
+    /// configuration (default `false`).
+    #[serde(default)]
+    pub prestress: bool,
+    /// `kind = "dynamic"`: the integrator settings (see
+    /// `ancf_solvers::dynamics::DynamicsOptions`: `time_step`, `end_time`,
+    /// `spectral_radius`, `mass_damping`, Newton tolerances).
+    #[serde(default)]
+    pub dynamic: Option<DynamicsOptions>,
+    /// `kind = "dynamic"`: the motion's start, `reference` (default) or `static` (the
+    /// static equilibrium under the `[[load]]`s, solved with `[analysis.newton]`).
+    #[serde(default)]
+    pub initial_state: Option<Spanned<String>>,
+    /// `kind = "dynamic"`: initial rigid velocity `[vx, vy, vz]` [m/s] (default zero).
+    #[serde(default)]
+    pub initial_velocity: Option<[f64; 3]>,
+    /// `kind = "dynamic"`: initial rigid spin `[ωx, ωy, ωz]` [rad/s] about the nodes'
+    /// centroid (default zero).
+    #[serde(default)]
+    pub initial_spin: Option<[f64; 3]>,
+    /// `kind = "dynamic"`: the load factor over time, `constant` (λ = 1, default), `ramp`
+    /// (λ = t / end_time) or `off` (λ = 0: e.g. released from `initial_state = "static"`).
+    #[serde(default)]
+    pub load_history: Option<Spanned<String>>,
+    /// `kind = "dynamic"`: write a VTU every this many steps (0: none; default 10).
+    #[serde(default)]
+    pub output_every: Option<usize>,
 }
+
+/// The analysis kinds a scene may ask for.
+pub const ANALYSIS_KINDS: [&str; 3] = ["static", "eigen", "dynamic"];
 
 fn default_kind() -> Spanned<String> {
     Spanned::new(0..0, "static".to_string())
@@ -177,6 +217,14 @@ impl Default for AnalysisSpec {
         Self {
             kind: default_kind(),
             newton: NewtonOptions::default(),
+            eigen: None,
+            prestress: false,
+            dynamic: None,
+            initial_state: None,
+            initial_velocity: None,
+            initial_spin: None,
+            load_history: None,
+            output_every: None,
         }
     }
 }
@@ -609,7 +657,7 @@ impl SceneFile {
         let variant = self.variant(registry)?;
         let options = self.element_options(variant.as_ref(), registry)?;
         let shape = self.mesh_shape()?;
-        self.check_analysis()?;
+        self.check_analysis(&material)?;
         self.check_output()?;
         let probe = QuadMesh::rectangle(shape.lx, shape.ly, 2, 2)
             .with_layout(variant.nodes())
@@ -634,16 +682,8 @@ impl SceneFile {
     }
 
     /// `[analysis]`: the kind and the Newton options, an option error naming its own line.
-    fn check_analysis(&self) -> Result<(), SceneError> {
-        if self.scene.analysis.kind.get_ref() != "static" {
-            return self.err(
-                self.scene.analysis.kind.span(),
-                format!(
-                    "analysis.kind = \"{}\": only \"static\" is available",
-                    self.scene.analysis.kind.get_ref()
-                ),
-            );
-        }
+    fn check_analysis(&self, material: &Elastic) -> Result<(), SceneError> {
+        self.check_analysis_kind(material)?;
         self.scene
             .analysis
             .newton
@@ -961,6 +1001,98 @@ impl SceneFile {
                 estimate.total_bytes.div_ceil(1 << 30),
             ),
         )
+    }
+
+    /// The analysis kind is known, and its own settings are valid (an eigen analysis needs
+    /// a mass density; eigen settings only with `kind = "eigen"`).
+    fn check_analysis_kind(&self, material: &Elastic) -> Result<(), SceneError> {
+        let a = &self.scene.analysis;
+        let kind = a.kind.get_ref().as_str();
+        if !ANALYSIS_KINDS.contains(&kind) {
+            return self.err(
+                a.kind.span(),
+                format!(
+                    "analysis.kind = \"{kind}\": must be one of {}",
+                    ANALYSIS_KINDS.map(|k| format!("\"{k}\"")).join(", ")
+                ),
+            );
+        }
+        if kind != "eigen" && (a.eigen.is_some() || a.prestress) {
+            return self.err(
+                a.kind.span(),
+                format!("[analysis.eigen] and analysis.prestress apply to kind = \"eigen\" only (kind = \"{kind}\")"),
+            );
+        }
+        let dynamic_fields = a.dynamic.is_some()
+            || a.initial_state.is_some()
+            || a.initial_velocity.is_some()
+            || a.initial_spin.is_some()
+            || a.load_history.is_some()
+            || a.output_every.is_some();
+        if kind != "dynamic" && dynamic_fields {
+            return self.err(
+                a.kind.span(),
+                format!(
+                    "[analysis.dynamic], initial_state, initial_velocity, initial_spin, load_history and \
+                     output_every apply to kind = \"dynamic\" only (kind = \"{kind}\")"
+                ),
+            );
+        }
+        if kind == "dynamic" {
+            if let Some(o) = &a.dynamic {
+                o.validate()
+                    .or_else(|m| self.err(a.kind.span(), format!("analysis.dynamic: {m}")))?;
+            } else {
+                return self.err(
+                    a.kind.span(),
+                    "analysis.kind = \"dynamic\" needs [analysis.dynamic] with time_step and end_time",
+                );
+            }
+            for (field, value, allowed) in [
+                ("initial_state", &a.initial_state, &["reference", "static"][..]),
+                ("load_history", &a.load_history, &["constant", "ramp", "off"][..]),
+            ] {
+                if let Some(v) = value {
+                    if !allowed.contains(&v.get_ref().as_str()) {
+                        return self.err(
+                            v.span(),
+                            format!(
+                                "analysis.{field} = \"{}\": must be one of {}",
+                                v.get_ref(),
+                                allowed.join(", ")
+                            ),
+                        );
+                    }
+                }
+            }
+            for (field, v) in [
+                ("initial_velocity", a.initial_velocity),
+                ("initial_spin", a.initial_spin),
+            ] {
+                if v.is_some_and(|x| x.iter().any(|c| !c.is_finite())) {
+                    return self.err(a.kind.span(), format!("analysis.{field} is not finite"));
+                }
+            }
+            if material.density <= 0.0 {
+                return self.err(
+                    a.kind.span(),
+                    "analysis.kind = \"dynamic\" needs the mass matrix: set material.density > 0",
+                );
+            }
+        }
+        if kind == "eigen" {
+            if let Some(o) = &a.eigen {
+                o.validate()
+                    .or_else(|m| self.err(a.kind.span(), format!("analysis.eigen: {m}")))?;
+            }
+            if material.density <= 0.0 {
+                return self.err(
+                    a.kind.span(),
+                    "analysis.kind = \"eigen\" needs the mass matrix: set material.density > 0",
+                );
+            }
+        }
+        Ok(())
     }
 
     fn known_names(mesh: &QuadMesh) -> String {

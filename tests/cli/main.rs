@@ -2,6 +2,7 @@
 //! a message naming the problem (and the line), and nothing panics.
 
 mod malformed;
+mod modal;
 mod registry;
 
 use std::path::{Path, PathBuf};
