@@ -7,6 +7,7 @@
 
 use ancf_core::element::{Edge, ElementLoad};
 use ancf_core::geometry::BilinearQuad;
+use ancf_core::surfaces::{name_edges, parameter_mesh, AnnulusSector, AnySurface, CylinderPanel, SpherePatch, Surface, SurfacePatch};
 use ancf_core::interpolation::Functional;
 use ancf_core::material::Elastic;
 use ancf_core::mesh::QuadMesh;
@@ -40,26 +41,61 @@ impl fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
-/// The plate geometry: `kind = "rectangle"` (the rectangle `[0, lx] × [0, ly]`) or
-/// `kind = "four-area"`, the layout of thesis Section 10: the split point moves along the
+/// The reference surface: `kind = "rectangle"` (the rectangle `[0, lx] × [0, ly]`),
+/// `kind = "four-area"`, the layout of thesis Section 10 (the split point moves along the
 /// diagonal from `(0, 0)` toward the corner `(lx, ly)`, and `aspect_ratio` is the aspect
-/// ratio of the elements of the north-west area `A` (`lx/ly` for the uniform layout).
+/// ratio of the elements of the north-west area `A`, `lx/ly` for the uniform layout), or a
+/// curved surface meshed in its parameters (`ancf_core::surfaces`): `annulus` (`u` the
+/// radius from `inner_radius` to `outer_radius`, `v` the polar angle; edges `inner`,
+/// `outer`, `start`, `end`), `cylinder` (axis `x`, `u = x` over `length`, `v` the angle
+/// from the `z` axis; edges `axial-start`, `axial-end`, `arc-start`, `arc-end`) or `sphere`
+/// (`u` the longitude, `v` the latitude; edges `lon-start`, `lon-end`, `lat-start`,
+/// `lat-end`). `mesh.nx` counts elements along `u`, `mesh.ny` along `v`; corner points are
+/// named by two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct GeometrySpec {
     /// `rectangle` (the rectangle `[0, lx] × [0, ly]`) or `four-area` (the layout of thesis
     /// Section 10, Fig. 12).
     pub kind: Spanned<String>,
-    /// Length along `x` [m].
-    pub lx: Spanned<f64>,
-    /// Width along `y` [m].
-    pub ly: Spanned<f64>,
+    /// `rectangle`, `four-area`: length along `x` [m].
+    #[serde(default)]
+    pub lx: Option<Spanned<f64>>,
+    /// `rectangle`, `four-area`: width along `y` [m].
+    #[serde(default)]
+    pub ly: Option<Spanned<f64>>,
     /// Plate or shell thickness `h` [m].
     pub thickness: Spanned<f64>,
     /// `four-area` only: the aspect ratio of the elements of the north-west area (at least
     /// `lx/ly`, the uniform layout).
     #[serde(default)]
     pub aspect_ratio: Option<Spanned<f64>>,
+    /// `annulus`: inner radius [m].
+    #[serde(default)]
+    pub inner_radius: Option<Spanned<f64>>,
+    /// `annulus`: outer radius [m].
+    #[serde(default)]
+    pub outer_radius: Option<Spanned<f64>>,
+    /// `cylinder`, `sphere`: radius [m].
+    #[serde(default)]
+    pub radius: Option<Spanned<f64>>,
+    /// `cylinder`: length along the axis [m].
+    #[serde(default)]
+    pub length: Option<Spanned<f64>>,
+    /// `annulus`, `cylinder`: first angle of `v` [degrees] (annulus default 0); `sphere`:
+    /// first longitude.
+    #[serde(default)]
+    pub angle_start: Option<Spanned<f64>>,
+    /// `annulus`, `cylinder`: last angle of `v` [degrees] (annulus default 90); `sphere`:
+    /// last longitude.
+    #[serde(default)]
+    pub angle_end: Option<Spanned<f64>>,
+    /// `sphere`: first latitude [degrees] (above −90).
+    #[serde(default)]
+    pub latitude_start: Option<Spanned<f64>>,
+    /// `sphere`: last latitude [degrees] (below 90).
+    #[serde(default)]
+    pub latitude_end: Option<Spanned<f64>>,
 }
 
 /// The structured mesh: element counts; the nodes of each element come from the variant's
@@ -342,9 +378,12 @@ impl SceneFile {
             }
         }
         let g = &self.scene.geometry;
-        let lx = self.positive(&g.lx, "geometry.lx")?;
-        let ly = self.positive(&g.ly, "geometry.ly")?;
         let h = self.positive(&g.thickness, "geometry.thickness")?;
+        if let Some(surface) = self.surface()? {
+            return Ok((parameter_mesh(&surface, nx, ny), h));
+        }
+        let lx = self.required(&g.lx, "geometry.lx")?;
+        let ly = self.required(&g.ly, "geometry.ly")?;
         let mesh = match (g.kind.get_ref().as_str(), &g.aspect_ratio) {
             ("rectangle", None) => QuadMesh::rectangle(lx, ly, nx, ny),
             ("rectangle", Some(a)) => {
@@ -375,7 +414,10 @@ impl SceneFile {
             (other, _) => {
                 return self.err(
                     g.kind.span(),
-                    format!("geometry.kind = \"{other}\": must be \"rectangle\" or \"four-area\""),
+                    format!(
+                        "geometry.kind = \"{other}\": must be \"rectangle\", \"four-area\", \"annulus\", \
+                         \"cylinder\" or \"sphere\""
+                    ),
                 )
             }
         };
@@ -395,13 +437,138 @@ impl SceneFile {
     /// variant's declaration ([`QuadMesh::with_layout`]).
     pub fn mesh_for(&self, variant: &dyn Variant) -> Result<(QuadMesh, f64), SceneError> {
         let (mesh, h) = self.mesh()?;
-        let mesh = mesh.with_layout(variant.nodes()).or_else(|m| {
+        let mut mesh = mesh.with_layout(variant.nodes()).or_else(|m| {
             self.err(
                 self.variant_span(),
                 format!("element.variant = \"{}\": {m}", variant.name()),
             )
         })?;
+        if let Some(surface) = self.surface()? {
+            // The aliases again, now with the layout's edge nodes.
+            name_edges(&mut mesh, surface.edge_names());
+        }
         Ok((mesh, h))
+    }
+
+    fn required(&self, v: &Option<Spanned<f64>>, field: &str) -> Result<f64, SceneError> {
+        match v {
+            Some(x) => self.positive(x, field),
+            None => self.err(
+                self.scene.geometry.kind.span(),
+                format!(
+                    "geometry.kind = \"{}\" needs {field}",
+                    self.scene.geometry.kind.get_ref()
+                ),
+            ),
+        }
+    }
+
+    fn degrees(&self, v: &Option<Spanned<f64>>, field: &str, default: Option<f64>) -> Result<f64, SceneError> {
+        match (v, default) {
+            (Some(x), _) if x.get_ref().is_finite() => Ok(x.get_ref().to_radians()),
+            (Some(x), _) => self.err(x.span(), format!("{field} = {}: must be finite", x.get_ref())),
+            (None, Some(d)) => Ok(d.to_radians()),
+            (None, None) => self.err(
+                self.scene.geometry.kind.span(),
+                format!(
+                    "geometry.kind = \"{}\" needs {field}",
+                    self.scene.geometry.kind.get_ref()
+                ),
+            ),
+        }
+    }
+
+    /// The curved reference surface of `annulus`, `cylinder` and `sphere` geometries
+    /// (`None` for the flat `rectangle` and `four-area`), its parameters validated: every
+    /// field of another kind is refused by name.
+    pub fn surface(&self) -> Result<Option<AnySurface>, SceneError> {
+        let g = &self.scene.geometry;
+        let kind = g.kind.get_ref().as_str();
+        let fields: [(&str, bool); 11] = [
+            ("lx", g.lx.is_some()),
+            ("ly", g.ly.is_some()),
+            ("aspect_ratio", g.aspect_ratio.is_some()),
+            ("inner_radius", g.inner_radius.is_some()),
+            ("outer_radius", g.outer_radius.is_some()),
+            ("radius", g.radius.is_some()),
+            ("length", g.length.is_some()),
+            ("angle_start", g.angle_start.is_some()),
+            ("angle_end", g.angle_end.is_some()),
+            ("latitude_start", g.latitude_start.is_some()),
+            ("latitude_end", g.latitude_end.is_some()),
+        ];
+        let allowed: &[&str] = match kind {
+            "annulus" => &["inner_radius", "outer_radius", "angle_start", "angle_end"],
+            "cylinder" => &["radius", "length", "angle_start", "angle_end"],
+            "sphere" => &["radius", "angle_start", "angle_end", "latitude_start", "latitude_end"],
+            _ => &["lx", "ly", "aspect_ratio"],
+        };
+        if let Some((name, _)) = fields.iter().find(|(n, p)| *p && !allowed.contains(n)) {
+            return self.err(
+                g.kind.span(),
+                format!("geometry.{name} does not apply to geometry.kind = \"{kind}\""),
+            );
+        }
+        let ordered = |a: f64, b: f64, what: &str| -> Result<(), SceneError> {
+            if b > a {
+                Ok(())
+            } else {
+                self.err(g.kind.span(), format!("geometry: {what} must increase (got {a} to {b})"))
+            }
+        };
+        let surface = match kind {
+            "annulus" => {
+                let a = self.required(&g.inner_radius, "geometry.inner_radius")?;
+                let b = self.required(&g.outer_radius, "geometry.outer_radius")?;
+                ordered(a, b, "inner_radius to outer_radius")?;
+                let t0 = self.degrees(&g.angle_start, "geometry.angle_start", Some(0.0))?;
+                let t1 = self.degrees(&g.angle_end, "geometry.angle_end", Some(90.0))?;
+                ordered(t0, t1, "angle_start to angle_end")?;
+                AnySurface::Annulus(AnnulusSector {
+                    inner_radius: a,
+                    outer_radius: b,
+                    angle_start: t0,
+                    angle_end: t1,
+                })
+            }
+            "cylinder" => {
+                let radius = self.required(&g.radius, "geometry.radius")?;
+                let length = self.required(&g.length, "geometry.length")?;
+                let p0 = self.degrees(&g.angle_start, "geometry.angle_start", None)?;
+                let p1 = self.degrees(&g.angle_end, "geometry.angle_end", None)?;
+                ordered(p0, p1, "angle_start to angle_end")?;
+                AnySurface::Cylinder(CylinderPanel {
+                    radius,
+                    length,
+                    angle_start: p0,
+                    angle_end: p1,
+                })
+            }
+            "sphere" => {
+                let radius = self.required(&g.radius, "geometry.radius")?;
+                let l0 = self.degrees(&g.angle_start, "geometry.angle_start", None)?;
+                let l1 = self.degrees(&g.angle_end, "geometry.angle_end", None)?;
+                ordered(l0, l1, "angle_start to angle_end")?;
+                let b0 = self.degrees(&g.latitude_start, "geometry.latitude_start", None)?;
+                let b1 = self.degrees(&g.latitude_end, "geometry.latitude_end", None)?;
+                ordered(b0, b1, "latitude_start to latitude_end")?;
+                let pole = std::f64::consts::FRAC_PI_2;
+                if b0 <= -pole || b1 >= pole {
+                    return self.err(
+                        g.kind.span(),
+                        "geometry: the latitudes must lie strictly between -90 and 90 degrees (the poles \
+                         are singular points of the longitude-latitude map)",
+                    );
+                }
+                AnySurface::Sphere(SpherePatch {
+                    radius,
+                    longitude: [l0, l1],
+                    latitude: [b0, b1],
+                })
+            }
+            _ => return Ok(None),
+        };
+        Ok(Some(surface))
     }
 
     fn variant_span(&self) -> std::ops::Range<usize> {
@@ -490,9 +657,13 @@ impl SceneFile {
                  axis-aligned elements",
             );
         }
+        let surface = self.surface()?;
         let mut b = ModelBuilder::new();
         for p in &mesh.nodes {
-            b.add_node([p[0], p[1], 0.0]);
+            match &surface {
+                Some(s) => b.add_node(s.point([p[0], p[1]]).into()),
+                None => b.add_node([p[0], p[1], 0.0]),
+            };
         }
         // Supports.
         for (i, s) in self.scene.supports.iter().enumerate() {
@@ -634,8 +805,20 @@ impl SceneFile {
                 corners: quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0)),
                 half_thickness: 0.5 * h,
             };
+            let patch = surface.as_ref().map(|s| {
+                let (lo, hi) = (mesh.nodes[quad[0]], mesh.nodes[quad[2]]);
+                SurfacePatch {
+                    surface: s,
+                    u: [lo[0], hi[0]],
+                    v: [lo[1], hi[1]],
+                    half_thickness: 0.5 * h,
+                }
+            });
             let reference = ReferenceElement {
-                map: &geometry,
+                map: match &patch {
+                    Some(p) => p,
+                    None => &geometry,
+                },
                 material,
             };
             let element = variant

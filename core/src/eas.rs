@@ -378,11 +378,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EasTerm<
         let alpha_d: [D; A] = std::array::from_fn(|j| D::from(alpha[j]));
         let mut h = vec![D::zero(); A];
         let mut hh = vec![D::zero(); A * A];
-        let half = self.term.half();
         let den = self.term.density();
         let mut g = vec![Vector3::new(D::zero(), D::zero(), D::zero()); self.term.n_vec()];
         for p in self.term.points() {
-            self.term.kinematic_vectors_generic(p, q, half, &mut g);
+            self.term.kinematic_vectors_generic(p, q, p.half, &mut g);
             let mut inv = [D::zero(); N];
             p.layout.invariants.eval(&g, &mut inv);
             let inv_x: [X<D, A>; N] = std::array::from_fn(|k| X::<D, A>::from_re(inv[k]));

@@ -253,6 +253,8 @@ pub struct AncfElement<I: Interpolation, M: EnergyModel<I>> {
     model: M,
     half: [f64; 3],
     q0: Vec<f64>,
+    /// Element-specific strip lengths (thesis eq. 13.42), when the kinematics uses them.
+    strips: Option<crate::geometry::StripLengths>,
     _interp: std::marker::PhantomData<I>,
 }
 
@@ -296,7 +298,27 @@ impl<I: Interpolation, M: EnergyModel<I>> AncfElement<I, M> {
             model,
             half,
             q0,
+            strips: None,
             _interp: std::marker::PhantomData,
+        }
+    }
+
+    /// The element with element-specific lengths and widths (thesis Section 13,
+    /// eq. 13.42): its shape functions at `(ξ, η)` are those of the rectangle
+    /// `L(η) × W(ξ)` of the material strips through the point, for positions, loads and mass
+    /// alike (the energy model's terms must be built with the same strips,
+    /// [`crate::term::Term::with_strips`]).
+    pub fn with_strips(mut self, strips: crate::geometry::StripLengths) -> Self {
+        self.strips = Some(strips);
+        self
+    }
+
+    /// The half extents the shape functions use at `xi`: the nominal ones, or those of the
+    /// strips through `xi`.
+    pub fn half_at(&self, xi: [f64; 3]) -> [f64; 3] {
+        match &self.strips {
+            Some(s) => s.half_at(xi, self.half[2]),
+            None => self.half,
         }
     }
 
@@ -325,11 +347,12 @@ impl<I: Interpolation, M: EnergyModel<I>> AncfElement<I, M> {
     /// Reference volume measure per `dξ dη dζ` at a point.
     fn volume_measure(&self, xi: [f64; 3]) -> f64 {
         let q0 = as_vectors(&self.q0);
-        let sd = shape_derivatives::<I, f64>(xi, self.half);
+        let half = self.half_at(xi);
+        let sd = shape_derivatives::<I, f64>(xi, half);
         if Self::has_thickness_field() {
-            reference_measure(Measure::Volume, &sd, &q0, self.half)
+            reference_measure(Measure::Volume, &sd, &q0, half)
         } else {
-            reference_measure(Measure::Area, &sd, &q0, self.half) * self.half[2]
+            reference_measure(Measure::Area, &sd, &q0, half) * half[2]
         }
     }
 }
@@ -374,7 +397,7 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
         Ok(w)
     }
     fn shape_values(&self, xi: [f64; 3]) -> Vec<f64> {
-        shape_derivatives::<I, f64>(xi, self.half).n
+        shape_derivatives::<I, f64>(xi, self.half_at(xi)).n
     }
     fn scalar_mass_matrix(&self, density: f64) -> Vec<f64> {
         let ns = I::N_SHAPE;
@@ -427,13 +450,14 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
                 let q0 = as_vectors(&self.q0);
                 for (&t, &w) in r.points.iter().zip(&r.weights) {
                     let (xi, axis) = edge.point(t);
-                    let sd = shape_derivatives::<I, f64>(xi, self.half);
+                    let half = self.half_at(xi);
+                    let sd = shape_derivatives::<I, f64>(xi, half);
                     let tangent = if axis == 0 { &sd.n_x } else { &sd.n_y };
                     let mut rt = Vector3::zeros();
                     for (b, qi) in tangent.iter().zip(&q0) {
                         rt += qi * *b;
                     }
-                    let ds = rt.norm() * self.half[axis];
+                    let ds = rt.norm() * half[axis];
                     add(&sd.n, force_per_length * (w * ds));
                 }
             }
@@ -443,8 +467,9 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
                 let rule = CellRule::surface(&rx, &ry);
                 let q0 = as_vectors(&self.q0);
                 for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
-                    let sd = shape_derivatives::<I, f64>(xi, self.half);
-                    let da = reference_measure(Measure::Area, &sd, &q0, self.half);
+                    let half = self.half_at(xi);
+                    let sd = shape_derivatives::<I, f64>(xi, half);
+                    let da = reference_measure(Measure::Area, &sd, &q0, half);
                     add(&sd.n, force_per_area * (w * da));
                 }
             }

@@ -199,3 +199,124 @@ pub fn nodal_coordinates<I: Interpolation, G: Geometry + Send + Sync>(
 ) -> Vec<f64> {
     apply_functionals(geometry, I::DOFS, I::NODES, half)
 }
+
+/// The length of the parameter line of a map through `(ξ, η)` along axis `axis` (0: the
+/// `ξ` line at fixed `η`, 1: the `η` line at fixed `ξ`), on the midsurface `ζ = 0`:
+/// `L(η) = ∫₋₁¹ |∂r₀/∂ξ| dξ` (24-point Gauss–Legendre; exact to round-off for the smooth
+/// maps of [`crate::surfaces`]).
+pub fn line_length(map: &dyn ReferenceMap, axis: usize, at: f64) -> f64 {
+    let rule = crate::quadrature::gauss_legendre(24);
+    rule.points
+        .iter()
+        .zip(&rule.weights)
+        .map(|(&t, &w)| {
+            let xi = if axis == 0 { [t, at, 0.0] } else { [at, t, 0.0] };
+            w * map.jet(xi).first[axis].norm()
+        })
+        .sum()
+}
+
+/// Element-specific lengths and widths (thesis Section 13, eq. 13.42): the physical length
+/// `L(η)` of the material strip of an element along `ξ` at height `η`, and the width `W(ξ)`
+/// of the strip along `η` at `ξ`, instead of one nominal `L`, `W` for the whole element.
+///
+/// Both are sampled once from the reference map at the 17 Chebyshev–Lobatto points of
+/// `[-1, 1]` and evaluated by barycentric interpolation (exact for the linear `L(η)` of an
+/// annulus sector, spectrally accurate for any smooth map), so an element keeps no
+/// reference to its map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StripLengths {
+    length: [f64; STRIP_SAMPLES],
+    width: [f64; STRIP_SAMPLES],
+}
+
+const STRIP_SAMPLES: usize = 17;
+
+fn chebyshev_lobatto(k: usize) -> f64 {
+    -(std::f64::consts::PI * k as f64 / (STRIP_SAMPLES - 1) as f64).cos()
+}
+
+fn barycentric(values: &[f64; STRIP_SAMPLES], t: f64) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (k, v) in values.iter().enumerate() {
+        let x = chebyshev_lobatto(k);
+        let d = t - x;
+        if d == 0.0 {
+            return *v;
+        }
+        let mut w = if k % 2 == 0 { 1.0 } else { -1.0 };
+        if k == 0 || k == STRIP_SAMPLES - 1 {
+            w *= 0.5;
+        }
+        num += w / d * v;
+        den += w / d;
+    }
+    num / den
+}
+
+impl StripLengths {
+    /// The strip lengths and widths of an element on its reference map.
+    pub fn of(map: &dyn ReferenceMap) -> Self {
+        Self {
+            length: std::array::from_fn(|k| line_length(map, 0, chebyshev_lobatto(k))),
+            width: std::array::from_fn(|k| line_length(map, 1, chebyshev_lobatto(k))),
+        }
+    }
+
+    /// `L(η)`: the length of the strip along `ξ` through height `η`.
+    pub fn length(&self, eta: f64) -> f64 {
+        barycentric(&self.length, eta)
+    }
+
+    /// `W(ξ)`: the width of the strip along `η` through `ξ`.
+    pub fn width(&self, xi: f64) -> f64 {
+        barycentric(&self.width, xi)
+    }
+
+    /// The half extents `(L(η)/2, W(ξ)/2, h/2)` at a reference point.
+    pub fn half_at(&self, xi: [f64; 3], half_thickness: f64) -> [f64; 3] {
+        [0.5 * self.length(xi[1]), 0.5 * self.width(xi[0]), half_thickness]
+    }
+
+    /// Whether every strip has the nominal length and width `(L, W)` to `tol` relative (a
+    /// rectangle or parallelogram: the element-specific kinematics is then the standard
+    /// one).
+    pub fn is_uniform(&self, length: f64, width: f64, tol: f64) -> bool {
+        self.length.iter().all(|l| (l - length).abs() <= tol * length)
+            && self.width.iter().all(|w| (w - width).abs() <= tol * width)
+    }
+}
+
+/// [`apply_functionals`] with the in-plane slopes of each node scaled by the lengths of the
+/// element's parameter lines through that node (`L(η_n)/2`, `W(ξ_n)/2`,
+/// [`line_length`]) instead of the element's nominal half extents: the nodal slopes are
+/// then the physical derivatives along the surface (unit tangents for a map of uniform
+/// speed along its lines, thesis Fig. 14), the same for every element sharing the node on a
+/// uniform parameter mesh of a curved surface. Where a line length agrees with the nominal
+/// one to 1e-12 relative the nominal value is used, so flat rectangular meshes give
+/// [`apply_functionals`] bit for bit.
+pub fn apply_functionals_node_local(
+    map: &dyn ReferenceMap,
+    dofs: &[NodalDof],
+    nodes: &[[f64; 3]],
+    half: [f64; 3],
+) -> Vec<f64> {
+    let snap = |local: f64, nominal: f64| {
+        if (local - nominal).abs() <= 1e-12 * nominal {
+            nominal
+        } else {
+            local
+        }
+    };
+    let mut q = Vec::with_capacity(3 * dofs.len());
+    for dof in dofs {
+        let node = nodes[dof.node];
+        let local = [
+            snap(0.5 * line_length(map, 0, node[1]), half[0]),
+            snap(0.5 * line_length(map, 1, node[0]), half[1]),
+            half[2],
+        ];
+        q.extend(apply_functionals(map, std::slice::from_ref(dof), nodes, local));
+    }
+    q
+}

@@ -30,6 +30,7 @@ pub mod quadrature;
 pub mod scalar;
 pub mod scratch;
 pub mod smalldual;
+pub mod surfaces;
 pub mod system;
 pub mod term;
 

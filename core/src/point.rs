@@ -23,6 +23,10 @@ pub struct TermPoint<P> {
     pub xi: [f64; 3],
     /// Quadrature weight times the reference measure (`dA` or `dV` per `dξ dη (dζ)`).
     pub weight: f64,
+    /// The half extents `(L/2, W/2, h/2)` the shape rows of the point are scaled with: the
+    /// element's, or the strip lengths of the point ([`crate::geometry::StripLengths`],
+    /// thesis eq. 13.42).
+    pub half: [f64; 3],
     /// Row-major `n_vec × n_shape`: `b[c * n_shape + I]`.
     pub b: Vec<f64>,
     /// The nonzero entries of `b`, row by row (tying-point vectors touch few shape

@@ -112,8 +112,53 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         Self::build(density, rule, half, q0)
     }
 
+    /// [`Term::new`] with element-specific lengths and widths (thesis Section 13,
+    /// eq. 13.42): the shape functions at each point are those of the rectangle
+    /// `L(η) × W(ξ)` of the material strips through it, `strips.half_at(ξ, h/2)`; `half` stays
+    /// the element's nominal half extents.
+    pub fn with_strips(
+        density: Den,
+        rule: CellRule,
+        half: [f64; 3],
+        strips: &crate::geometry::StripLengths,
+        q0: &[f64],
+    ) -> Result<Self, String> {
+        if density.n_enhanced() > 0 {
+            return Err(format!(
+                "{}: element-specific lengths are not available with enhanced parameters",
+                density.name()
+            ));
+        }
+        Self::build_with(density, rule, half, &|xi| strips.half_at(xi, half[2]), q0)
+    }
+
     /// [`Term::new`] for densities with enhanced parameters (used by [`crate::eas::EasTerm`]).
     pub(crate) fn build(density: Den, rule: CellRule, half: [f64; 3], q0: &[f64]) -> Result<Self, String> {
+        Self::build_with(density, rule, half, &|_| half, q0)
+    }
+
+    /// [`Term::with_strips`] when `strips` is given, else [`Term::new`].
+    pub fn with_strips_or_new(
+        density: Den,
+        rule: CellRule,
+        half: [f64; 3],
+        strips: Option<&crate::geometry::StripLengths>,
+        q0: &[f64],
+    ) -> Result<Self, String> {
+        match strips {
+            Some(s) => Self::with_strips(density, rule, half, s, q0),
+            None => Self::new(density, rule, half, q0),
+        }
+    }
+
+    /// [`Term::build`] with the half extents of each point given by `half_at(ξ)`.
+    fn build_with(
+        density: Den,
+        rule: CellRule,
+        half: [f64; 3],
+        half_at: &dyn Fn([f64; 3]) -> [f64; 3],
+        q0: &[f64],
+    ) -> Result<Self, String> {
         let n_shape = I::N_SHAPE;
         if q0.len() != 3 * n_shape {
             return Err(format!(
@@ -135,6 +180,16 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let mut points: Vec<TermPoint<Den::Point>> = Vec::with_capacity(rule.len());
         let mut expansions = Vec::new();
         for (&xi, &w) in rule.points.iter().zip(&rule.weights) {
+            let point_half = half_at(xi);
+            if point_half.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+                return Err(format!(
+                    "{}: strip dimensions must be positive and finite, got L/2, W/2, h/2 = {:?} at {:?}",
+                    I::NAME,
+                    point_half,
+                    xi
+                ));
+            }
+            let half = point_half;
             let at_point = shape_derivatives::<I, f64>(xi, half);
             let mut b = Vec::with_capacity(kinematics.len() * n_shape);
             for kv in &kinematics {
@@ -205,6 +260,7 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 index: points.len(),
                 xi,
                 weight: w * measure,
+                half,
                 b_sparse: SparseRows::new(&b, n_shape),
                 b_columns: SparseRows::columns(&b, n_shape),
                 b,
@@ -588,12 +644,11 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
 
     /// [`Term::energy_generic`] with enhanced parameters `alpha` on any scalar.
     pub fn energy_generic_with<D: Scalar>(&self, q: &[Vector3<D>], alpha: &[D]) -> D {
-        let half = self.half;
         let mut w = D::zero();
         let mut g = vec![Vector3::new(D::zero(), D::zero(), D::zero()); self.n_vec()];
         let mut inv = [D::zero(); N];
         for p in &self.points {
-            self.kinematic_vectors_generic(p, q, half, &mut g);
+            self.kinematic_vectors_generic(p, q, p.half, &mut g);
             p.layout.invariants.eval(&g, &mut inv);
             let args = arguments(&self.density, &p.point, inv, alpha);
             w += self.density.density(&args, &p.point) * p.weight;

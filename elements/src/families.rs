@@ -3,7 +3,8 @@
 //! the continuum energy.
 
 use crate::continuum::{continuum, ContinuumLaw, ContinuumOptions};
-use crate::plate::{thin_plate, ThinPlateOptions};
+use crate::plate::{thin_plate_on_strips, Kinematics, ThinPlateOptions};
+use ancf_core::geometry::StripLengths;
 use crate::registry::{Family, ReferenceElement, Registry};
 use crate::shell::{shell, Remedy, ShellOptions};
 use ancf_core::element::Element;
@@ -39,14 +40,21 @@ impl Family for ThinPlateFamily {
         options: &ThinPlateOptions,
         _: &Registry,
     ) -> Result<Box<dyn Element>, String> {
-        let ([l, w, h], q0) = reference.coordinates::<I>();
-        Ok(Box::new(thin_plate::<I>(
+        // Nodal slopes along the element's parameter lines (unit tangents on a curved map):
+        // the same at a node shared by curved neighbours, whatever their nominal sizes.
+        let ([l, w, h], q0) = reference.coordinates_node_local::<I>();
+        let strips = match options.kinematics {
+            Kinematics::Standard => None,
+            Kinematics::ElementSpecific => Some(StripLengths::of(reference.map)),
+        };
+        Ok(Box::new(thin_plate_on_strips::<I>(
             reference.material,
             h,
             l,
             w,
             q0,
             *options,
+            strips,
         )?))
     }
 }

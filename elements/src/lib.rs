@@ -22,6 +22,6 @@ pub mod shell;
 pub use interpolations::{
     Shell12, Shell16, Shell4, Shell8, Shell8Q, Shell9, ShellFp48, Thin36C0, Thin36C1, Thin48C1,
 };
-pub use plate::{thin_plate, ThinPlate, ThinPlateOptions};
+pub use plate::{thin_plate, thin_plate_on_strips, Kinematics, ThinPlate, ThinPlateOptions};
 pub use registry::{Registry, Variant};
 pub use shell::{shell, Remedy, Shell, ShellModel, ShellOptions};

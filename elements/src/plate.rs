@@ -7,6 +7,7 @@ use ancf_core::material::Elastic;
 use ancf_core::nalgebra::Vector3;
 use ancf_core::quadrature::{CellRule, RuleKind};
 use ancf_core::scalar::Scalar;
+use ancf_core::geometry::StripLengths;
 use ancf_core::term::Term;
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +24,22 @@ pub struct ThinPlateOptions {
     /// Curvature measure: `thesis` (`r_αβ·n/|n|³`, thesis eq. 6.21, the default) or
     /// `unit-normal` (`r_αβ·n/|n|`).
     pub curvature: CurvatureMeasure,
+    /// Kinematics: `standard` (one nominal length and width per element, the default) or
+    /// `element-specific` (the lengths and widths of the material strips through each point,
+    /// thesis Section 13, eq. 13.42: no gaps between curved element edges).
+    pub kinematics: Kinematics,
+}
+
+/// The lengths and widths the shape functions of a thin element are evaluated with.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kinematics {
+    /// One nominal length `L` and width `W` per element (thesis eq. 8.38).
+    #[default]
+    Standard,
+    /// The lengths `L(η)` and widths `W(ξ)` of the material strips through each point
+    /// (thesis Section 13, eq. 13.42), measured on the reference map.
+    ElementSpecific,
 }
 
 impl Default for ThinPlateOptions {
@@ -31,6 +48,7 @@ impl Default for ThinPlateOptions {
             membrane_rule: RuleKind::Gauss(3),
             bending_rule: RuleKind::Gauss(3),
             curvature: CurvatureMeasure::Thesis,
+            kinematics: Kinematics::Standard,
         }
     }
 }
@@ -113,6 +131,20 @@ pub fn thin_plate<I: Interpolation>(
     q0: Vec<f64>,
     options: ThinPlateOptions,
 ) -> Result<ThinPlate<I>, String> {
+    thin_plate_on_strips(material, thickness, length, width, q0, options, None)
+}
+
+/// [`thin_plate`] with element-specific strip lengths and widths (thesis eq. 13.42) when
+/// `strips` is given: every term and the element's positions and loads use them.
+pub fn thin_plate_on_strips<I: Interpolation>(
+    material: Elastic,
+    thickness: f64,
+    length: f64,
+    width: f64,
+    q0: Vec<f64>,
+    options: ThinPlateOptions,
+    strips: Option<StripLengths>,
+) -> Result<ThinPlate<I>, String> {
     material.validate()?;
     if !(thickness.is_finite() && thickness > 0.0) {
         return Err(format!("thickness must be positive and finite, got {thickness}"));
@@ -131,39 +163,47 @@ pub fn thin_plate<I: Interpolation>(
         parts,
     };
     let model = if options.membrane_rule == options.bending_rule {
-        KirchhoffModel::Combined(Term::new(
+        KirchhoffModel::Combined(Term::with_strips_or_new(
             kirchhoff(Parts {
                 membrane: true,
                 bending: true,
             }),
             rule(options.bending_rule),
             half,
+            strips.as_ref(),
             &q0,
         )?)
     } else {
         KirchhoffModel::Split(
-            Term::new(
+            Term::with_strips_or_new(
                 KirchhoffMembrane { material, thickness },
                 rule(options.membrane_rule),
                 half,
+                strips.as_ref(),
                 &q0,
             )?,
-            Term::new(
+            Term::with_strips_or_new(
                 kirchhoff(Parts {
                     membrane: false,
                     bending: true,
                 }),
                 rule(options.bending_rule),
                 half,
+                strips.as_ref(),
                 &q0,
             )?,
         )
     };
     let name = format!(
-        "{} kirchhoff {:?}/{:?}",
+        "{} kirchhoff {:?}/{:?}{}",
         I::NAME,
         options.membrane_rule,
-        options.bending_rule
+        options.bending_rule,
+        if strips.is_some() { " element-specific" } else { "" }
     );
-    Ok(AncfElement::new(name, model, half, q0))
+    let element = AncfElement::new(name, model, half, q0);
+    Ok(match strips {
+        Some(s) => element.with_strips(s),
+        None => element,
+    })
 }

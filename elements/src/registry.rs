@@ -30,7 +30,7 @@
 
 use crate::continuum::EasSpace;
 use ancf_core::element::Element;
-use ancf_core::geometry::{apply_functionals, extents, ReferenceMap};
+use ancf_core::geometry::{apply_functionals, apply_functionals_node_local, extents, ReferenceMap};
 use ancf_core::interpolation::{Functional, Interpolation, NodalDof};
 use ancf_core::material::Elastic;
 use ancf_core::options::{Documented, FieldDoc};
@@ -129,6 +129,16 @@ impl ReferenceElement<'_> {
         let size = extents(self.map);
         let half = size.map(|s| 0.5 * s);
         (size, apply_functionals(self.map, I::DOFS, I::NODES, half))
+    }
+
+    /// [`ReferenceElement::coordinates`] with the in-plane slopes of each node scaled by the
+    /// lengths of the parameter lines through it ([`apply_functionals_node_local`]): the
+    /// physical slopes along a curved surface, shared by neighbours on a uniform parameter
+    /// mesh; identical to [`ReferenceElement::coordinates`] on rectangles.
+    pub fn coordinates_node_local<I: Interpolation>(&self) -> ([f64; 3], Vec<f64>) {
+        let size = extents(self.map);
+        let half = size.map(|s| 0.5 * s);
+        (size, apply_functionals_node_local(self.map, I::DOFS, I::NODES, half))
     }
 }
 
