@@ -382,6 +382,16 @@ impl SceneFile {
         if let Some(surface) = self.surface()? {
             return Ok((parameter_mesh(&surface, nx, ny), h));
         }
+        if !matches!(g.kind.get_ref().as_str(), "rectangle" | "four-area") {
+            return self.err(
+                g.kind.span(),
+                format!(
+                    "geometry.kind = \"{}\": must be \"rectangle\", \"four-area\", \"annulus\", \
+                     \"cylinder\" or \"sphere\"",
+                    g.kind.get_ref()
+                ),
+            );
+        }
         let lx = self.required(&g.lx, "geometry.lx")?;
         let ly = self.required(&g.ly, "geometry.ly")?;
         let mesh = match (g.kind.get_ref().as_str(), &g.aspect_ratio) {
@@ -411,15 +421,7 @@ impl SceneFile {
                 QuadMesh::four_area(lx, ly, nx, ny, split)
                     .or_else(|m| self.err(self.scene.mesh.nx.span(), m))?
             }
-            (other, _) => {
-                return self.err(
-                    g.kind.span(),
-                    format!(
-                        "geometry.kind = \"{other}\": must be \"rectangle\", \"four-area\", \"annulus\", \
-                         \"cylinder\" or \"sphere\""
-                    ),
-                )
-            }
+            _ => unreachable!("the kind is checked above"),
         };
         for e in 0..mesh.quads.len() {
             let a = mesh.element_area(e);
@@ -501,7 +503,9 @@ impl SceneFile {
             "annulus" => &["inner_radius", "outer_radius", "angle_start", "angle_end"],
             "cylinder" => &["radius", "length", "angle_start", "angle_end"],
             "sphere" => &["radius", "angle_start", "angle_end", "latitude_start", "latitude_end"],
-            _ => &["lx", "ly", "aspect_ratio"],
+            "rectangle" | "four-area" => &["lx", "ly", "aspect_ratio"],
+            // An unknown kind: [`SceneFile::mesh`] names the kinds there are.
+            _ => return Ok(None),
         };
         if let Some((name, _)) = fields.iter().find(|(n, p)| *p && !allowed.contains(n)) {
             return self.err(
@@ -832,6 +836,7 @@ impl SceneFile {
             mesh,
             thickness: h,
             variant,
+            surface,
         })
     }
 
@@ -956,9 +961,19 @@ pub struct BuiltScene {
     pub mesh: QuadMesh,
     pub thickness: f64,
     pub variant: Arc<dyn Variant>,
+    /// The curved reference surface (`None` for flat geometries); the mesh's node
+    /// coordinates are then its parameters `(u, v)`.
+    pub surface: Option<AnySurface>,
 }
 
 impl BuiltScene {
+    /// The gaps between adjacent element edges for the coordinates `q`
+    /// ([`ancf_core::gaps::edge_gaps`]; `samples` points per edge), measured against the
+    /// true surface where the geometry is curved.
+    pub fn edge_gaps(&self, q: &[f64], samples: usize) -> Vec<ancf_core::gaps::EdgeGap> {
+        ancf_core::gaps::edge_gaps(&self.model, &self.mesh, q, self.surface.as_ref(), samples)
+    }
+
     /// Named points of the mesh.
     pub fn points(&self) -> &BTreeMap<String, usize> {
         &self.mesh.points

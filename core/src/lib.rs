@@ -13,6 +13,7 @@ pub mod density;
 pub mod eas;
 pub mod element;
 pub mod frame;
+pub mod gaps;
 pub mod geometry;
 pub mod interpolation;
 pub mod invariant;

@@ -1,0 +1,258 @@
+//! Curved reference surfaces: benchmark B3 of the thesis (the quarter hollow disc,
+//! Sections 11–13, `../shared/references/thesis-benchmarks.md`), the gaps between curved
+//! thin elements and their closing by element-specific lengths (thesis eq. 13.42), and
+//! the curved scene geometries.
+
+use ancf::scene::SceneFile;
+use ancf_core::surfaces::{unit_normal, CylinderPanel, Surface};
+use ancf_tests::scenes::{scene_with, solve_scene};
+use std::path::Path;
+
+/// Linear annular plate, simply supported at the outer radius `b = 8`, free inner radius
+/// `a = 3.5`, total ring load `P` at the inner edge (Timoshenko & Woinowsky-Krieger,
+/// *Theory of plates and shells*, §18; thesis-benchmarks.md B3):
+/// `w(a) = −P/(16πD) [(3+ν)/(1+ν) (b²−a²) + 4(1+ν) a² b² ln²(b/a) / ((1−ν)(b²−a²))]`,
+/// with `E = 1e9`, `ν = 0.3`, `h = 0.025`.
+fn closed_form_per_newton() -> f64 {
+    let (a, b, nu, e, h) = (3.5f64, 8.0f64, 0.3, 1e9, 0.025f64);
+    let d = e * h.powi(3) / (12.0 * (1.0 - nu * nu));
+    let (a2, b2) = (a * a, b * b);
+    -1.0 / (16.0 * std::f64::consts::PI * d)
+        * ((3.0 + nu) / (1.0 + nu) * (b2 - a2)
+            + 4.0 * (1.0 + nu) * a2 * b2 * (b / a).ln().powi(2) / ((1.0 - nu) * (b2 - a2)))
+}
+
+/// The total load on the full disc of the bundled B3 scenes: the line load times the
+/// inner circumference, 0.01 N.
+const P: f64 = 4.547284088339867e-4 * 2.0 * std::f64::consts::PI * 3.5;
+
+/// The relative error of the inner-edge deflection (all three output points, which must
+/// agree: the load and the supports are axisymmetric).
+fn b3_error(scene: &str, replacements: &[(&str, &str)]) -> f64 {
+    let file = scene_with(scene, replacements);
+    let r = solve_scene(&file);
+    assert!(r.converged, "{scene} {replacements:?}: {:?}", r.error);
+    let exact = closed_form_per_newton() * P;
+    let w: Vec<f64> = ["inner-start", "inner-mid", "inner-end"]
+        .iter()
+        .map(|p| r.points[*p].displacement[2])
+        .collect();
+    for wi in &w {
+        assert!(
+            (wi - w[0]).abs() < 1e-3 * w[0].abs(),
+            "{scene}: the inner edge does not deflect uniformly: {w:?}"
+        );
+    }
+    (w[1] - exact) / exact.abs()
+}
+
+#[test]
+fn closed_form_is_the_reference_value() {
+    // thesis-benchmarks.md: −2.89582e-3 m per newton of total ring load.
+    assert!((closed_form_per_newton() / -2.89582e-3 - 1.0).abs() < 2e-6);
+}
+
+#[test]
+fn b3_eight_node_shell_converges_to_the_closed_form() {
+    let coarse = b3_error("b3-disc.toml", &[("nx = 4", "nx = 2"), ("ny = 8", "ny = 4")]);
+    let fine = b3_error("b3-disc.toml", &[]);
+    assert!(fine.abs() < 0.01, "shell8 4×8: error {fine:.3e}");
+    assert!(fine.abs() < coarse.abs(), "shell8: {coarse:.3e} (2×4) → {fine:.3e} (4×8)");
+}
+
+#[test]
+fn b3_thin48_with_element_specific_lengths_is_within_one_percent() {
+    let e = b3_error("b3-disc-thin.toml", &[]);
+    assert!(e.abs() < 0.01, "thin48-c1 element-specific 8×16: error {e:.3e}");
+}
+
+/// The six-element quarter disc of thesis Fig. 14 (two elements radially, three
+/// circumferentially) with a thin variant and kinematics.
+fn six_element_disc(variant: &str, kinematics: &str) -> ancf::scene::BuiltScene {
+    let v = format!("variant = \"{variant}\"");
+    let k = format!("kinematics = \"{kinematics}\"");
+    // The 36-dof elements have no r_xy to hold on the symmetry edges (only the reference
+    // geometry is measured here).
+    let twist = if variant == "thin48-c1" { "kinds = [\"r_xy\"]" } else { "kinds = [\"r_y\"]" };
+    let file = scene_with(
+        "b3-disc-thin.toml",
+        &[
+            ("nx = 8", "nx = 2"),
+            ("ny = 16", "ny = 3"),
+            ("variant = \"thin48-c1\"", &v),
+            ("kinematics = \"element-specific\"", &k),
+            ("kinds = [\"r_xy\"]", twist),
+        ],
+    );
+    file.build().unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn standard_thin_kinematics_leaves_gaps_between_curved_edges() {
+    for variant in ["thin36-c1", "thin48-c1"] {
+        let built = six_element_disc(variant, "standard");
+        let gaps = built.edge_gaps(built.model.reference_coordinates(), 41);
+        // Curved edges join radial neighbours: both corners at the same radius u.
+        let curved = |g: &&ancf_core::gaps::EdgeGap| {
+            (built.mesh.nodes[g.nodes[0]][0] - built.mesh.nodes[g.nodes[1]][0]).abs() < 1e-12
+        };
+        let (curved_edges, straight): (Vec<_>, Vec<_>) = gaps.iter().partition(curved);
+        assert_eq!(curved_edges.len(), 3, "{variant}");
+        assert_eq!(straight.len(), 4, "{variant}");
+        for g in &curved_edges {
+            // Thesis Fig. 16: a gap of centimetres, largest at the middle of the edge, the two
+            // sides on opposite sides of the true circle by nearly the same amount.
+            assert!(g.max_gap > 1e-2, "{variant}: gap {:.3e} too small", g.max_gap);
+            let mid = g.samples.len() / 2;
+            for side in &g.deviation {
+                let largest = (0..side.len())
+                    .max_by(|&i, &j| side[i].abs().total_cmp(&side[j].abs()))
+                    .unwrap();
+                println!("{variant}: deviation {}", side.iter().step_by(5).map(|d| format!("{d:.3e}")).collect::<Vec<_>>().join(" "));
+                assert!(
+                    g.samples[largest].abs() < 0.06,
+                    "{variant}: largest deviation at t = {}",
+                    g.samples[largest]
+                );
+            }
+            let (da, db) = (g.deviation[0][mid], g.deviation[1][mid]);
+            assert!(da * db < 0.0, "{variant}: deviations {da:.3e}, {db:.3e} on the same side");
+            assert!(
+                (da.abs() - db.abs()).abs() < 0.25 * da.abs().max(db.abs()),
+                "{variant}: deviations {da:.3e}, {db:.3e} not nearly symmetric"
+            );
+            // The inner element (radially first) lies inside the circle at mid-edge.
+            assert!(da < 0.0, "{variant}: inner side deviates by {da:.3e}");
+            // Both edges meet at the shared nodes.
+            assert!(g.gap[0] < 1e-12 && g.gap[g.gap.len() - 1] < 1e-12);
+        }
+        // Straight (radial) edges keep their connectivity (thesis Section 11).
+        for g in &straight {
+            assert!(g.max_gap < 1e-12, "{variant}: straight edge gap {:.3e}", g.max_gap);
+        }
+        println!(
+            "{variant} standard: largest curved-edge gap {:.4e} m",
+            curved_edges.iter().map(|g| g.max_gap).fold(0.0, f64::max)
+        );
+    }
+}
+
+#[test]
+fn element_specific_lengths_close_the_gaps() {
+    for variant in ["thin36-c1", "thin48-c1"] {
+        let built = six_element_disc(variant, "element-specific");
+        let gaps = built.edge_gaps(built.model.reference_coordinates(), 41);
+        assert_eq!(gaps.len(), 7);
+        let largest = gaps.iter().map(|g| g.max_gap).fold(0.0, f64::max);
+        assert!(largest < 1e-10, "{variant}: largest gap {largest:.3e}");
+        // The edges lie near the true circles (thesis Fig. 23a: on them to plotting
+        // accuracy; the cubic interpolation of a 30° arc deviates by a few 1e-4 of its
+        // radius).
+        let deviation = gaps
+            .iter()
+            .flat_map(|g| g.deviation.iter().flatten())
+            .fold(0.0f64, |m, d| m.max(d.abs()));
+        assert!(deviation < 5e-3, "{variant}: deviation from the circle {deviation:.3e}");
+        println!("{variant} element-specific: largest gap {largest:.3e} m, deviation {deviation:.3e} m");
+    }
+}
+
+#[test]
+fn shell_directors_are_the_surface_normals() {
+    let file = scene_with("b3-disc.toml", &[]);
+    let built = file.build().unwrap();
+    let q = built.model.reference_coordinates();
+    let rz = ancf_core::interpolation::Functional::new(0, 0, 1);
+    for node in 0..built.mesh.nodes.len() {
+        let v = built.model.vector_index(node, rz).expect("r_z at every node");
+        let d = [q[3 * v], q[3 * v + 1], q[3 * v + 2]];
+        assert!((d[0].abs() + d[1].abs()) < 1e-14 && (d[2] - 1.0).abs() < 1e-14, "{d:?}");
+    }
+    // On a cylinder the director is the outward radial unit vector.
+    let c = CylinderPanel {
+        radius: 2.0,
+        length: 1.0,
+        angle_start: -0.7,
+        angle_end: 0.7,
+    };
+    let n = unit_normal(&c, [0.5, 0.3]);
+    let p = c.point([0.5, 0.3]);
+    assert!((n - ancf_core::nalgebra::Vector3::new(0.0, p[1], p[2]) / 2.0).norm() < 1e-15);
+}
+
+fn parse(text: &str) -> Result<ancf::scene::BuiltScene, String> {
+    SceneFile::parse(Path::new("t.toml"), text.to_string())
+        .map_err(|e| e.to_string())?
+        .build()
+        .map_err(|e| e.to_string())
+}
+
+fn parse_error(text: &str) -> String {
+    match parse(text) {
+        Ok(_) => panic!("the scene builds"),
+        Err(e) => e,
+    }
+}
+
+const CYLINDER: &str = r#"
+[geometry]
+kind = "cylinder"
+radius = 25.0
+length = 50.0
+angle_start = -40.0
+angle_end = 40.0
+thickness = 0.25
+
+[mesh]
+nx = 2
+ny = 2
+
+[element]
+variant = "shell9"
+
+[material]
+young = 4.32e8
+poisson = 0.0
+
+[[support]]
+at = "axial-start"
+kinds = ["r"]
+components = ["y", "z"]
+
+[[support]]
+at = "axial-end"
+kinds = ["r"]
+components = ["x", "y", "z"]
+
+[[load]]
+kind = "surface"
+force_per_area = [0.0, 0.0, -90.0]
+
+[output]
+points = ["arc-start-mid"]
+vtu = false
+"#;
+
+#[test]
+fn curved_geometries_build_and_bad_parameters_name_their_line() {
+    let built = parse(CYLINDER).unwrap();
+    // Nodes on the cylinder of radius 25.
+    for p in &built.mesh.nodes {
+        let x = ancf_core::surfaces::AnySurface::Cylinder(CylinderPanel {
+            radius: 25.0,
+            length: 50.0,
+            angle_start: -40f64.to_radians(),
+            angle_end: 40f64.to_radians(),
+        })
+        .point([p[0], p[1]]);
+        assert!(((x[1] * x[1] + x[2] * x[2]).sqrt() - 25.0).abs() < 1e-12);
+    }
+    let e = parse_error(&CYLINDER.replace("radius = 25.0\n", ""));
+    assert!(e.contains("t.toml:3:") && e.contains("needs geometry.radius"), "{e}");
+    let e = parse_error(&CYLINDER.replace("radius = 25.0", "radius = 25.0\nlx = 1.0"));
+    assert!(e.contains("geometry.lx does not apply"), "{e}");
+    let e = parse_error(&CYLINDER.replace("angle_end = 40.0", "angle_end = -50.0"));
+    assert!(e.contains("must increase"), "{e}");
+    let e = parse_error(&CYLINDER.replace("\"cylinder\"", "\"cone\""));
+    assert!(e.contains("t.toml:3:") && e.contains("\"annulus\""), "{e}");
+}
