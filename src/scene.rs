@@ -165,11 +165,13 @@ pub struct SupportSpec {
 
 /// A load, scaled by the load factor: `kind = "point"` (`force` at the point `at`),
 /// `"line"` (`force_per_length` along the edge `at`), `"surface"` (`force_per_area` on every
-/// element) or `"gravity"` (`acceleration`, needs `material.density`).
+/// element), `"gravity"` (`acceleration`, needs `material.density`) or `"moment"` (`moment`
+/// at the point `at`: generalized forces on the node's slope vectors doing the moment's
+/// work under small rotations about the reference, `ancf_core::moments`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct LoadSpec {
-    /// `point`, `line`, `surface` or `gravity`.
+    /// `point`, `line`, `surface`, `gravity` or `moment`.
     pub kind: Spanned<String>,
     /// `point`: a named point; `line`: a node set whose element edges carry the load.
     #[serde(default)]
@@ -186,6 +188,10 @@ pub struct LoadSpec {
     /// `gravity`: the acceleration [m/s²] (with `material.density`).
     #[serde(default)]
     pub acceleration: Option<[f64; 3]>,
+    /// `moment`: the moment `[Mx, My, Mz]` [N m] (small rotations: its work on the
+    /// reference slopes).
+    #[serde(default)]
+    pub moment: Option<[f64; 3]>,
 }
 
 /// The analysis: static nonlinear equilibrium by Newton's method with exact tangents.
@@ -685,6 +691,9 @@ impl SceneFile {
         }
         // Loads.
         let mut any_gravity = false;
+        // Moments act on the reference slopes of their node: applied once the elements are
+        // built.
+        let mut moments: Vec<(usize, usize, Vector3<f64>)> = Vec::new();
         for (i, l) in self.scene.loads.iter().enumerate() {
             let field = |f: &str| format!("load[{i}].{f}");
             let vector = |v: &Option<[f64; 3]>, name: &str| -> Result<Vector3<f64>, SceneError> {
@@ -703,11 +712,12 @@ impl SceneFile {
                 "line" => &["at", "force_per_length"],
                 "surface" => &["force_per_area"],
                 "gravity" => &["acceleration"],
+                "moment" => &["at", "moment"],
                 other => {
                     return self.err(
                         l.kind.span(),
                         format!(
-                            "{} = \"{other}\": must be point, line, surface or gravity",
+                            "{} = \"{other}\": must be point, line, surface, gravity or moment",
                             field("kind")
                         ),
                     )
@@ -719,6 +729,7 @@ impl SceneFile {
                 ("force_per_length", l.force_per_length.is_some()),
                 ("force_per_area", l.force_per_area.is_some()),
                 ("acceleration", l.acceleration.is_some()),
+                ("moment", l.moment.is_some()),
             ];
             if let Some((name, _)) = present.iter().find(|(n, p)| *p && !allowed.contains(n)) {
                 return self.err(
@@ -774,6 +785,11 @@ impl SceneFile {
                         );
                     }
                 }
+                "moment" => {
+                    let a = at()?;
+                    let node = self.point(&mesh, a, &field("at"))?;
+                    moments.push((i, node, vector(&l.moment, "moment")?));
+                }
                 "surface" => {
                     let f = vector(&l.force_per_area, "force_per_area")?;
                     for e in 0..mesh.quads.len() {
@@ -802,6 +818,7 @@ impl SceneFile {
             self.point(&mesh, p, "output.points")?;
         }
         // Elements last: every name and option above is checked before any is built.
+        let mut built_elements: Vec<(&'static [ancf_core::interpolation::NodalDof], Vec<f64>)> = Vec::new();
         for (e, quad) in mesh.quads.iter().enumerate() {
             mesh.check_layout(e, variant.nodes(), 1e-9)
                 .or_else(|m| self.err(self.variant_span(), m))?;
@@ -828,7 +845,13 @@ impl SceneFile {
             let element = variant
                 .build(&reference, &options, registry)
                 .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))?;
+            if !moments.is_empty() {
+                built_elements.push((element.dofs(), element.reference_coordinates().to_vec()));
+            }
             b.add_element(element, mesh.nodes_of(e));
+        }
+        for (i, node, moment) in moments {
+            self.add_moment(&mut b, &mesh, &built_elements, i, node, moment)?;
         }
         let model = b.build().or_else(|m| self.err(0..0, m))?;
         Ok(BuiltScene {
@@ -838,6 +861,39 @@ impl SceneFile {
             variant,
             surface,
         })
+    }
+
+    /// Load `i`, a moment at `node`: generalized forces on the node's reference slopes
+    /// (those of the first element holding the node, `elements` listing each element's dofs
+    /// and reference coordinates) by [`ancf_core::moments::moment_on_slopes`].
+    fn add_moment(
+        &self,
+        b: &mut ModelBuilder,
+        mesh: &QuadMesh,
+        elements: &[(&'static [ancf_core::interpolation::NodalDof], Vec<f64>)],
+        i: usize,
+        node: usize,
+        moment: Vector3<f64>,
+    ) -> Result<(), SceneError> {
+        let span = self.scene.loads[i].kind.span();
+        let Some(e) = (0..mesh.quads.len()).find(|&e| mesh.nodes_of(e).contains(&node)) else {
+            return self.err(span, format!("load[{i}]: node {node} belongs to no element"));
+        };
+        let (dofs, q0) = &elements[e];
+        let local = mesh.nodes_of(e).iter().position(|&n| n == node).unwrap_or(0);
+        let slopes: Vec<(Functional, Vector3<f64>)> = dofs
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.node == local && d.functional.dx + d.functional.dy + d.functional.dz == 1)
+            .map(|(k, d)| (d.functional, Vector3::new(q0[3 * k], q0[3 * k + 1], q0[3 * k + 2])))
+            .collect();
+        let vectors: Vec<Vector3<f64>> = slopes.iter().map(|s| s.1).collect();
+        let forces = ancf_core::moments::moment_on_slopes(moment, &vectors)
+            .or_else(|m| self.err(span.clone(), format!("load[{i}] (moment): {m}")))?;
+        for ((f, _), force) in slopes.iter().zip(forces) {
+            b.add_generalized_force(node, *f, force);
+        }
+        Ok(())
     }
 
     fn known_names(mesh: &QuadMesh) -> String {

@@ -23,6 +23,7 @@ pub mod linalg;
 pub mod material;
 pub mod mesh;
 pub mod model;
+pub mod moments;
 pub mod options;
 pub mod oracle;
 pub mod point;

@@ -49,7 +49,7 @@ pub struct ModelBuilder {
     elements: Vec<(Box<dyn Element>, Vec<usize>)>,
     fixed: Vec<(usize, Functional, [bool; 3])>,
     prescribed: Vec<(usize, Functional, usize, f64)>,
-    nodal_forces: Vec<(usize, Vector3<f64>)>,
+    nodal_forces: Vec<(usize, Functional, Vector3<f64>)>,
     element_loads: Vec<(usize, ElementLoad)>,
     dead_element_loads: Vec<(usize, ElementLoad)>,
 }
@@ -95,7 +95,13 @@ impl ModelBuilder {
 
     /// A force on the position of a node, scaled by the load factor.
     pub fn add_nodal_force(&mut self, node: usize, force: Vector3<f64>) {
-        self.nodal_forces.push((node, force));
+        self.nodal_forces.push((node, Functional::new(0, 0, 0), force));
+    }
+
+    /// A generalized force on any nodal vector (the work conjugate of that vector, e.g. of
+    /// a slope for a moment), scaled by the load factor.
+    pub fn add_generalized_force(&mut self, node: usize, functional: Functional, force: Vector3<f64>) {
+        self.nodal_forces.push((node, functional, force));
     }
 
     /// An element load, scaled by the load factor.
@@ -240,10 +246,10 @@ impl ModelBuilder {
         // External loads.
         let mut f_ext = vec![0.0; n_coords];
         let mut f_dead = vec![0.0; n_coords];
-        for (node, force) in &self.nodal_forces {
-            let v = find_vector(*node, Functional::new(0, 0, 0), "nodal force")?;
+        for (node, f, force) in &self.nodal_forces {
+            let v = find_vector(*node, *f, "nodal force")?;
             if !force.iter().all(|x| x.is_finite()) {
-                return Err(format!("nodal force at node {node} is not finite"));
+                return Err(format!("nodal force on {} at node {node} is not finite", f.name()));
             }
             let mut on_free = false;
             for a in 0..3 {
@@ -252,9 +258,10 @@ impl ModelBuilder {
             }
             if !on_free && force.norm() > 0.0 {
                 return Err(format!(
-                    "nodal force {:?} at node {node} acts only on fixed coordinates: it would do no work \
-                     and only appear as a reaction",
-                    force.as_slice()
+                    "nodal force {:?} on {} at node {node} acts only on fixed coordinates: it would do no \
+                     work and only appear as a reaction",
+                    force.as_slice(),
+                    f.name()
                 ));
             }
         }
