@@ -7,12 +7,14 @@
 
 use ancf_core::element::{Edge, ElementLoad};
 use ancf_core::geometry::BilinearQuad;
-use ancf_core::surfaces::{name_edges, parameter_mesh, AnnulusSector, AnySurface, CylinderPanel, SpherePatch, Surface, SurfacePatch};
 use ancf_core::interpolation::Functional;
 use ancf_core::material::Elastic;
 use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
+use ancf_core::surfaces::{
+    name_edges, parameter_mesh, AnnulusSector, AnySurface, CylinderPanel, SpherePatch, Surface, SurfacePatch,
+};
 use ancf_elements::registry::{ParsedOptions, ReferenceElement, Registry, RegistryError, Variant};
 use ancf_solvers::NewtonOptions;
 use serde::{Deserialize, Serialize};
@@ -471,7 +473,12 @@ impl SceneFile {
         }
     }
 
-    fn degrees(&self, v: &Option<Spanned<f64>>, field: &str, default: Option<f64>) -> Result<f64, SceneError> {
+    fn degrees(
+        &self,
+        v: &Option<Spanned<f64>>,
+        field: &str,
+        default: Option<f64>,
+    ) -> Result<f64, SceneError> {
         match (v, default) {
             (Some(x), _) if x.get_ref().is_finite() => Ok(x.get_ref().to_radians()),
             (Some(x), _) => self.err(x.span(), format!("{field} = {}: must be finite", x.get_ref())),
@@ -508,7 +515,13 @@ impl SceneFile {
         let allowed: &[&str] = match kind {
             "annulus" => &["inner_radius", "outer_radius", "angle_start", "angle_end"],
             "cylinder" => &["radius", "length", "angle_start", "angle_end"],
-            "sphere" => &["radius", "angle_start", "angle_end", "latitude_start", "latitude_end"],
+            "sphere" => &[
+                "radius",
+                "angle_start",
+                "angle_end",
+                "latitude_start",
+                "latitude_end",
+            ],
             "rectangle" | "four-area" => &["lx", "ly", "aspect_ratio"],
             // An unknown kind: [`SceneFile::mesh`] names the kinds there are.
             _ => return Ok(None),
@@ -523,7 +536,10 @@ impl SceneFile {
             if b > a {
                 Ok(())
             } else {
-                self.err(g.kind.span(), format!("geometry: {what} must increase (got {a} to {b})"))
+                self.err(
+                    g.kind.span(),
+                    format!("geometry: {what} must increase (got {a} to {b})"),
+                )
             }
         };
         let surface = match kind {
@@ -885,7 +901,12 @@ impl SceneFile {
             .iter()
             .enumerate()
             .filter(|(_, d)| d.node == local && d.functional.dx + d.functional.dy + d.functional.dz == 1)
-            .map(|(k, d)| (d.functional, Vector3::new(q0[3 * k], q0[3 * k + 1], q0[3 * k + 2])))
+            .map(|(k, d)| {
+                (
+                    d.functional,
+                    Vector3::new(q0[3 * k], q0[3 * k + 1], q0[3 * k + 2]),
+                )
+            })
             .collect();
         let vectors: Vec<Vector3<f64>> = slopes.iter().map(|s| s.1).collect();
         let forces = ancf_core::moments::moment_on_slopes(moment, &vectors)

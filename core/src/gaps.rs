@@ -36,6 +36,10 @@ pub struct EdgeGap {
     pub deviation: [Vec<f64>; 2],
 }
 
+/// One element's side of an edge: element, edge index (counter-clockwise from the south
+/// edge) and whether the edge runs against the key's node order.
+type EdgeSide = (usize, usize, bool);
+
 /// The reference point `(ξ, η)` of edge `k` (counter-clockwise from the south edge) at
 /// parameter `t` from its corner `k` to corner `k + 1`.
 fn edge_point(k: usize, t: f64) -> [f64; 3] {
@@ -64,11 +68,14 @@ pub fn edge_gaps<S: Surface + ?Sized>(
         .map(|i| -1.0 + 2.0 * i as f64 / (samples - 1) as f64)
         .collect();
     // Element edges keyed by their corner pair: (element, edge, reversed).
-    let mut by_edge: BTreeMap<(usize, usize), Vec<(usize, usize, bool)>> = BTreeMap::new();
+    let mut by_edge: BTreeMap<(usize, usize), Vec<EdgeSide>> = BTreeMap::new();
     for (e, quad) in mesh.quads.iter().enumerate() {
         for k in 0..4 {
             let (a, b) = (quad[k], quad[(k + 1) % 4]);
-            by_edge.entry((a.min(b), a.max(b))).or_default().push((e, k, a > b));
+            by_edge
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push((e, k, a > b));
         }
     }
     let mut out = Vec::new();
@@ -89,11 +96,11 @@ pub fn edge_gaps<S: Surface + ?Sized>(
         let a = side(ea, ka, ra);
         let b = side(eb, kb, rb);
         let gap: Vec<f64> = a.iter().zip(&b).map(|(x, y)| (x - y).norm()).collect();
-        let (imax, max_gap) = gap
-            .iter()
-            .copied()
-            .enumerate()
-            .fold((0, 0.0), |m, (i, g)| if g > m.1 { (i, g) } else { m });
+        let (imax, max_gap) =
+            gap.iter()
+                .copied()
+                .enumerate()
+                .fold((0, 0.0), |m, (i, g)| if g > m.1 { (i, g) } else { m });
         let mut deviation = [Vec::new(), Vec::new()];
         if let Some(s) = surface {
             // The first element's centre decides which side is "from".
@@ -106,10 +113,7 @@ pub fn edge_gaps<S: Surface + ?Sized>(
             };
             let d = [0.5 * (p1[0] - p0[0]), 0.5 * (p1[1] - p0[1])];
             for (i, &t) in ts.iter().enumerate() {
-                let uv = [
-                    0.5 * (p0[0] + p1[0]) + t * d[0],
-                    0.5 * (p0[1] + p1[1]) + t * d[1],
-                ];
+                let uv = [0.5 * (p0[0] + p1[0]) + t * d[0], 0.5 * (p0[1] + p1[1]) + t * d[1]];
                 let truth = s.point(uv);
                 let [su, sv] = tangents(s, uv);
                 let st = su * d[0] + sv * d[1];

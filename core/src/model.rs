@@ -249,7 +249,10 @@ impl ModelBuilder {
         for (node, f, force) in &self.nodal_forces {
             let v = find_vector(*node, *f, "nodal force")?;
             if !force.iter().all(|x| x.is_finite()) {
-                return Err(format!("nodal force on {} at node {node} is not finite", f.name()));
+                return Err(format!(
+                    "nodal force on {} at node {node} is not finite",
+                    f.name()
+                ));
             }
             let mut on_free = false;
             for a in 0..3 {

@@ -38,7 +38,7 @@ pub fn moment_on_slopes(moment: Vector3<f64>, slopes: &[Vector3<f64>]) -> Result
     if slopes.is_empty() {
         return Err("the node has no slope vectors for a moment to act on (positions only)".into());
     }
-    if slopes.iter().any(|a| !(a.norm() > 0.0)) {
+    if slopes.iter().any(|a| a.norm() == 0.0 || !a.norm().is_finite()) {
         return Err("a slope vector of the node is zero".into());
     }
     // A Aᵀ = Σ S(a) S(a)ᵀ = Σ (|a|² I − a aᵀ).
@@ -74,13 +74,25 @@ mod tests {
 
     #[test]
     fn forces_do_the_work_of_the_moment_for_any_rotation() {
-        let slopes = [Vector3::new(1.0, 0.1, 0.0), Vector3::new(-0.2, 0.9, 0.1), Vector3::new(0.0, 0.0, 1.0)];
+        let slopes = [
+            Vector3::new(1.0, 0.1, 0.0),
+            Vector3::new(-0.2, 0.9, 0.1),
+            Vector3::new(0.0, 0.0, 1.0),
+        ];
         let m = Vector3::new(0.3, -1.2, 0.7);
         for n in 2..=3 {
             let f = moment_on_slopes(m, &slopes[..n]).unwrap();
             for dtheta in [Vector3::x(), Vector3::y(), Vector3::z()] {
-                let work: f64 = slopes[..n].iter().zip(&f).map(|(a, fk)| fk.dot(&dtheta.cross(a))).sum();
-                assert!((work - m.dot(&dtheta)).abs() < 1e-14, "{n}: {work} vs {}", m.dot(&dtheta));
+                let work: f64 = slopes[..n]
+                    .iter()
+                    .zip(&f)
+                    .map(|(a, fk)| fk.dot(&dtheta.cross(a)))
+                    .sum();
+                assert!(
+                    (work - m.dot(&dtheta)).abs() < 1e-14,
+                    "{n}: {work} vs {}",
+                    m.dot(&dtheta)
+                );
             }
         }
     }
@@ -90,6 +102,8 @@ mod tests {
         let d = [Vector3::new(0.0, 0.0, 1.0)];
         let f = moment_on_slopes(Vector3::new(0.0, 2.0, 0.0), &d).unwrap();
         assert!((f[0] - Vector3::new(2.0, 0.0, 0.0)).norm() < 1e-15);
-        assert!(moment_on_slopes(Vector3::new(0.0, 0.0, 1.0), &d).unwrap_err().contains("drilling"));
+        assert!(moment_on_slopes(Vector3::new(0.0, 0.0, 1.0), &d)
+            .unwrap_err()
+            .contains("drilling"));
     }
 }

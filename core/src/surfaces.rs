@@ -268,12 +268,16 @@ pub fn name_edges(mesh: &mut QuadMesh, aliases: &[(&str, &str)]) {
             let along = if matches!(*generic, "west" | "east") { 1 } else { 0 };
             let mut sorted = set.clone();
             sorted.sort_by(|&a, &b| mesh.nodes[a][along].total_cmp(&mesh.nodes[b][along]));
-            let (lo, hi) = (mesh.nodes[sorted[0]][along], mesh.nodes[sorted[sorted.len() - 1]][along]);
+            let (lo, hi) = (
+                mesh.nodes[sorted[0]][along],
+                mesh.nodes[sorted[sorted.len() - 1]][along],
+            );
             let mid = 0.5 * (lo + hi);
-            if let Some(&m) = sorted
-                .iter()
-                .min_by(|&&a, &&b| (mesh.nodes[a][along] - mid).abs().total_cmp(&(mesh.nodes[b][along] - mid).abs()))
-            {
+            if let Some(&m) = sorted.iter().min_by(|&&a, &&b| {
+                (mesh.nodes[a][along] - mid)
+                    .abs()
+                    .total_cmp(&(mesh.nodes[b][along] - mid).abs())
+            }) {
                 mesh.points.insert(format!("{alias}-mid"), m);
             }
             mesh.node_sets.insert(alias.to_string(), set);

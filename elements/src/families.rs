@@ -4,10 +4,10 @@
 
 use crate::continuum::{continuum, ContinuumLaw, ContinuumOptions};
 use crate::plate::{thin_plate_on_strips, Kinematics, ThinPlateOptions};
-use ancf_core::geometry::StripLengths;
 use crate::registry::{Family, ReferenceElement, Registry};
 use crate::shell::{shell, Remedy, ShellOptions};
 use ancf_core::element::Element;
+use ancf_core::geometry::StripLengths;
 use ancf_core::interpolation::Interpolation;
 use serde::{Deserialize, Serialize};
 

@@ -2,12 +2,12 @@
 
 use crate::kirchhoff::{CurvatureMeasure, Kirchhoff, KirchhoffMembrane, Parts};
 use ancf_core::element::{AncfElement, EnergyModel};
+use ancf_core::geometry::StripLengths;
 use ancf_core::interpolation::Interpolation;
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::Vector3;
 use ancf_core::quadrature::{CellRule, RuleKind};
 use ancf_core::scalar::Scalar;
-use ancf_core::geometry::StripLengths;
 use ancf_core::term::Term;
 use serde::{Deserialize, Serialize};
 

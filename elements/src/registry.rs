@@ -138,7 +138,10 @@ impl ReferenceElement<'_> {
     pub fn coordinates_node_local<I: Interpolation>(&self) -> ([f64; 3], Vec<f64>) {
         let size = extents(self.map);
         let half = size.map(|s| 0.5 * s);
-        (size, apply_functionals_node_local(self.map, I::DOFS, I::NODES, half))
+        (
+            size,
+            apply_functionals_node_local(self.map, I::DOFS, I::NODES, half),
+        )
     }
 }
 

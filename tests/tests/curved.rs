@@ -57,7 +57,10 @@ fn b3_eight_node_shell_converges_to_the_closed_form() {
     let coarse = b3_error("b3-disc.toml", &[("nx = 4", "nx = 2"), ("ny = 8", "ny = 4")]);
     let fine = b3_error("b3-disc.toml", &[]);
     assert!(fine.abs() < 0.01, "shell8 4×8: error {fine:.3e}");
-    assert!(fine.abs() < coarse.abs(), "shell8: {coarse:.3e} (2×4) → {fine:.3e} (4×8)");
+    assert!(
+        fine.abs() < coarse.abs(),
+        "shell8: {coarse:.3e} (2×4) → {fine:.3e} (4×8)"
+    );
 }
 
 #[test]
@@ -73,7 +76,11 @@ fn six_element_disc(variant: &str, kinematics: &str) -> ancf::scene::BuiltScene 
     let k = format!("kinematics = \"{kinematics}\"");
     // The 36-dof elements have no r_xy to hold on the symmetry edges (only the reference
     // geometry is measured here).
-    let twist = if variant == "thin48-c1" { "kinds = [\"r_xy\"]" } else { "kinds = [\"r_y\"]" };
+    let twist = if variant == "thin48-c1" {
+        "kinds = [\"r_xy\"]"
+    } else {
+        "kinds = [\"r_y\"]"
+    };
     let file = scene_with(
         "b3-disc-thin.toml",
         &[
@@ -108,7 +115,14 @@ fn standard_thin_kinematics_leaves_gaps_between_curved_edges() {
                 let largest = (0..side.len())
                     .max_by(|&i, &j| side[i].abs().total_cmp(&side[j].abs()))
                     .unwrap();
-                println!("{variant}: deviation {}", side.iter().step_by(5).map(|d| format!("{d:.3e}")).collect::<Vec<_>>().join(" "));
+                println!(
+                    "{variant}: deviation {}",
+                    side.iter()
+                        .step_by(5)
+                        .map(|d| format!("{d:.3e}"))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                );
                 assert!(
                     g.samples[largest].abs() < 0.06,
                     "{variant}: largest deviation at t = {}",
@@ -116,7 +130,10 @@ fn standard_thin_kinematics_leaves_gaps_between_curved_edges() {
                 );
             }
             let (da, db) = (g.deviation[0][mid], g.deviation[1][mid]);
-            assert!(da * db < 0.0, "{variant}: deviations {da:.3e}, {db:.3e} on the same side");
+            assert!(
+                da * db < 0.0,
+                "{variant}: deviations {da:.3e}, {db:.3e} on the same side"
+            );
             assert!(
                 (da.abs() - db.abs()).abs() < 0.25 * da.abs().max(db.abs()),
                 "{variant}: deviations {da:.3e}, {db:.3e} not nearly symmetric"
@@ -128,7 +145,11 @@ fn standard_thin_kinematics_leaves_gaps_between_curved_edges() {
         }
         // Straight (radial) edges keep their connectivity (thesis Section 11).
         for g in &straight {
-            assert!(g.max_gap < 1e-12, "{variant}: straight edge gap {:.3e}", g.max_gap);
+            assert!(
+                g.max_gap < 1e-12,
+                "{variant}: straight edge gap {:.3e}",
+                g.max_gap
+            );
         }
         println!(
             "{variant} standard: largest curved-edge gap {:.4e} m",
@@ -152,7 +173,10 @@ fn element_specific_lengths_close_the_gaps() {
             .iter()
             .flat_map(|g| g.deviation.iter().flatten())
             .fold(0.0f64, |m, d| m.max(d.abs()));
-        assert!(deviation < 5e-3, "{variant}: deviation from the circle {deviation:.3e}");
+        assert!(
+            deviation < 5e-3,
+            "{variant}: deviation from the circle {deviation:.3e}"
+        );
         println!("{variant} element-specific: largest gap {largest:.3e} m, deviation {deviation:.3e} m");
     }
 }
@@ -166,7 +190,10 @@ fn shell_directors_are_the_surface_normals() {
     for node in 0..built.mesh.nodes.len() {
         let v = built.model.vector_index(node, rz).expect("r_z at every node");
         let d = [q[3 * v], q[3 * v + 1], q[3 * v + 2]];
-        assert!((d[0].abs() + d[1].abs()) < 1e-14 && (d[2] - 1.0).abs() < 1e-14, "{d:?}");
+        assert!(
+            (d[0].abs() + d[1].abs()) < 1e-14 && (d[2] - 1.0).abs() < 1e-14,
+            "{d:?}"
+        );
     }
     // On a cylinder the director is the outward radial unit vector.
     let c = CylinderPanel {
@@ -248,11 +275,64 @@ fn curved_geometries_build_and_bad_parameters_name_their_line() {
         assert!(((x[1] * x[1] + x[2] * x[2]).sqrt() - 25.0).abs() < 1e-12);
     }
     let e = parse_error(&CYLINDER.replace("radius = 25.0\n", ""));
-    assert!(e.contains("t.toml:3:") && e.contains("needs geometry.radius"), "{e}");
+    assert!(
+        e.contains("t.toml:3:") && e.contains("needs geometry.radius"),
+        "{e}"
+    );
     let e = parse_error(&CYLINDER.replace("radius = 25.0", "radius = 25.0\nlx = 1.0"));
     assert!(e.contains("geometry.lx does not apply"), "{e}");
     let e = parse_error(&CYLINDER.replace("angle_end = 40.0", "angle_end = -50.0"));
     assert!(e.contains("must increase"), "{e}");
     let e = parse_error(&CYLINDER.replace("\"cylinder\"", "\"cone\""));
     assert!(e.contains("t.toml:3:") && e.contains("\"annulus\""), "{e}");
+}
+
+#[test]
+fn element_specific_kinematics_keeps_fast_path_equal_to_the_oracle() {
+    // The fast path (shape rows per point with the strip lengths of that point) against the
+    // oracle (second-order duals over all coordinates, shape functions re-evaluated with
+    // the same strips), on a curved element in a deformed state.
+    let built = six_element_disc("thin48-c1", "element-specific");
+    let el = built.model.element(4);
+    let q0 = el.reference_coordinates().to_vec();
+    let n = q0.len();
+    let wave = |k: usize, s: f64| (0.37 * k as f64 + s).sin();
+    let q: Vec<f64> = q0
+        .iter()
+        .enumerate()
+        .map(|(k, x)| x + 0.05 * wave(k, 0.0))
+        .collect();
+    let v: Vec<f64> = (0..n).map(|k| wave(k, 1.0)).collect();
+    let w: Vec<f64> = (0..n).map(|k| wave(k, 2.0)).collect();
+    let mut f = vec![0.0; n];
+    let mut k = vec![0.0; n * n];
+    let energy = el.force_and_tangent(&q, &mut f, &mut k).unwrap();
+    let o = el.oracle_directional(&q, &v, &w).expect("oracle");
+    let fv: f64 = f.iter().zip(&v).map(|(a, b)| a * b).sum();
+    let kvw: f64 = (0..n)
+        .map(|i| (0..n).map(|j| v[i] * k[i * n + j] * w[j]).sum::<f64>())
+        .sum();
+    assert!(
+        (energy - o.energy).abs() <= 1e-11 * o.energy.abs(),
+        "{energy} vs {}",
+        o.energy
+    );
+    assert!(
+        (fv - o.along_v).abs() <= 1e-10 * o.along_v.abs(),
+        "{fv} vs {}",
+        o.along_v
+    );
+    assert!(
+        (kvw - o.mixed).abs() <= 1e-10 * o.mixed.abs(),
+        "{kvw} vs {}",
+        o.mixed
+    );
+    // The reference is strain free: no force there.
+    let mut f0 = vec![0.0; n];
+    el.internal_force(&q0, &mut f0).unwrap();
+    let scale = f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(
+        f0.iter().all(|x| x.abs() < 1e-10 * scale),
+        "reference force {f0:?}"
+    );
 }

@@ -78,14 +78,22 @@ fn small_end_moment_matches_beam_theory() {
     ] {
         let w = tip_deflection(&cantilever(variant, extra, 0.5 * m, nx, ny));
         let e = (w - beam(m)) / beam(m);
-        println!("{variant} {nx}×{ny}: w = {w:.6e}, beam {:.6e}, error {e:.2e}", beam(m));
-        assert!(e.abs() < 5e-3, "{variant}: w = {w:e}, beam theory {:e}, error {e:.3e}", beam(m));
+        println!(
+            "{variant} {nx}×{ny}: w = {w:.6e}, beam {:.6e}, error {e:.2e}",
+            beam(m)
+        );
+        assert!(
+            e.abs() < 5e-3,
+            "{variant}: w = {w:e}, beam theory {:e}, error {e:.3e}",
+            beam(m)
+        );
     }
 }
 
 #[test]
 fn a_drilling_moment_on_a_director_is_refused_with_the_reason() {
-    let text = cantilever("shell8", "", 0.5, 2, 1).replace("moment = [0.0, -0.5, 0.0]", "moment = [0.0, 0.0, 1.0]");
+    let text =
+        cantilever("shell8", "", 0.5, 2, 1).replace("moment = [0.0, -0.5, 0.0]", "moment = [0.0, 0.0, 1.0]");
     let file = SceneFile::parse(Path::new("cantilever.toml"), text).unwrap();
     let e = match file.build() {
         Ok(_) => panic!("a drilling moment on shell8 builds"),

@@ -109,6 +109,7 @@ fn case(ndof: usize) -> impl Strategy<Value = Case> {
                 } else {
                     CurvatureMeasure::Thesis
                 },
+                ..ThinPlateOptions::default()
             },
             motion,
         })
