@@ -336,3 +336,110 @@ fn element_specific_kinematics_keeps_fast_path_equal_to_the_oracle() {
         "reference force {f0:?}"
     );
 }
+
+/// A Scordelis–Lo-like roof (R = 25, L = 50, 80°, h = 0.25, E = 4.32e8, ν = 0, 90 per
+/// unit area downward; MacNeal & Harder 1985) on shell9 elements: `full` spans
+/// `x ∈ [0, 50]`, `φ ∈ [−40°, 40°]`; the quarter `x ∈ [0, 25]`, `φ ∈ [0°, 40°]` with symmetry
+/// planes `x = 25` and `y = 0`.
+fn roof(full: bool) -> String {
+    let (length, start, n, extra) = if full {
+        (
+            50.0,
+            -40.0,
+            4,
+            // Symmetry leaves u_x = 0 on the mid-section: holding it at the two free-edge
+            // mid-points removes the axial rigid motion without a reaction.
+            "[[support]]\nat = \"arc-start-mid\"\nkinds = [\"r\"]\ncomponents = [\"x\"]\n\n\
+             [[support]]\nat = \"arc-end-mid\"\nkinds = [\"r\"]\ncomponents = [\"x\"]\n",
+        )
+    } else {
+        (
+            25.0,
+            0.0,
+            2,
+            "[[support]]\nat = \"axial-end\"\nkinds = [\"r\", \"r_z\"]\ncomponents = [\"x\"]\n\n\
+             [[support]]\nat = \"arc-start\"\nkinds = [\"r\", \"r_z\"]\ncomponents = [\"y\"]\n",
+        )
+    };
+    let point = if full { "arc-end-mid" } else { "axial-end-arc-end" };
+    format!(
+        r#"
+[geometry]
+kind = "cylinder"
+radius = 25.0
+length = {length}
+angle_start = {start}
+angle_end = 40.0
+thickness = 0.25
+
+[mesh]
+nx = {n}
+ny = {n}
+
+[element]
+variant = "shell9"
+
+[material]
+young = 4.32e8
+poisson = 0.0
+
+# Rigid diaphragm at x = 0 (and at x = 50 in the full model).
+[[support]]
+at = "axial-start"
+kinds = ["r"]
+components = ["y", "z"]
+
+{diaphragm}
+{extra}
+[[load]]
+kind = "surface"
+force_per_area = [0.0, 0.0, -90.0]
+
+[analysis.newton]
+residual_tolerance = 1e-10
+increment_tolerance = 1e-12
+
+[output]
+points = ["{point}"]
+vtu = false
+"#,
+        diaphragm = if full {
+            "[[support]]\nat = \"axial-end\"\nkinds = [\"r\"]\ncomponents = [\"y\", \"z\"]\n"
+        } else {
+            ""
+        }
+    )
+}
+
+#[test]
+fn quarter_roof_with_symmetry_planes_matches_the_full_roof() {
+    let solve = |full: bool| {
+        let file = SceneFile::parse(Path::new("roof.toml"), roof(full)).unwrap();
+        let r = solve_scene(&file);
+        assert!(r.converged, "full = {full}: {:?}", r.error);
+        r.points.values().next().unwrap().displacement
+    };
+    let full = solve(true);
+    let quarter = solve(false);
+    let scale = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for a in 0..3 {
+        assert!(
+            (full[a] - quarter[a]).abs() <= 1e-8 * scale,
+            "component {a}: full {full:?}, quarter {quarter:?}"
+        );
+    }
+    println!("free-edge mid-point: full {full:?}, quarter {quarter:?}");
+}
+
+#[test]
+fn scordelis_lo_roof_on_the_cylinder_map() {
+    // MacNeal & Harder (1985): vertical displacement 0.3024 at the free-edge mid-point for
+    // the full load 90; the scene carries 0.9 (linear regime). 1 %: the reference is a
+    // converged value of one shell theory, which finite elements of other shell theories
+    // reach to within about 1 %.
+    let file = scene_with("scordelis-lo-quarter.toml", &[]);
+    let r = solve_scene(&file);
+    assert!(r.converged, "{:?}", r.error);
+    let w = -r.points["axial-end-arc-end"].displacement[2] * 100.0;
+    assert!((w / 0.3024 - 1.0).abs() < 0.01, "w = {w:.5}, reference 0.3024");
+}
