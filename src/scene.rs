@@ -12,6 +12,9 @@ use ancf_core::material::Elastic;
 use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
+use ancf_core::surfaces::{
+    name_edges, parameter_mesh, AnnulusSector, AnySurface, CylinderPanel, SpherePatch, Surface, SurfacePatch,
+};
 use ancf_elements::registry::{ParsedOptions, ReferenceElement, Registry, RegistryError, Variant};
 use ancf_solvers::dynamics::DynamicsOptions;
 use ancf_solvers::eigen::EigenOptions;
@@ -46,26 +49,61 @@ impl fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
-/// The plate geometry: `kind = "rectangle"` (the rectangle `[0, lx] × [0, ly]`) or
-/// `kind = "four-area"`, the layout of thesis Section 10: the split point moves along the
+/// The reference surface: `kind = "rectangle"` (the rectangle `[0, lx] × [0, ly]`),
+/// `kind = "four-area"`, the layout of thesis Section 10 (the split point moves along the
 /// diagonal from `(0, 0)` toward the corner `(lx, ly)`, and `aspect_ratio` is the aspect
-/// ratio of the elements of the north-west area `A` (`lx/ly` for the uniform layout).
+/// ratio of the elements of the north-west area `A`, `lx/ly` for the uniform layout), or a
+/// curved surface meshed in its parameters (`ancf_core::surfaces`): `annulus` (`u` the
+/// radius from `inner_radius` to `outer_radius`, `v` the polar angle; edges `inner`,
+/// `outer`, `start`, `end`), `cylinder` (axis `x`, `u = x` over `length`, `v` the angle
+/// from the `z` axis; edges `axial-start`, `axial-end`, `arc-start`, `arc-end`) or `sphere`
+/// (`u` the longitude, `v` the latitude; edges `lon-start`, `lon-end`, `lat-start`,
+/// `lat-end`). `mesh.nx` counts elements along `u`, `mesh.ny` along `v`; corner points are
+/// named by two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct GeometrySpec {
     /// `rectangle` (the rectangle `[0, lx] × [0, ly]`) or `four-area` (the layout of thesis
     /// Section 10, Fig. 12).
     pub kind: Spanned<String>,
-    /// Length along `x` [m].
-    pub lx: Spanned<f64>,
-    /// Width along `y` [m].
-    pub ly: Spanned<f64>,
+    /// `rectangle`, `four-area`: length along `x` [m].
+    #[serde(default)]
+    pub lx: Option<Spanned<f64>>,
+    /// `rectangle`, `four-area`: width along `y` [m].
+    #[serde(default)]
+    pub ly: Option<Spanned<f64>>,
     /// Plate or shell thickness `h` [m].
     pub thickness: Spanned<f64>,
     /// `four-area` only: the aspect ratio of the elements of the north-west area (at least
     /// `lx/ly`, the uniform layout).
     #[serde(default)]
     pub aspect_ratio: Option<Spanned<f64>>,
+    /// `annulus`: inner radius [m].
+    #[serde(default)]
+    pub inner_radius: Option<Spanned<f64>>,
+    /// `annulus`: outer radius [m].
+    #[serde(default)]
+    pub outer_radius: Option<Spanned<f64>>,
+    /// `cylinder`, `sphere`: radius [m].
+    #[serde(default)]
+    pub radius: Option<Spanned<f64>>,
+    /// `cylinder`: length along the axis [m].
+    #[serde(default)]
+    pub length: Option<Spanned<f64>>,
+    /// `annulus`, `cylinder`: first angle of `v` [degrees] (annulus default 0); `sphere`:
+    /// first longitude.
+    #[serde(default)]
+    pub angle_start: Option<Spanned<f64>>,
+    /// `annulus`, `cylinder`: last angle of `v` [degrees] (annulus default 90); `sphere`:
+    /// last longitude.
+    #[serde(default)]
+    pub angle_end: Option<Spanned<f64>>,
+    /// `sphere`: first latitude [degrees] (above −90).
+    #[serde(default)]
+    pub latitude_start: Option<Spanned<f64>>,
+    /// `sphere`: last latitude [degrees] (below 90).
+    #[serde(default)]
+    pub latitude_end: Option<Spanned<f64>>,
 }
 
 /// The structured mesh: element counts; the nodes of each element come from the variant's
@@ -135,11 +173,13 @@ pub struct SupportSpec {
 
 /// A load, scaled by the load factor: `kind = "point"` (`force` at the point `at`),
 /// `"line"` (`force_per_length` along the edge `at`), `"surface"` (`force_per_area` on every
-/// element) or `"gravity"` (`acceleration`, needs `material.density`).
+/// element), `"gravity"` (`acceleration`, needs `material.density`) or `"moment"` (`moment`
+/// at the point `at`: generalized forces on the node's slope vectors doing the moment's
+/// work under small rotations about the reference, `ancf_core::moments`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct LoadSpec {
-    /// `point`, `line`, `surface` or `gravity`.
+    /// `point`, `line`, `surface`, `gravity` or `moment`.
     pub kind: Spanned<String>,
     /// `point`: a named point; `line`: a node set whose element edges carry the load.
     #[serde(default)]
@@ -156,6 +196,10 @@ pub struct LoadSpec {
     /// `gravity`: the acceleration [m/s²] (with `material.density`).
     #[serde(default)]
     pub acceleration: Option<[f64; 3]>,
+    /// `moment`: the moment `[Mx, My, Mz]` [N m] (small rotations: its work on the
+    /// reference slopes).
+    #[serde(default)]
+    pub moment: Option<[f64; 3]>,
 }
 
 /// The analysis: static nonlinear equilibrium by Newton's method with exact tangents, or
@@ -327,6 +371,9 @@ pub struct MeshShape {
     pub thickness: f64,
     /// The four-area layout's aspect ratio (`None`: the uniform rectangle).
     pub aspect_ratio: Option<f64>,
+    /// The curved reference surface meshed in its parameters (`lx`, `ly` are then the
+    /// parameter spans); `None` for the flat kinds.
+    pub surface: Option<AnySurface>,
 }
 
 /// What the cheap checks establish before anything large is built.
@@ -448,9 +495,32 @@ impl SceneFile {
             }
         }
         let g = &self.scene.geometry;
-        let lx = self.magnitude(&g.lx, "geometry.lx")?;
-        let ly = self.magnitude(&g.ly, "geometry.ly")?;
         let h = self.magnitude(&g.thickness, "geometry.thickness")?;
+        if let Some(surface) = self.surface()? {
+            // A curved surface is meshed in its parameters: lx, ly are the parameter spans.
+            let [[u0, u1], [v0, v1]] = surface.parameters();
+            return Ok(MeshShape {
+                nx,
+                ny,
+                lx: u1 - u0,
+                ly: v1 - v0,
+                thickness: h,
+                aspect_ratio: None,
+                surface: Some(surface),
+            });
+        }
+        if !matches!(g.kind.get_ref().as_str(), "rectangle" | "four-area") {
+            return self.err(
+                g.kind.span(),
+                format!(
+                    "geometry.kind = \"{}\": must be \"rectangle\", \"four-area\", \"annulus\", \
+                     \"cylinder\" or \"sphere\"",
+                    g.kind.get_ref()
+                ),
+            );
+        }
+        let lx = self.magnitude(self.required_spanned(&g.lx, "geometry.lx")?, "geometry.lx")?;
+        let ly = self.magnitude(self.required_spanned(&g.ly, "geometry.ly")?, "geometry.ly")?;
         if h > lx.max(ly) {
             return self.err(
                 g.thickness.span(),
@@ -490,21 +560,16 @@ impl SceneFile {
                 }
                 Some(ar)
             }
-            (other, _) => {
-                return self.err(
-                    g.kind.span(),
-                    format!("geometry.kind = \"{other}\": must be \"rectangle\" or \"four-area\""),
-                )
-            }
+            _ => unreachable!("the kind is checked above"),
         };
         // The uniform element's area against the thickness (the four-area elements are
         // checked one by one when the mesh is built).
         let (ex, ey) = (lx / nx as f64, ly / ny as f64);
         if ex * ey <= DEGENERATE_AREA * h * h || (ex * ey).is_nan() {
             let (span, field) = if ex <= ey {
-                (g.lx.span(), "geometry.lx")
+                (g.lx.as_ref().map_or(0..0, |x| x.span()), "geometry.lx")
             } else {
-                (g.ly.span(), "geometry.ly")
+                (g.ly.as_ref().map_or(0..0, |x| x.span()), "geometry.ly")
             };
             return self.err(
                 span,
@@ -522,7 +587,19 @@ impl SceneFile {
             ly,
             thickness: h,
             aspect_ratio,
+            surface: None,
         })
+    }
+
+    /// `geometry.<field>` of the flat kinds, required.
+    fn required_spanned<'a>(&self, v: &'a Option<Spanned<f64>>, field: &str) -> Result<&'a Spanned<f64>, SceneError> {
+        match v {
+            Some(x) => Ok(x),
+            None => self.err(
+                self.scene.geometry.kind.span(),
+                format!("geometry.kind = \"{}\" needs {field}", self.scene.geometry.kind.get_ref()),
+            ),
+        }
     }
 
     /// The corner mesh of a validated shape.
@@ -535,6 +612,9 @@ impl SceneFile {
             thickness: h,
             ..
         } = *shape;
+        if let Some(surface) = &shape.surface {
+            return Ok(parameter_mesh(surface, nx, ny));
+        }
         let mesh = match shape.aspect_ratio {
             None => QuadMesh::rectangle(lx, ly, nx, ny),
             Some(ar) => {
@@ -571,14 +651,170 @@ impl SceneFile {
     /// The mesh for a variant: the corner mesh of the geometry with the node layout of the
     /// variant's declaration ([`QuadMesh::with_layout`]).
     pub fn mesh_for(&self, variant: &dyn Variant) -> Result<(QuadMesh, f64), SceneError> {
-        let (mesh, h) = self.mesh()?;
-        let mesh = mesh.with_layout(variant.nodes()).or_else(|m| {
+        let shape = self.mesh_shape()?;
+        Ok((self.layout_mesh(&shape, variant)?, shape.thickness))
+    }
+
+    /// The mesh of a validated shape with the node layout of `variant`'s declaration
+    /// ([`QuadMesh::with_layout`]) and, on a curved surface, its edge names.
+    fn layout_mesh(&self, shape: &MeshShape, variant: &dyn Variant) -> Result<QuadMesh, SceneError> {
+        let mut mesh = self.mesh_of(shape)?.with_layout(variant.nodes()).or_else(|m| {
             self.err(
                 self.variant_span(),
                 format!("element.variant = \"{}\": {m}", variant.name()),
             )
         })?;
-        Ok((mesh, h))
+        if let Some(surface) = &shape.surface {
+            // The aliases again, now with the layout's edge nodes.
+            name_edges(&mut mesh, surface.edge_names());
+        }
+        Ok(mesh)
+    }
+
+    /// The reference position of a mesh node: on the surface for a curved geometry (the
+    /// node coordinates are then its parameters), in the plane `z = 0` otherwise.
+    fn node_position(shape: &MeshShape, p: [f64; 2]) -> [f64; 3] {
+        match &shape.surface {
+            Some(s) => s.point([p[0], p[1]]).into(),
+            None => [p[0], p[1], 0.0],
+        }
+    }
+
+    fn required(&self, v: &Option<Spanned<f64>>, field: &str) -> Result<f64, SceneError> {
+        match v {
+            Some(x) => self.positive(x, field),
+            None => self.err(
+                self.scene.geometry.kind.span(),
+                format!(
+                    "geometry.kind = \"{}\" needs {field}",
+                    self.scene.geometry.kind.get_ref()
+                ),
+            ),
+        }
+    }
+
+    fn degrees(
+        &self,
+        v: &Option<Spanned<f64>>,
+        field: &str,
+        default: Option<f64>,
+    ) -> Result<f64, SceneError> {
+        match (v, default) {
+            (Some(x), _) if x.get_ref().is_finite() => Ok(x.get_ref().to_radians()),
+            (Some(x), _) => self.err(x.span(), format!("{field} = {}: must be finite", x.get_ref())),
+            (None, Some(d)) => Ok(d.to_radians()),
+            (None, None) => self.err(
+                self.scene.geometry.kind.span(),
+                format!(
+                    "geometry.kind = \"{}\" needs {field}",
+                    self.scene.geometry.kind.get_ref()
+                ),
+            ),
+        }
+    }
+
+    /// The curved reference surface of `annulus`, `cylinder` and `sphere` geometries
+    /// (`None` for the flat `rectangle` and `four-area`), its parameters validated: every
+    /// field of another kind is refused by name.
+    pub fn surface(&self) -> Result<Option<AnySurface>, SceneError> {
+        let g = &self.scene.geometry;
+        let kind = g.kind.get_ref().as_str();
+        let fields: [(&str, bool); 11] = [
+            ("lx", g.lx.is_some()),
+            ("ly", g.ly.is_some()),
+            ("aspect_ratio", g.aspect_ratio.is_some()),
+            ("inner_radius", g.inner_radius.is_some()),
+            ("outer_radius", g.outer_radius.is_some()),
+            ("radius", g.radius.is_some()),
+            ("length", g.length.is_some()),
+            ("angle_start", g.angle_start.is_some()),
+            ("angle_end", g.angle_end.is_some()),
+            ("latitude_start", g.latitude_start.is_some()),
+            ("latitude_end", g.latitude_end.is_some()),
+        ];
+        let allowed: &[&str] = match kind {
+            "annulus" => &["inner_radius", "outer_radius", "angle_start", "angle_end"],
+            "cylinder" => &["radius", "length", "angle_start", "angle_end"],
+            "sphere" => &[
+                "radius",
+                "angle_start",
+                "angle_end",
+                "latitude_start",
+                "latitude_end",
+            ],
+            "rectangle" | "four-area" => &["lx", "ly", "aspect_ratio"],
+            // An unknown kind: [`SceneFile::mesh`] names the kinds there are.
+            _ => return Ok(None),
+        };
+        if let Some((name, _)) = fields.iter().find(|(n, p)| *p && !allowed.contains(n)) {
+            return self.err(
+                g.kind.span(),
+                format!("geometry.{name} does not apply to geometry.kind = \"{kind}\""),
+            );
+        }
+        let ordered = |a: f64, b: f64, what: &str| -> Result<(), SceneError> {
+            if b > a {
+                Ok(())
+            } else {
+                self.err(
+                    g.kind.span(),
+                    format!("geometry: {what} must increase (got {a} to {b})"),
+                )
+            }
+        };
+        let surface = match kind {
+            "annulus" => {
+                let a = self.required(&g.inner_radius, "geometry.inner_radius")?;
+                let b = self.required(&g.outer_radius, "geometry.outer_radius")?;
+                ordered(a, b, "inner_radius to outer_radius")?;
+                let t0 = self.degrees(&g.angle_start, "geometry.angle_start", Some(0.0))?;
+                let t1 = self.degrees(&g.angle_end, "geometry.angle_end", Some(90.0))?;
+                ordered(t0, t1, "angle_start to angle_end")?;
+                AnySurface::Annulus(AnnulusSector {
+                    inner_radius: a,
+                    outer_radius: b,
+                    angle_start: t0,
+                    angle_end: t1,
+                })
+            }
+            "cylinder" => {
+                let radius = self.required(&g.radius, "geometry.radius")?;
+                let length = self.required(&g.length, "geometry.length")?;
+                let p0 = self.degrees(&g.angle_start, "geometry.angle_start", None)?;
+                let p1 = self.degrees(&g.angle_end, "geometry.angle_end", None)?;
+                ordered(p0, p1, "angle_start to angle_end")?;
+                AnySurface::Cylinder(CylinderPanel {
+                    radius,
+                    length,
+                    angle_start: p0,
+                    angle_end: p1,
+                })
+            }
+            "sphere" => {
+                let radius = self.required(&g.radius, "geometry.radius")?;
+                let l0 = self.degrees(&g.angle_start, "geometry.angle_start", None)?;
+                let l1 = self.degrees(&g.angle_end, "geometry.angle_end", None)?;
+                ordered(l0, l1, "angle_start to angle_end")?;
+                let b0 = self.degrees(&g.latitude_start, "geometry.latitude_start", None)?;
+                let b1 = self.degrees(&g.latitude_end, "geometry.latitude_end", None)?;
+                ordered(b0, b1, "latitude_start to latitude_end")?;
+                let pole = std::f64::consts::FRAC_PI_2;
+                if b0 <= -pole || b1 >= pole {
+                    return self.err(
+                        g.kind.span(),
+                        "geometry: the latitudes must lie strictly between -90 and 90 degrees (the poles \
+                         are singular points of the longitude-latitude map)",
+                    );
+                }
+                AnySurface::Sphere(SpherePatch {
+                    radius,
+                    longitude: [l0, l1],
+                    latitude: [b0, b1],
+                })
+            }
+            _ => return Ok(None),
+        };
+        Ok(Some(surface))
     }
 
     fn variant_span(&self) -> std::ops::Range<usize> {
@@ -659,14 +895,15 @@ impl SceneFile {
         let shape = self.mesh_shape()?;
         self.check_analysis(&material)?;
         self.check_output()?;
-        let probe = QuadMesh::rectangle(shape.lx, shape.ly, 2, 2)
-            .with_layout(variant.nodes())
-            .or_else(|m| {
-                self.err(
-                    self.variant_span(),
-                    format!("element.variant = \"{}\": {m}", variant.name()),
-                )
-            })?;
+        // The names of sets and points do not depend on the element counts (nor on the
+        // four-area split).
+        let probe_shape = MeshShape {
+            nx: 2,
+            ny: 2,
+            aspect_ratio: None,
+            ..shape
+        };
+        let probe = self.layout_mesh(&probe_shape, variant.as_ref())?;
         let validated = Validated {
             material,
             variant,
@@ -675,7 +912,7 @@ impl SceneFile {
         };
         let mut b = ModelBuilder::new();
         for p in &probe.nodes {
-            b.add_node([p[0], p[1], 0.0]);
+            b.add_node(Self::node_position(&probe_shape, *p));
         }
         self.apply_supports_and_loads(&probe, &validated, &mut b)?;
         Ok(validated)
@@ -742,15 +979,7 @@ impl SceneFile {
             self.check_memory(&estimate, limit)?;
         }
         let h = v.shape.thickness;
-        let mesh = self
-            .mesh_of(&v.shape)?
-            .with_layout(v.variant.nodes())
-            .or_else(|m| {
-                self.err(
-                    self.variant_span(),
-                    format!("element.variant = \"{}\": {m}", v.variant.name()),
-                )
-            })?;
+        let mesh = self.layout_mesh(&v.shape, v.variant.as_ref())?;
         let variant = v.variant.clone();
         let (material, options) = (v.material, &v.options);
         if !mesh.is_rectilinear(1e-12) && variant.has_in_plane_slopes() {
@@ -760,12 +989,14 @@ impl SceneFile {
                  axis-aligned elements",
             );
         }
+        let surface = v.shape.surface;
         let mut b = ModelBuilder::new();
         for p in &mesh.nodes {
-            b.add_node([p[0], p[1], 0.0]);
+            b.add_node(Self::node_position(&v.shape, *p));
         }
-        self.apply_supports_and_loads(&mesh, &v, &mut b)?;
+        let moments = self.apply_supports_and_loads(&mesh, &v, &mut b)?;
         // Elements last: every name and option above is checked before any is built.
+        let mut built_elements: Vec<(&'static [ancf_core::interpolation::NodalDof], Vec<f64>)> = Vec::new();
         for (e, quad) in mesh.quads.iter().enumerate() {
             mesh.check_layout(e, variant.nodes(), 1e-9)
                 .or_else(|m| self.err(self.variant_span(), m))?;
@@ -773,14 +1004,32 @@ impl SceneFile {
                 corners: quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0)),
                 half_thickness: 0.5 * h,
             };
+            let patch = surface.as_ref().map(|s| {
+                let (lo, hi) = (mesh.nodes[quad[0]], mesh.nodes[quad[2]]);
+                SurfacePatch {
+                    surface: s,
+                    u: [lo[0], hi[0]],
+                    v: [lo[1], hi[1]],
+                    half_thickness: 0.5 * h,
+                }
+            });
             let reference = ReferenceElement {
-                map: &geometry,
+                map: match &patch {
+                    Some(p) => p,
+                    None => &geometry,
+                },
                 material,
             };
             let element = variant
                 .build(&reference, options, registry)
                 .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))?;
+            if !moments.is_empty() {
+                built_elements.push((element.dofs(), element.reference_coordinates().to_vec()));
+            }
             b.add_element(element, mesh.nodes_of(e));
+        }
+        for (i, node, moment) in moments {
+            self.add_moment(&mut b, &mesh, &built_elements, i, node, moment)?;
         }
         let model = b.build().or_else(|m| self.err(0..0, m))?;
         Ok(BuiltScene {
@@ -788,6 +1037,7 @@ impl SceneFile {
             mesh,
             thickness: h,
             variant,
+            surface,
         })
     }
 
@@ -798,7 +1048,7 @@ impl SceneFile {
         mesh: &QuadMesh,
         v: &Validated,
         b: &mut ModelBuilder,
-    ) -> Result<(), SceneError> {
+    ) -> Result<Vec<(usize, usize, Vector3<f64>)>, SceneError> {
         let (variant, material) = (&v.variant, v.material);
         // Supports.
         for (i, s) in self.scene.supports.iter().enumerate() {
@@ -816,6 +1066,9 @@ impl SceneFile {
         }
         // Loads.
         let mut any_gravity = false;
+        // Moments act on the reference slopes of their node: applied once the elements are
+        // built.
+        let mut moments: Vec<(usize, usize, Vector3<f64>)> = Vec::new();
         for (i, l) in self.scene.loads.iter().enumerate() {
             let field = |f: &str| format!("load[{i}].{f}");
             let vector = |v: &Option<[f64; 3]>, name: &str| -> Result<Vector3<f64>, SceneError> {
@@ -834,11 +1087,12 @@ impl SceneFile {
                 "line" => &["at", "force_per_length"],
                 "surface" => &["force_per_area"],
                 "gravity" => &["acceleration"],
+                "moment" => &["at", "moment"],
                 other => {
                     return self.err(
                         l.kind.span(),
                         format!(
-                            "{} = \"{other}\": must be point, line, surface or gravity",
+                            "{} = \"{other}\": must be point, line, surface, gravity or moment",
                             field("kind")
                         ),
                     )
@@ -850,6 +1104,7 @@ impl SceneFile {
                 ("force_per_length", l.force_per_length.is_some()),
                 ("force_per_area", l.force_per_area.is_some()),
                 ("acceleration", l.acceleration.is_some()),
+                ("moment", l.moment.is_some()),
             ];
             if let Some((name, _)) = present.iter().find(|(n, p)| *p && !allowed.contains(n)) {
                 return self.err(
@@ -905,6 +1160,11 @@ impl SceneFile {
                         );
                     }
                 }
+                "moment" => {
+                    let a = at()?;
+                    let node = self.point(&mesh, a, &field("at"))?;
+                    moments.push((i, node, vector(&l.moment, "moment")?));
+                }
                 "surface" => {
                     let f = vector(&l.force_per_area, "force_per_area")?;
                     for e in 0..mesh.quads.len() {
@@ -932,7 +1192,7 @@ impl SceneFile {
         for p in &self.scene.output.points {
             self.point(mesh, p, "output.points")?;
         }
-        Ok(())
+        Ok(moments)
     }
 
     /// The size estimate of the model (see [`SizeEstimate`]), after every cheap check and
@@ -956,8 +1216,21 @@ impl SceneFile {
             corners: [[0.0, 0.0], [ex, 0.0], [ex, ey], [0.0, ey]].map(|c| Vector3::new(c[0], c[1], 0.0)),
             half_thickness: 0.5 * thickness,
         };
+        // On a curved surface: its first parameter cell.
+        let patch = v.shape.surface.as_ref().map(|s| {
+            let [[u0, _], [v0, _]] = s.parameters();
+            SurfacePatch {
+                surface: s,
+                u: [u0, u0 + ex],
+                v: [v0, v0 + ey],
+                half_thickness: 0.5 * thickness,
+            }
+        });
         let reference = ReferenceElement {
-            map: &geometry,
+            map: match &patch {
+                Some(p) => p,
+                None => &geometry,
+            },
             material: v.material,
         };
         let t = Instant::now();
@@ -1091,6 +1364,44 @@ impl SceneFile {
                     "analysis.kind = \"eigen\" needs the mass matrix: set material.density > 0",
                 );
             }
+        }
+        Ok(())
+    }
+
+    /// Load `i`, a moment at `node`: generalized forces on the node's reference slopes
+    /// (those of the first element holding the node, `elements` listing each element's dofs
+    /// and reference coordinates) by [`ancf_core::moments::moment_on_slopes`].
+    fn add_moment(
+        &self,
+        b: &mut ModelBuilder,
+        mesh: &QuadMesh,
+        elements: &[(&'static [ancf_core::interpolation::NodalDof], Vec<f64>)],
+        i: usize,
+        node: usize,
+        moment: Vector3<f64>,
+    ) -> Result<(), SceneError> {
+        let span = self.scene.loads[i].kind.span();
+        let Some(e) = (0..mesh.quads.len()).find(|&e| mesh.nodes_of(e).contains(&node)) else {
+            return self.err(span, format!("load[{i}]: node {node} belongs to no element"));
+        };
+        let (dofs, q0) = &elements[e];
+        let local = mesh.nodes_of(e).iter().position(|&n| n == node).unwrap_or(0);
+        let slopes: Vec<(Functional, Vector3<f64>)> = dofs
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.node == local && d.functional.dx + d.functional.dy + d.functional.dz == 1)
+            .map(|(k, d)| {
+                (
+                    d.functional,
+                    Vector3::new(q0[3 * k], q0[3 * k + 1], q0[3 * k + 2]),
+                )
+            })
+            .collect();
+        let vectors: Vec<Vector3<f64>> = slopes.iter().map(|s| s.1).collect();
+        let forces = ancf_core::moments::moment_on_slopes(moment, &vectors)
+            .or_else(|m| self.err(span.clone(), format!("load[{i}] (moment): {m}")))?;
+        for ((f, _), force) in slopes.iter().zip(forces) {
+            b.add_generalized_force(node, *f, force);
         }
         Ok(())
     }
@@ -1273,9 +1584,19 @@ pub struct BuiltScene {
     pub mesh: QuadMesh,
     pub thickness: f64,
     pub variant: Arc<dyn Variant>,
+    /// The curved reference surface (`None` for flat geometries); the mesh's node
+    /// coordinates are then its parameters `(u, v)`.
+    pub surface: Option<AnySurface>,
 }
 
 impl BuiltScene {
+    /// The gaps between adjacent element edges for the coordinates `q`
+    /// ([`ancf_core::gaps::edge_gaps`]; `samples` points per edge), measured against the
+    /// true surface where the geometry is curved.
+    pub fn edge_gaps(&self, q: &[f64], samples: usize) -> Vec<ancf_core::gaps::EdgeGap> {
+        ancf_core::gaps::edge_gaps(&self.model, &self.mesh, q, self.surface.as_ref(), samples)
+    }
+
     /// Named points of the mesh.
     pub fn points(&self) -> &BTreeMap<String, usize> {
         &self.mesh.points
