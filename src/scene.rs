@@ -8,6 +8,7 @@
 use ancf_core::element::{Edge, ElementLoad};
 use ancf_core::geometry::BilinearQuad;
 use ancf_core::interpolation::Functional;
+use ancf_core::laminate::{Layer, Orthotropic, Section};
 use ancf_core::material::Elastic;
 use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
@@ -101,17 +102,119 @@ impl ElementSpec {
     }
 }
 
-/// An isotropic linear elastic material.
+/// An isotropic linear elastic material (`young`, `poisson`), or a layered section of
+/// orthotropic layers (`[[material.layer]]` entries, bottom to top; continuum energy only).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
-    /// Young's modulus `E` [Pa].
-    pub young: Spanned<f64>,
-    /// Poisson's ratio `ν` (−1 < ν < 0.5).
-    pub poisson: Spanned<f64>,
-    /// Mass density `ρ` [kg/m³] (needed by gravity loads; default 0).
+    /// Young's modulus `E` [Pa] (isotropic material; not with `layer`).
+    #[serde(default)]
+    pub young: Option<Spanned<f64>>,
+    /// Poisson's ratio `ν` (−1 < ν < 0.5; isotropic material; not with `layer`).
+    #[serde(default)]
+    pub poisson: Option<Spanned<f64>>,
+    /// Mass density `ρ` [kg/m³] (needed by gravity loads; default 0; one value for the
+    /// whole section).
     #[serde(default)]
     pub density: Option<Spanned<f64>>,
+    /// The layers of a layered section, bottom (`ζ = −1`) to top, as `[[material.layer]]`
+    /// tables: `thickness`, `angle` (fibre angle in degrees from the element's `x` axis about
+    /// the normal, default 0) and either `young`, `poisson` (isotropic) or the nine
+    /// orthotropic constants `e1, e2, e3, nu12, nu13, nu23, g12, g13, g23`; the thicknesses
+    /// must add up to `geometry.thickness`.
+    #[serde(default)]
+    pub layer: Option<Spanned<Vec<LayerSpec>>>,
+}
+
+/// One layer of a layered section (`[[material.layer]]`).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LayerSpec {
+    /// Layer thickness [m].
+    pub thickness: f64,
+    /// Fibre angle [degrees] of the material axis 1 from the element's `x` axis.
+    #[serde(default)]
+    pub angle: f64,
+    /// Isotropic: Young's modulus.
+    #[serde(default)]
+    pub young: Option<f64>,
+    /// Isotropic: Poisson's ratio.
+    #[serde(default)]
+    pub poisson: Option<f64>,
+    /// Orthotropic: `E₁`.
+    #[serde(default)]
+    pub e1: Option<f64>,
+    /// Orthotropic: `E₂`.
+    #[serde(default)]
+    pub e2: Option<f64>,
+    /// Orthotropic: `E₃`.
+    #[serde(default)]
+    pub e3: Option<f64>,
+    /// Orthotropic: `ν₁₂`.
+    #[serde(default)]
+    pub nu12: Option<f64>,
+    /// Orthotropic: `ν₁₃`.
+    #[serde(default)]
+    pub nu13: Option<f64>,
+    /// Orthotropic: `ν₂₃`.
+    #[serde(default)]
+    pub nu23: Option<f64>,
+    /// Orthotropic: `G₁₂`.
+    #[serde(default)]
+    pub g12: Option<f64>,
+    /// Orthotropic: `G₁₃`.
+    #[serde(default)]
+    pub g13: Option<f64>,
+    /// Orthotropic: `G₂₃`.
+    #[serde(default)]
+    pub g23: Option<f64>,
+}
+
+impl LayerSpec {
+    /// The layer's material: isotropic from `young`, `poisson`, or orthotropic from all nine
+    /// constants (a mix, or a missing constant, is an error naming it).
+    pub fn material(&self) -> Result<Orthotropic, String> {
+        let ortho = [
+            ("e1", self.e1),
+            ("e2", self.e2),
+            ("e3", self.e3),
+            ("nu12", self.nu12),
+            ("nu13", self.nu13),
+            ("nu23", self.nu23),
+            ("g12", self.g12),
+            ("g13", self.g13),
+            ("g23", self.g23),
+        ];
+        let m = match (self.young, self.poisson) {
+            (Some(e), Some(nu)) => {
+                if let Some((k, _)) = ortho.iter().find(|(_, v)| v.is_some()) {
+                    return Err(format!(
+                        "give either young, poisson (isotropic) or the orthotropic constants, not both ({k})"
+                    ));
+                }
+                if !(nu > -1.0 && nu < 0.5) {
+                    return Err(format!("poisson = {nu}: must satisfy -1 < poisson < 0.5"));
+                }
+                Orthotropic::isotropic(e, nu)
+            }
+            (None, None) => {
+                let mut v = [0.0; 9];
+                for (slot, (k, x)) in v.iter_mut().zip(ortho) {
+                    *slot = x.ok_or_else(|| {
+                        format!("orthotropic constant {k} missing (give e1, e2, e3, nu12, nu13, nu23, g12, g13, g23)")
+                    })?;
+                }
+                Orthotropic {
+                    young: [v[0], v[1], v[2]],
+                    poisson: [v[3], v[4], v[5]],
+                    shear: [v[6], v[7], v[8]],
+                }
+            }
+            _ => return Err("an isotropic layer needs both young and poisson".into()),
+        };
+        m.validate()?;
+        Ok(m)
+    }
 }
 
 /// A support: coordinate kinds fixed on a node set or point.
@@ -298,21 +401,87 @@ impl SceneFile {
         Ok(x)
     }
 
-    /// The validated material.
+    /// The validated layered section (`None` for an isotropic material); the layer
+    /// thicknesses must add up to `thickness` (relative 1e-9).
+    pub fn section(&self, thickness: f64) -> Result<Option<Section>, SceneError> {
+        let Some(spec) = &self.scene.material.layer else {
+            return Ok(None);
+        };
+        let mut layers = Vec::new();
+        for (k, l) in spec.get_ref().iter().enumerate() {
+            let material = l
+                .material()
+                .or_else(|e| self.err(spec.span(), format!("material.layer[{k}]: {e}")))?;
+            layers.push(Layer {
+                thickness: l.thickness,
+                angle: l.angle.to_radians(),
+                material,
+            });
+        }
+        let section = Section::new(layers).or_else(|e| self.err(spec.span(), format!("material.layer: {e}")))?;
+        let total = section.thickness();
+        if (total - thickness).abs() > 1e-9 * thickness {
+            return self.err(
+                spec.span(),
+                format!(
+                    "material.layer: the layer thicknesses add up to {total}, not geometry.thickness = {thickness}"
+                ),
+            );
+        }
+        Ok(Some(section))
+    }
+
+    /// The validated material (for a layered section, an isotropic stand-in that carries
+    /// the density: `E` the largest layer modulus, `ν = 0`; the elements take the section).
     pub fn material(&self) -> Result<Elastic, SceneError> {
         let m = &self.scene.material;
-        let young = self.positive(&m.young, "material.young")?;
-        let nu = *m.poisson.get_ref();
+        if let Some(layers) = &m.layer {
+            if let Some(v) = m.young.as_ref().or(m.poisson.as_ref()) {
+                return self.err(
+                    v.span(),
+                    "material.young and material.poisson do not apply to a layered section (give them per [[material.layer]])",
+                );
+            }
+            let young = layers
+                .get_ref()
+                .iter()
+                .flat_map(|l| [l.young, l.e1, l.e2, l.e3])
+                .flatten()
+                .filter(|e| e.is_finite() && *e > 0.0)
+                .fold(0.0f64, f64::max);
+            return Ok(Elastic {
+                young: if young > 0.0 { young } else { 1.0 },
+                poisson: 0.0,
+                density: self.density()?,
+            });
+        }
+        let (Some(young), Some(poisson)) = (&m.young, &m.poisson) else {
+            return self.err(
+                0..0,
+                "[material] needs young and poisson (an isotropic material) or [[material.layer]] entries",
+            );
+        };
+        let young = self.positive(young, "material.young")?;
+        let nu = *poisson.get_ref();
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
             return self.err(
-                m.poisson.span(),
+                poisson.span(),
                 format!(
                     "material.poisson = {nu}: Poisson's ratio must satisfy -1 < poisson < 0.5 \
                      (0.5 is incompressible; the plane-stress and 3-D constitutive matrices are singular)"
                 ),
             );
         }
-        let density = match &m.density {
+        Ok(Elastic {
+            young,
+            poisson: nu,
+            density: self.density()?,
+        })
+    }
+
+    fn density(&self) -> Result<f64, SceneError> {
+        let m = &self.scene.material;
+        Ok(match &m.density {
             Some(d) => {
                 let x = *d.get_ref();
                 if !(x.is_finite() && x >= 0.0) {
@@ -321,11 +490,6 @@ impl SceneFile {
                 x
             }
             None => 0.0,
-        };
-        Ok(Elastic {
-            young,
-            poisson: nu,
-            density,
         })
     }
 
@@ -469,6 +633,7 @@ impl SceneFile {
         let variant = self.variant(registry)?;
         let options = self.element_options(variant.as_ref(), registry)?;
         let (mesh, h) = self.mesh_for(variant.as_ref())?;
+        let section = self.section(h)?;
         if self.scene.analysis.kind.get_ref() != "static" {
             return self.err(
                 self.scene.analysis.kind.span(),
@@ -637,6 +802,7 @@ impl SceneFile {
             let reference = ReferenceElement {
                 map: &geometry,
                 material,
+                section: section.as_ref(),
             };
             let element = variant
                 .build(&reference, &options, registry)

@@ -17,6 +17,7 @@ pub mod geometry;
 pub mod interpolation;
 pub mod invariant;
 pub mod kernels;
+pub mod laminate;
 pub mod lanes;
 pub mod linalg;
 pub mod material;

@@ -53,6 +53,7 @@ use ancf_core::element::{AncfElement, Element};
 use ancf_core::frame::SurfaceFrame;
 use ancf_core::interpolation::{shape_derivatives, Interpolation};
 use ancf_core::invariant::{InvariantTerm, Invariants, Primitive};
+use ancf_core::laminate::Section;
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::{Matrix3, Vector3};
 use ancf_core::quadrature::{gauss_legendre, CellRule};
@@ -71,6 +72,46 @@ pub enum ContinuumLaw {
     /// `½ E E₃₃²` for the thickness strain: the decoupling of the elastic midplane energy
     /// (eq. 17.49) applied point by point through the thickness.
     Decoupled,
+}
+
+/// The material of a continuum shell: one isotropic layer, or a layered section of
+/// orthotropic layers ([`ancf_core::laminate`]), each integrated with its own Gauss rule
+/// through its thickness.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ContinuumMaterial {
+    /// One isotropic layer through the whole thickness.
+    Isotropic(Elastic),
+    /// Orthotropic layers from the bottom (`ζ = −1`) to the top (`ζ = 1`); the layer
+    /// thicknesses are fractions of the element's thickness (`t_k / Σ t`).
+    Layered(Section),
+}
+
+impl From<Elastic> for ContinuumMaterial {
+    fn from(m: Elastic) -> Self {
+        Self::Isotropic(m)
+    }
+}
+
+impl From<Section> for ContinuumMaterial {
+    fn from(s: Section) -> Self {
+        Self::Layered(s)
+    }
+}
+
+impl From<&Section> for ContinuumMaterial {
+    fn from(s: &Section) -> Self {
+        Self::Layered(s.clone())
+    }
+}
+
+impl ContinuumMaterial {
+    /// The layer interfaces in `ζ` (`[−1, 1]` for one isotropic layer).
+    pub fn interfaces(&self) -> Vec<f64> {
+        match self {
+            Self::Isotropic(_) => vec![-1.0, 1.0],
+            Self::Layered(s) => s.interfaces(),
+        }
+    }
 }
 
 /// One mode of an enhanced-strain space: `factor · ξ^a η^b ζ^c` in the local strain
@@ -289,13 +330,19 @@ pub struct ContinuumPoint {
     pub c0: [f64; 6],
     /// The enhanced strains `G_j` (local tensor components), row-major `A × 6`.
     pub enhancement: Vec<f64>,
+    /// The layer of the point (index into the section's layers; 0 for one isotropic layer).
+    pub layer: usize,
 }
 
 /// The continuum density (six invariants; enhanced parameters by [`EasSpace`]).
 #[derive(Clone, Debug)]
 pub struct Continuum {
-    /// Isotropic material.
-    pub material: Elastic,
+    /// The material: one isotropic layer or a layered orthotropic section.
+    pub material: ContinuumMaterial,
+    /// Layered sections: the interfaces `ζ_k` of the layers and the local stiffness
+    /// `C_local` of each (Voigt order of the module, engineering shears; the 3-D matrix for
+    /// the Saint Venant–Kirchhoff law, the decoupled one for the decoupled law).
+    layers: Option<(Vec<f64>, Vec<[[f64; 6]; 6]>)>,
     /// The material law (Saint Venant–Kirchhoff, or the decoupled layer law of eq. 17.49).
     pub law: ContinuumLaw,
     /// The enhanced-strain space (`A` enhanced parameters, thesis eq. 18.58–18.59).
@@ -354,11 +401,26 @@ fn rotate_tensor(t: [f64; 6], r_from: &Matrix3<f64>, r_to: &Matrix3<f64>) -> [f6
 impl Continuum {
     /// The density for interpolation `I` on the reference coordinates `q0`.
     pub fn new<I: Interpolation>(
-        material: Elastic,
+        material: impl Into<ContinuumMaterial>,
         options: &ContinuumOptions,
         half: [f64; 3],
         q0: &[f64],
     ) -> Result<Self, String> {
+        let material = material.into();
+        let layers = match &material {
+            ContinuumMaterial::Isotropic(m) => {
+                m.validate()?;
+                None
+            }
+            ContinuumMaterial::Layered(section) => {
+                let section = Section::new(section.layers.clone())?;
+                let stiffness = match options.law {
+                    ContinuumLaw::Svk => section.local_stiffness(|m| m.stiffness()),
+                    ContinuumLaw::Decoupled => section.local_stiffness(|m| m.decoupled_stiffness(SHEAR_CORRECTION)),
+                };
+                Some((section.interfaces(), stiffness))
+            }
+        };
         let n_alpha = options.eas.len();
         let residual = options.eas.patch_condition_residual();
         if residual > 1e-14 {
@@ -407,6 +469,7 @@ impl Continuum {
         };
         Ok(Self {
             material,
+            layers,
             law: options.law,
             eas: options.eas,
             shear,
@@ -430,6 +493,15 @@ impl Continuum {
                 "degenerate reference midsurface at (ξ, η) = ({:.3}, {:.3})",
                 xi[0], xi[1]
             ))
+        }
+    }
+
+    /// The layer containing the thickness coordinate `ζ` (the last one whose lower interface
+    /// is below `ζ`; 0 for one isotropic layer).
+    fn layer_of(&self, zeta: f64) -> usize {
+        match &self.layers {
+            None => 0,
+            Some((z, _)) => z[1..z.len() - 1].iter().take_while(|&&zk| zk < zeta).count(),
         }
     }
 
@@ -590,7 +662,12 @@ impl Density<6> for Continuum {
             }
         };
         Ok(Prepared {
-            point: ContinuumPoint { t, c0, enhancement },
+            point: ContinuumPoint {
+                t,
+                c0,
+                enhancement,
+                layer: self.layer_of(xi[2]),
+            },
             invariants,
         })
     }
@@ -610,7 +687,24 @@ impl Density<6> for Continuum {
             args[4] - p.c0[4],
             args[5] - p.c0[5],
         ];
-        let m = &self.material;
+        let m = match (&self.material, &self.layers) {
+            (ContinuumMaterial::Isotropic(m), _) => m,
+            (_, Some((_, stiffness))) => {
+                // ψ = ½ εᵀ C ε with engineering shears ε = [E₁₁, E₂₂, E₃₃, 2E₁₂, 2E₁₃, 2E₂₃]
+                let c = &stiffness[p.layer];
+                let eps = [e[0], e[1], e[2], e[3] * 2.0, e[4] * 2.0, e[5] * 2.0];
+                let mut psi = D::zero();
+                for i in 0..6 {
+                    let mut ci = eps[0] * c[i][0];
+                    for j in 1..6 {
+                        ci += eps[j] * c[i][j];
+                    }
+                    psi = psi + eps[i] * ci * 0.5;
+                }
+                return psi;
+            }
+            (ContinuumMaterial::Layered(_), None) => unreachable!("a layered section has its stiffness"),
+        };
         match self.law {
             ContinuumLaw::Svk => {
                 let tr = e[0] + e[1] + e[2];
@@ -644,8 +738,16 @@ pub type ContinuumElement<I> = AncfElement<I, Term<I, Continuum, 6>>;
 /// A continuum shell element with `A` condensed enhanced parameters.
 pub type ContinuumEasElement<I, const A: usize> = AncfElement<I, EasTerm<I, Continuum, 6, A>>;
 
-/// The Gauss rule of the continuum energy for the options.
+/// The Gauss rule of the continuum energy for the options (one layer through the thickness).
 pub fn continuum_rule<I: Interpolation>(options: &ContinuumOptions) -> Result<CellRule, String> {
+    layered_rule::<I>(options, &[-1.0, 1.0])
+}
+
+/// The Gauss rule of the continuum energy for the options on the layers with the
+/// interfaces `interfaces` (`ζ`, increasing from −1 to 1): `nζ` Gauss points in each layer
+/// (the layer's rule mapped to `[ζ_k, ζ_k+1]`, weights scaled by `(ζ_k+1 − ζ_k)/2`), so
+/// that the discontinuous stiffness is integrated layer by layer.
+pub fn layered_rule<I: Interpolation>(options: &ContinuumOptions, interfaces: &[f64]) -> Result<CellRule, String> {
     let deg = |axis: usize| I::MONOMIALS.iter().map(|m| m[axis] as usize).max().unwrap_or(0);
     let [nx, ny, nz] = options.rule.unwrap_or([deg(0) + 1, deg(1) + 1, 2]);
     if [nx, ny, nz].iter().any(|&n| n == 0 || n > 10) {
@@ -660,11 +762,19 @@ pub fn continuum_rule<I: Interpolation>(options: &ContinuumOptions) -> Result<Ce
             I::NAME
         ));
     }
-    Ok(CellRule::volume(
-        &gauss_legendre(nx),
-        &gauss_legendre(ny),
-        &gauss_legendre(nz),
-    ))
+    let layer = gauss_legendre(nz);
+    let mut zeta = ancf_core::quadrature::Rule1d {
+        points: Vec::new(),
+        weights: Vec::new(),
+    };
+    for w in interfaces.windows(2) {
+        let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
+        for (z, wt) in layer.points.iter().zip(&layer.weights) {
+            zeta.points.push(mid + half * z);
+            zeta.weights.push(half * wt);
+        }
+    }
+    Ok(CellRule::volume(&gauss_legendre(nx), &gauss_legendre(ny), &zeta))
 }
 
 fn half_extents(thickness: f64, length: f64, width: f64) -> Result<[f64; 3], String> {
@@ -682,15 +792,16 @@ fn half_extents(thickness: f64, length: f64, width: f64) -> Result<[f64; 3], Str
 /// Build the element of a continuum model (`make` turns the density, rule, half extents and
 /// reference coordinates into the term).
 fn continuum_element<I: Interpolation, M: ancf_core::element::EnergyModel<I>>(
-    material: Elastic,
+    material: ContinuumMaterial,
     [thickness, length, width]: [f64; 3],
     q0: Vec<f64>,
     options: ContinuumOptions,
     make: impl FnOnce(Continuum, CellRule, [f64; 3], &[f64]) -> Result<M, String>,
 ) -> Result<AncfElement<I, M>, String> {
     let half = half_extents(thickness, length, width)?;
+    let interfaces = material.interfaces();
     let density = Continuum::new::<I>(material, &options, half, &q0)?;
-    let model = make(density, continuum_rule::<I>(&options)?, half, &q0)?;
+    let model = make(density, layered_rule::<I>(&options, &interfaces)?, half, &q0)?;
     Ok(AncfElement::new(
         format!("{} {}", I::NAME, options.name()),
         model,
@@ -701,26 +812,26 @@ fn continuum_element<I: Interpolation, M: ancf_core::element::EnergyModel<I>>(
 
 /// A continuum element without enhanced strains (`options.eas` must be `None`).
 pub fn continuum_plain<I: Interpolation>(
-    material: Elastic,
+    material: impl Into<ContinuumMaterial>,
     thickness: f64,
     length: f64,
     width: f64,
     q0: Vec<f64>,
     options: ContinuumOptions,
 ) -> Result<ContinuumElement<I>, String> {
-    continuum_element(material, [thickness, length, width], q0, options, Term::new)
+    continuum_element(material.into(), [thickness, length, width], q0, options, Term::new)
 }
 
 /// A continuum element with `A` condensed enhanced parameters.
 pub fn continuum_eas<I: Interpolation, const A: usize>(
-    material: Elastic,
+    material: impl Into<ContinuumMaterial>,
     thickness: f64,
     length: f64,
     width: f64,
     q0: Vec<f64>,
     options: ContinuumOptions,
 ) -> Result<ContinuumEasElement<I, A>, String> {
-    continuum_element(material, [thickness, length, width], q0, options, EasTerm::new)
+    continuum_element(material.into(), [thickness, length, width], q0, options, EasTerm::new)
 }
 
 /// The largest EAS space [`continuum`] builds from a runtime space (larger ones by type,
@@ -729,13 +840,14 @@ pub const MAX_EAS_BY_NAME: usize = 9;
 
 /// A continuum element of any EAS space of up to [`MAX_EAS_BY_NAME`] parameters, boxed.
 pub fn continuum<I: Interpolation>(
-    material: Elastic,
+    material: impl Into<ContinuumMaterial>,
     thickness: f64,
     length: f64,
     width: f64,
     q0: Vec<f64>,
     options: ContinuumOptions,
 ) -> Result<Box<dyn Element>, String> {
+    let material: ContinuumMaterial = material.into();
     macro_rules! by_size {
         ($($a:literal)*) => {
             match options.eas.len() {

@@ -10,6 +10,11 @@ use ancf_core::element::Element;
 use ancf_core::interpolation::Interpolation;
 use serde::{Deserialize, Serialize};
 
+/// The refusal of a layered section by an energy without through-thickness quadrature.
+const LAYERED_NEEDS_CONTINUUM: &str =
+    "layered sections ([[material.layer]]) need the continuum energy (shell family, energy = \"continuum\"): \
+     the thin-plate and midplane energies integrate the thickness in closed form for one isotropic layer";
+
 /// Thin gradient-deficient plates: nodal positions and in-plane slopes, the Kirchhoff
 /// energy of thesis eq. 6.18–6.21.
 #[derive(Clone, Copy, Debug, Default)]
@@ -39,6 +44,9 @@ impl Family for ThinPlateFamily {
         options: &ThinPlateOptions,
         _: &Registry,
     ) -> Result<Box<dyn Element>, String> {
+        if reference.section.is_some() {
+            return Err(LAYERED_NEEDS_CONTINUUM.into());
+        }
         let ([l, w, h], q0) = reference.coordinates::<I>();
         Ok(Box::new(thin_plate::<I>(
             reference.material,
@@ -187,8 +195,12 @@ impl Family for ShellFamily {
         let ([l, w, h], q0) = reference.coordinates::<I>();
         let m = reference.material;
         match (options.midplane(), options.continuum(registry)?) {
+            (Some(_), _) if reference.section.is_some() => Err(LAYERED_NEEDS_CONTINUUM.into()),
             (Some(so), _) => Ok(Box::new(shell::<I>(m, h, l, w, q0, so)?)),
-            (None, Some(co)) => continuum::<I>(m, h, l, w, q0, co),
+            (None, Some(co)) => match reference.section {
+                Some(section) => continuum::<I>(section, h, l, w, q0, co),
+                None => continuum::<I>(m, h, l, w, q0, co),
+            },
             (None, None) => unreachable!("the energy is midplane or continuum"),
         }
     }

@@ -32,6 +32,7 @@ use crate::continuum::EasSpace;
 use ancf_core::element::Element;
 use ancf_core::geometry::{apply_functionals, extents, ReferenceMap};
 use ancf_core::interpolation::{Functional, Interpolation, NodalDof};
+use ancf_core::laminate::Section;
 use ancf_core::material::Elastic;
 use ancf_core::options::{Documented, FieldDoc};
 use serde::de::DeserializeOwned;
@@ -120,6 +121,10 @@ pub struct ReferenceElement<'a> {
     pub map: &'a dyn ReferenceMap,
     /// The material.
     pub material: Elastic,
+    /// A layered section of orthotropic layers instead of the isotropic `material` (which
+    /// then only gives the mass density); the continuum energy takes it, the other energies
+    /// refuse it.
+    pub section: Option<&'a Section>,
 }
 
 impl ReferenceElement<'_> {
@@ -549,6 +554,7 @@ mod tests {
         let reference = ReferenceElement {
             map: &map,
             material: Elastic::new(1e7, 0.3, 0.0).unwrap(),
+            section: None,
         };
         for v in r.variants() {
             let e = r.build(v.name(), serde_json::Value::Null, &reference).unwrap();

@@ -277,3 +277,85 @@ proptest! {
         accumulations_agree::<Shell4>(&c, ContinuumOptions::new(c.law, true, true, EasSpace::NONE))?;
     }
 }
+
+/// A random admissible orthotropic material (moduli up to `e_max`).
+fn orthotropic() -> impl Strategy<Value = ancf_core::laminate::Orthotropic> {
+    (
+        (1e6f64..1e11, 0.05f64..1.0, 0.05f64..1.0),
+        prop::array::uniform3(-0.1f64..0.45),
+        prop::array::uniform3(0.02f64..0.5),
+    )
+        .prop_map(|((e1, r2, r3), nu, g)| ancf_core::laminate::Orthotropic {
+            young: [e1, r2 * e1, r3 * e1],
+            poisson: nu,
+            shear: g.map(|x| x * e1),
+        })
+        .prop_filter("admissible", |m| m.validate().is_ok())
+}
+
+/// A random layered section of 1 to 4 layers (thickness fractions, angles in ±π).
+fn section() -> impl Strategy<Value = ancf_core::laminate::Section> {
+    prop::collection::vec((0.1f64..1.0, -3.2f64..3.2, orthotropic()), 1..5).prop_map(|layers| {
+        ancf_core::laminate::Section::new(
+            layers
+                .into_iter()
+                .map(|(thickness, angle, material)| ancf_core::laminate::Layer {
+                    thickness,
+                    angle,
+                    material,
+                })
+                .collect(),
+        )
+        .expect("valid section")
+    })
+}
+
+/// Layered orthotropic sections: the same checks (rigid motion, fast path = oracle, finite
+/// differences) with the layer-by-layer rule and the rotated layer stiffnesses; the force
+/// scale is the largest modulus of the section.
+macro_rules! layered_properties {
+    ($name:ident, $interp:ty, $cases:expr, $options:expr, $make:ident $(, $a:literal)?) => {
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases($cases))]
+            #[test]
+            fn $name(c in case(3 * <$interp>::N_SHAPE, false), s in section()) {
+                let e_max = s.layers.iter().flat_map(|l| l.material.young).fold(0.0f64, f64::max);
+                let c = Case { material: Elastic::new(e_max, 0.0, 0.0).unwrap(), ..c };
+                check::<$interp, _>(&c, |_, h, l, w, q0, law| {
+                    $make::<$interp $(, $a)?>(&s, h, l, w, q0, ContinuumOptions { law, ..$options })
+                })?;
+            }
+        }
+    };
+}
+
+layered_properties!(
+    layered_shell4_ans_eas5,
+    Shell4,
+    24,
+    ContinuumOptions::new(ContinuumLaw::Svk, true, true, EasSpace::YAMASHITA5),
+    continuum_eas,
+    5
+);
+layered_properties!(
+    layered_shell9_ans_eas9,
+    Shell9,
+    8,
+    ContinuumOptions::new(ContinuumLaw::Svk, true, true, EasSpace::SOLID_SHELL9),
+    continuum_eas,
+    9
+);
+layered_properties!(
+    layered_shell8q_3833_like,
+    Shell8Q,
+    8,
+    ContinuumOptions::new(ContinuumLaw::Svk, false, false, EasSpace::NONE),
+    continuum_plain
+);
+layered_properties!(
+    layered_fp48_3443_like,
+    ShellFp48,
+    12,
+    ContinuumOptions::new(ContinuumLaw::Svk, false, false, EasSpace::NONE),
+    continuum_plain
+);

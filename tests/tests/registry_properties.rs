@@ -138,7 +138,11 @@ fn subject(
         half_thickness: 0.5 * thickness,
     };
     let material = Elastic::new(c.young, c.poisson, 1000.0).unwrap();
-    let reference = ReferenceElement { map: &map, material };
+    let reference = ReferenceElement {
+        map: &map,
+        material,
+        section: None,
+    };
     let element = variant
         .build(&reference, &parsed, registry)
         .unwrap_or_else(|e| panic!("{} {options}: {e}", variant.name()));

@@ -1,0 +1,293 @@
+//! Layered orthotropic sections of the continuum shells ([`ancf_core::laminate`]):
+//!
+//! * **rotation consistency**: one orthotropic layer at the fibre angle 90° has the energy,
+//!   forces and tangent of the material with the axes 1 and 2 swapped at 0°
+//!   (`E₁ ↔ E₂`, `ν₁₂ → ν₂₁ = ν₁₂ E₂/E₁`, `ν₁₃ ↔ ν₂₃`, `G₁₃ ↔ G₂₃`), to 1e-10 relative, on
+//!   deformed states of the 3423-, 3443- and 3833-like variants and the 9-node element;
+//! * **isotropic limit**: any number of identical isotropic layers (at any fibre angles)
+//!   gives the single isotropic layer's energy, forces and tangent to 1e-10, and the same
+//!   solved tip deflection to 1e-10 (with a through-thickness rule exact for both: the
+//!   energy of a field linear in `ζ` on a flat element is a quartic in `ζ`, 3 Gauss points
+//!   per layer; 5 for the quadratic field of `shell8q`);
+//! * **classical laminate theory**: a symmetric cross-ply `[0/90/90/0]` cantilever strip
+//!   bends with the CLT bending compliance `d₁₁ = (D⁻¹)₁₁` of its plane-stress layers
+//!   (Jones, *Mechanics of Composite Materials*, 2nd ed., Section 4.2–4.3: `D = Σ Q̄_k
+//!   (z_k+1³ − z_k³)/3`; free long edges, `M_y = M_xy = 0`), within 1 % (plus the
+//!   Timoshenko shear term, 0.05 %).
+
+use ancf::scene::SceneFile;
+use ancf_core::element::Element;
+use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
+use ancf_core::interpolation::Interpolation;
+use ancf_core::laminate::{Layer, Orthotropic, Section};
+use ancf_core::material::Elastic;
+use ancf_elements::continuum::{continuum, ContinuumLaw, ContinuumOptions, EasSpace};
+use ancf_elements::{Shell4, Shell8Q, Shell9, ShellFp48};
+use ancf_tests::rel_max_diff;
+use ancf_tests::scenes::solve_scene;
+use std::f64::consts::FRAC_PI_2;
+use std::path::Path;
+
+/// A graphite/epoxy-like lamina (moduli in Pa).
+fn lamina() -> Orthotropic {
+    Orthotropic::new([181e9, 10.3e9, 9.7e9], [0.28, 0.26, 0.45], [7.17e9, 6.9e9, 3.5e9]).unwrap()
+}
+
+/// The lamina with its axes 1 and 2 swapped.
+fn swapped(m: &Orthotropic) -> Orthotropic {
+    let [e1, e2, e3] = m.young;
+    let [n12, n13, n23] = m.poisson;
+    let [g12, g13, g23] = m.shear;
+    Orthotropic::new([e2, e1, e3], [n12 * e2 / e1, n23, n13], [g12, g23, g13]).unwrap()
+}
+
+fn one_layer(thickness: f64, angle: f64, material: Orthotropic) -> Section {
+    Section::new(vec![Layer {
+        thickness,
+        angle,
+        material,
+    }])
+    .unwrap()
+}
+
+/// A deterministic pseudo-random deformation of amplitude `a` (relative to the size).
+fn deformed(q0: &[f64], a: f64, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    q0.iter()
+        .map(|x| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let r = ((s >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0;
+            x + a * r
+        })
+        .collect()
+}
+
+/// `(W, Q, K)` of an element at `q`.
+fn response(e: &dyn Element, q: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
+    let n = q.len();
+    let (mut f, mut k) = (vec![0.0; n], vec![0.0; n * n]);
+    let w = e.force_and_tangent(q, &mut f, &mut k).expect("finite response");
+    (w, f, k)
+}
+
+/// Assert two elements respond alike at a few deformed states, to `tol` relative.
+fn assert_same_response(a: &dyn Element, b: &dyn Element, tol: f64, label: &str) {
+    let q0 = a.reference_coordinates().to_vec();
+    for seed in 1..4 {
+        let q = deformed(&q0, 0.02, seed);
+        let (wa, fa, ka) = response(a, &q);
+        let (wb, fb, kb) = response(b, &q);
+        let ew = (wa - wb).abs() / wa.abs();
+        let ef = rel_max_diff(&fa, &fb, 1e-300);
+        let ek = rel_max_diff(&ka, &kb, 1e-300);
+        assert!(
+            ew <= tol && ef <= tol && ek <= tol,
+            "{label} (seed {seed}): W differs by {ew:e}, Q by {ef:e}, K by {ek:e}"
+        );
+    }
+}
+
+/// The variants checked at the element level: (label, builder) on the reference `q0`.
+type Build = fn(&dyn Fn(ContinuumOptions) -> ContinuumOptions, ancf_elements::continuum::ContinuumMaterial, f64) -> Box<dyn Element>;
+
+fn build<I: Interpolation>(
+    options: ContinuumOptions,
+    material: ancf_elements::continuum::ContinuumMaterial,
+    h: f64,
+) -> Box<dyn Element> {
+    let (l, w) = (0.3, 0.2);
+    let map = BilinearQuad::rectangle(l, w, h);
+    let q0 = nodal_coordinates::<I, _>(&map, [0.5 * l, 0.5 * w, 0.5 * h]);
+    continuum::<I>(material, h, l, w, q0, options).expect("element")
+}
+
+fn variants() -> Vec<(&'static str, Build)> {
+    fn b<I: Interpolation>(
+        f: &dyn Fn(ContinuumOptions) -> ContinuumOptions,
+        base: ContinuumOptions,
+        m: ancf_elements::continuum::ContinuumMaterial,
+        h: f64,
+    ) -> Box<dyn Element> {
+        build::<I>(f(base), m, h)
+    }
+    vec![
+        ("shell4 ANS + EAS-5 (3423-like)", |f, m, h| {
+            b::<Shell4>(f, ContinuumOptions::new(ContinuumLaw::Svk, true, true, EasSpace::YAMASHITA5), m, h)
+        }),
+        ("fp48 (3443-like)", |f, m, h| {
+            b::<ShellFp48>(f, ContinuumOptions::new(ContinuumLaw::Svk, false, false, EasSpace::NONE), m, h)
+        }),
+        ("shell8q (3833-like)", |f, m, h| {
+            b::<Shell8Q>(f, ContinuumOptions::new(ContinuumLaw::Svk, false, false, EasSpace::NONE), m, h)
+        }),
+        ("shell9 MITC9 + EAS-9", |f, m, h| {
+            b::<Shell9>(f, ContinuumOptions::new(ContinuumLaw::Svk, true, true, EasSpace::SOLID_SHELL9), m, h)
+        }),
+    ]
+}
+
+#[test]
+fn a_layer_at_90_degrees_is_the_material_with_swapped_axes() {
+    let h = 0.01;
+    let m = lamina();
+    for law in [ContinuumLaw::Svk, ContinuumLaw::Decoupled] {
+        for (label, make) in variants() {
+            let with_law = move |o: ContinuumOptions| ContinuumOptions { law, ..o };
+            let rotated = make(&with_law, one_layer(h, FRAC_PI_2, m).into(), h);
+            let swapped = make(&with_law, one_layer(h, 0.0, swapped(&m)).into(), h);
+            assert_same_response(rotated.as_ref(), swapped.as_ref(), 1e-10, &format!("{label} {law:?}"));
+            // and the rotation matters: at 0° the unswapped lamina responds differently
+            let plain = make(&with_law, one_layer(h, 0.0, m).into(), h);
+            let q = deformed(plain.reference_coordinates(), 0.02, 7);
+            let (wa, _, _) = response(plain.as_ref(), &q);
+            let (wb, _, _) = response(swapped.as_ref(), &q);
+            assert!((wa - wb).abs() > 1e-3 * wa.abs(), "{label}: the fibre angle has no effect");
+        }
+    }
+}
+
+#[test]
+fn identical_isotropic_layers_are_one_isotropic_layer() {
+    let h = 0.01;
+    let (e, nu) = (2.1e11, 0.3);
+    let iso = Orthotropic::isotropic(e, nu);
+    let fractions = [0.2, 0.5, 0.1, 0.2];
+    let angles = [0.3, -1.1, FRAC_PI_2, 2.0];
+    let layered = Section::new(
+        fractions
+            .iter()
+            .zip(angles)
+            .map(|(f, angle)| Layer {
+                thickness: f * h,
+                angle,
+                material: iso,
+            })
+            .collect(),
+    )
+    .unwrap();
+    let rules: [[usize; 3]; 4] = [[2, 2, 3], [4, 4, 3], [3, 3, 5], [3, 3, 3]];
+    for law in [ContinuumLaw::Svk, ContinuumLaw::Decoupled] {
+        for ((label, make), rule) in variants().into_iter().zip(rules) {
+            let with = move |o: ContinuumOptions| ContinuumOptions {
+                law,
+                rule: Some(rule),
+                ..o
+            };
+            let one = make(&with, Elastic::new(e, nu, 0.0).unwrap().into(), h);
+            let many = make(&with, layered.clone().into(), h);
+            assert_same_response(one.as_ref(), many.as_ref(), 1e-10, &format!("{label} {law:?}"));
+        }
+    }
+}
+
+/// A cantilever strip scene, `L × b × h`, tip force `F e_z` (half on each tip corner),
+/// 4-node elements, `material` the `[material]` table text.
+fn strip(l: f64, b: f64, h: f64, nx: usize, ny: usize, element: &str, material: &str, force: f64) -> SceneFile {
+    let text = format!(
+        "title = \"laminated strip\"\n\n\
+         [geometry]\nkind = \"rectangle\"\nlx = {l}\nly = {b}\nthickness = {h}\n\n\
+         [mesh]\nnx = {nx}\nny = {ny}\n\n\
+         [element]\n{element}\n\n\
+         {material}\n\n\
+         [[support]]\nat = \"west\"\nkinds = [\"all\"]\n\n\
+         [[load]]\nkind = \"point\"\nat = \"se\"\nforce = [0.0, 0.0, {f}]\n\n\
+         [[load]]\nkind = \"point\"\nat = \"ne\"\nforce = [0.0, 0.0, {f}]\n\n\
+         [analysis]\nkind = \"static\"\n\n\
+         [analysis.newton]\nresidual_tolerance = 1e-11\nincrement_tolerance = 1e-13\n\n\
+         [output]\npoints = [\"se\", \"ne\"]\nvtu = false\n",
+        f = 0.5 * force
+    );
+    SceneFile::parse(Path::new("laminated-strip.toml"), text).expect("valid scene")
+}
+
+fn tip_deflection(scene: &SceneFile) -> f64 {
+    let r = solve_scene(scene);
+    assert!(r.converged, "{:?}", r.error);
+    let d: Vec<f64> = r.points.values().map(|p| p.displacement[2]).collect();
+    d.iter().sum::<f64>() / d.len() as f64
+}
+
+/// `[[material.layer]]` tables of a lamina at the angles (degrees), each `t` thick.
+fn layer_tables(m: &Orthotropic, t: f64, angles: &[f64]) -> String {
+    let mut s = String::from("[material]\n");
+    for a in angles {
+        s += &format!(
+            "\n[[material.layer]]\nthickness = {t}\nangle = {a}\ne1 = {}\ne2 = {}\ne3 = {}\nnu12 = {}\nnu13 = {}\n\
+             nu23 = {}\ng12 = {}\ng13 = {}\ng23 = {}\n",
+            m.young[0], m.young[1], m.young[2], m.poisson[0], m.poisson[1], m.poisson[2], m.shear[0], m.shear[1],
+            m.shear[2]
+        );
+    }
+    s
+}
+
+#[test]
+fn identical_isotropic_layers_solve_like_one_layer() {
+    let (l, b, h) = (0.2, 0.02, 0.002);
+    let element = "variant = \"shell4\"\nenergy = \"continuum\"\nans_shear = true\nthickness_ans = true\n\
+                   eas = \"yamashita5\"\nrule = [2, 2, 3]";
+    let force = -20.0; // a tip deflection of 5 % of L: geometrically nonlinear
+    let one = tip_deflection(&strip(l, b, h, 10, 1, element, "[material]\nyoung = 7e10\npoisson = 0.3", force));
+    let mut layers = String::from("[material]\n");
+    for (t, angle) in [(0.0005, 10.0), (0.001, -45.0), (0.0005, 90.0)] {
+        layers += &format!("\n[[material.layer]]\nthickness = {t}\nangle = {angle}\nyoung = 7e10\npoisson = 0.3\n");
+    }
+    let many = tip_deflection(&strip(l, b, h, 10, 1, element, &layers, force));
+    assert!(one.abs() > 0.02 * l, "deflection {one}");
+    assert!((many / one - 1.0).abs() <= 1e-10, "one layer {one}, three layers {many}");
+}
+
+/// The CLT bending compliance `d₁₁ = (D⁻¹)₁₁` of a symmetric cross-ply of equal plies at
+/// the angles (0 or 90 degrees), total thickness `h`, plane-stress reduced stiffness of the
+/// lamina (Jones eq. 2.61, 4.22–4.28).
+fn clt_d11_compliance(m: &Orthotropic, h: f64, angles: &[f64]) -> f64 {
+    let [e1, e2, _] = m.young;
+    let n12 = m.poisson[0];
+    let den = 1.0 - n12 * n12 * e2 / e1;
+    let (q11, q22, q12, q66) = (e1 / den, e2 / den, n12 * e2 / den, m.shear[0]);
+    let t = h / angles.len() as f64;
+    let (mut d11, mut d22, mut d12, mut d66) = (0.0, 0.0, 0.0, 0.0);
+    for (k, a) in angles.iter().enumerate() {
+        let (z0, z1) = (-0.5 * h + k as f64 * t, -0.5 * h + (k + 1) as f64 * t);
+        let w = (z1.powi(3) - z0.powi(3)) / 3.0;
+        let (a11, a22) = if *a == 0.0 { (q11, q22) } else { (q22, q11) };
+        d11 += a11 * w;
+        d22 += a22 * w;
+        d12 += q12 * w;
+        d66 += q66 * w;
+    }
+    let _ = d66; // D₁₆ = D₂₆ = 0 for a cross-ply: the twisting moment decouples
+    d22 / (d11 * d22 - d12 * d12)
+}
+
+#[test]
+fn cross_ply_cantilever_bends_with_laminate_theory_stiffness() {
+    let m = lamina();
+    let (l, b, h): (f64, f64, f64) = (0.2, 0.02, 0.002);
+    let angles = [0.0, 90.0, 90.0, 0.0];
+    let d11 = clt_d11_compliance(&m, h, &angles);
+    let force = -0.01;
+    // Bernoulli: δ = F L³ d₁₁ / (3 b); Timoshenko adds F L / (κ b h G₁₃) (G_xz of the
+    // 0° plies is G₁₃, of the 90° plies G₂₃; the smaller bounds it: 5e-4 of δ).
+    let bending = force * l.powi(3) * d11 / (3.0 * b);
+    let shear = force * l / (5.0 / 6.0 * b * h * m.shear[2]);
+    let reference = bending + shear;
+    for (element, nx, ny) in [
+        (
+            "variant = \"shell4\"\nenergy = \"continuum\"\nans_shear = true\nthickness_ans = true\neas = \"yamashita5\"",
+            40,
+            2,
+        ),
+        (
+            "variant = \"shell4\"\nenergy = \"continuum\"\nlaw = \"decoupled\"\nans_shear = true\nthickness_ans = true\n\
+             eas = \"yamashita5\"",
+            40,
+            2,
+        ),
+    ] {
+        let delta = tip_deflection(&strip(l, b, h, nx, ny, element, &layer_tables(&m, h / 4.0, &angles), force));
+        let err = delta / reference - 1.0;
+        eprintln!("cross-ply {element:?}: δ = {delta:.6e}, CLT {reference:.6e} (shear part {shear:.2e}), {err:+.3e}");
+        assert!(err.abs() < 0.01, "{element}: δ = {delta:e}, CLT {reference:e}, error {err:+.3e}");
+    }
+}
