@@ -13,7 +13,9 @@
 //!   bends with the CLT bending compliance `d₁₁ = (D⁻¹)₁₁` of its plane-stress layers
 //!   (Jones, *Mechanics of Composite Materials*, 2nd ed., Section 4.2–4.3: `D = Σ Q̄_k
 //!   (z_k+1³ − z_k³)/3`; free long edges, `M_y = M_xy = 0`), within 1 % (plus the
-//!   Timoshenko shear term, 0.05 %).
+//!   Timoshenko shear term, 0.14 %; measured −0.08 %, −0.06 % with the decoupled law);
+//! * the **laminated plate of Liu et al. (2011)** in Project Chrono's ANCF shell unit test,
+//!   within 1 % of the published deflections (see the test).
 
 use ancf::scene::SceneFile;
 use ancf_core::element::Element;
@@ -267,8 +269,8 @@ fn cross_ply_cantilever_bends_with_laminate_theory_stiffness() {
     let angles = [0.0, 90.0, 90.0, 0.0];
     let d11 = clt_d11_compliance(&m, h, &angles);
     let force = -0.01;
-    // Bernoulli: δ = F L³ d₁₁ / (3 b); Timoshenko adds F L / (κ b h G₁₃) (G_xz of the
-    // 0° plies is G₁₃, of the 90° plies G₂₃; the smaller bounds it: 5e-4 of δ).
+    // Bernoulli: δ = F L³ d₁₁ / (3 b); Timoshenko adds F L / (κ b h G_xz) (G_xz of the
+    // 0° plies is G₁₃, of the 90° plies G₂₃; the smaller, G₂₃, bounds it: 1.4e-3 of δ).
     let bending = force * l.powi(3) * d11 / (3.0 * b);
     let shear = force * l / (5.0 / 6.0 * b * h * m.shear[2]);
     let reference = bending + shear;
@@ -289,5 +291,65 @@ fn cross_ply_cantilever_bends_with_laminate_theory_stiffness() {
         let err = delta / reference - 1.0;
         eprintln!("cross-ply {element:?}: δ = {delta:.6e}, CLT {reference:.6e} (shear part {shear:.2e}), {err:+.3e}");
         assert!(err.abs() < 0.01, "{element}: δ = {delta:e}, CLT {reference:e}, error {err:+.3e}");
+    }
+}
+
+/// The laminated cantilever plate of Liu, Tian and Hu (2011), "Dynamics of a large scale
+/// rigid–flexible multibody system composed of composite laminated plates", Multibody
+/// System Dynamics 26(3), 283–305, as set up in Project Chrono's
+/// `src/tests/unit_tests/fea/utest_FEA_ANCFshell_3443_Formulation.cpp`
+/// (`MLCantileverCheck1A … 2B`): a 500 mm × 500 mm plate of four 0.25 mm plies,
+/// `E = (177, 10.8, 10.8) GPa`, `ν = 0`, `G₁₂ = G₁₃ = 7.6 GPa`, `G₂₃ = 8.504 GPa`,
+/// `ρ = 7.8e-9 t/mm³` under its own weight (`g = 9810 mm/s²`), clamped along one edge;
+/// the published numbers are the free-corner deflections of Liu et al.'s ABAQUS models
+/// (Chrono accepts its 3443 element within 5 %). Layups 1 (all plies at 0°) and 2
+/// (`[0/90/90/0]`), load cases A (clamp at `x = 0`, bending along the fibres of the outer
+/// plies) and B (Chrono clamps `y = 0`; here the clamp stays at `x = 0` and every angle
+/// turns by 90°, the same problem rotated).
+const LIU_CASES: [(&str, [f64; 4], f64); 4] = [
+    ("1A", [0.0, 0.0, 0.0, 0.0], -40.3),
+    ("1B", [90.0, 90.0, 90.0, 90.0], -357.5),
+    ("2A", [0.0, 90.0, 90.0, 0.0], -45.6),
+    ("2B", [90.0, 0.0, 0.0, 90.0], -198.0),
+];
+
+fn liu_plate(element: &str, nx: usize, angles: &[f64; 4]) -> SceneFile {
+    let ply = Orthotropic::new([177e3, 10.8e3, 10.8e3], [0.0; 3], [7.6e3, 7.6e3, 8.504e3]).unwrap();
+    let material = layer_tables(&ply, 0.25, angles).replace("[material]\n", "[material]\ndensity = 7.8e-9\n");
+    let text = format!(
+        "title = \"Liu et al. 2011 laminated plate\"\n\n\
+         [geometry]\nkind = \"rectangle\"\nlx = 500.0\nly = 500.0\nthickness = 1.0\n\n\
+         [mesh]\nnx = {nx}\nny = 1\n\n\
+         [element]\n{element}\n\n\
+         {material}\n\n\
+         [[support]]\nat = \"west\"\nkinds = [\"all\"]\n\n\
+         [[load]]\nkind = \"gravity\"\nacceleration = [0.0, 0.0, -9810.0]\n\n\
+         [analysis]\nkind = \"static\"\n\n\
+         [analysis.newton]\nresidual_tolerance = 1e-5\nincrement_tolerance = 1e-9\n\n\
+         [output]\npoints = [\"ne\"]\nvtu = false\n"
+    );
+    SceneFile::parse(Path::new("liu-laminated-plate.toml"), text).expect("valid scene")
+}
+
+/// The free-corner deflection of the four cases with the 3423-like element (4-node ANS
+/// shear and thickness, 5-parameter EAS) on Chrono's 32 × 1 mesh: within 1 % of the
+/// published numbers (measured: −40.32, −357.64, −45.61, −197.91 mm, at most 0.05 %; the
+/// published values have three significant digits). The 3443-like `fp48` on the same mesh
+/// is asserted within Chrono's 5 % for its 3443 element (measured −40.30, −349.31, −45.60,
+/// −197.04 mm: −2.3 % in the strongly nonlinear case 1B, where its in-plane interpolation is
+/// the coarser).
+#[test]
+fn liu_laminated_plate_matches_the_published_deflections() {
+    let s4 = "variant = \"shell4\"\nenergy = \"continuum\"\nans_shear = true\nthickness_ans = true\neas = \"yamashita5\"";
+    let fp48 = "variant = \"fp48\"\nenergy = \"continuum\"";
+    for (case, angles, published) in LIU_CASES {
+        for (label, element, tol) in [("shell4 ANS + EAS-5", s4, 0.01), ("fp48", fp48, 0.05)] {
+            let r = solve_scene(&liu_plate(element, 32, &angles));
+            assert!(r.converged, "{case}: {:?}", r.error);
+            let w = r.points["ne"].displacement[2];
+            let err = w / published - 1.0;
+            eprintln!("Liu {case} {label}: w = {w:.4} mm, published {published}, {err:+.2e}");
+            assert!(err.abs() < tol, "{case} {label}: w = {w} mm, published {published} mm ({err:+.3e})");
+        }
     }
 }
