@@ -6,7 +6,7 @@
 //! `scenes/` for examples and the README for the reference of every field.
 
 use ancf_core::element::{Edge, ElementLoad};
-use ancf_core::geometry::BilinearQuad;
+use ancf_core::geometry::{BilinearQuad, TaperedQuad};
 use ancf_core::interpolation::Functional;
 use ancf_core::laminate::{Layer, Orthotropic, Section};
 use ancf_core::material::Elastic;
@@ -55,8 +55,12 @@ pub struct GeometrySpec {
     pub lx: Spanned<f64>,
     /// Width along `y` [m].
     pub ly: Spanned<f64>,
-    /// Plate or shell thickness `h` [m].
+    /// Plate or shell thickness `h` [m] (at `x = 0` with `thickness_east`).
     pub thickness: Spanned<f64>,
+    /// A variable thickness: the thickness at `x = lx` [m], linear in `x` from `thickness` at
+    /// `x = 0` (`rectangle` only; continuum energy, whose nodal slopes `r_z` carry it).
+    #[serde(default)]
+    pub thickness_east: Option<Spanned<f64>>,
     /// `four-area` only: the aspect ratio of the elements of the north-west area (at least
     /// `lx/ly`, the uniform layout).
     #[serde(default)]
@@ -493,6 +497,22 @@ impl SceneFile {
         })
     }
 
+    /// The variable thickness `(h(lx), lx)` of `geometry.thickness_east` (`None`: uniform).
+    fn taper(&self) -> Result<Option<(f64, f64)>, SceneError> {
+        let g = &self.scene.geometry;
+        let Some(h1) = &g.thickness_east else {
+            return Ok(None);
+        };
+        let h1 = self.positive(h1, "geometry.thickness_east")?;
+        if g.kind.get_ref() != "rectangle" {
+            return self.err(
+                g.kind.span(),
+                "geometry.thickness_east applies to kind = \"rectangle\" only",
+            );
+        }
+        Ok(Some((h1, *g.lx.get_ref())))
+    }
+
     /// The mesh and thickness.
     pub fn mesh(&self) -> Result<(QuadMesh, f64), SceneError> {
         let nx = *self.scene.mesh.nx.get_ref();
@@ -634,6 +654,7 @@ impl SceneFile {
         let options = self.element_options(variant.as_ref(), registry)?;
         let (mesh, h) = self.mesh_for(variant.as_ref())?;
         let section = self.section(h)?;
+        let taper = self.taper()?;
         if self.scene.analysis.kind.get_ref() != "static" {
             return self.err(
                 self.scene.analysis.kind.span(),
@@ -795,12 +816,27 @@ impl SceneFile {
         for (e, quad) in mesh.quads.iter().enumerate() {
             mesh.check_layout(e, variant.nodes(), 1e-9)
                 .or_else(|m| self.err(self.variant_span(), m))?;
-            let geometry = BilinearQuad {
-                corners: quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0)),
-                half_thickness: 0.5 * h,
+            let corners = quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0));
+            let tapered;
+            let uniform;
+            let map: &dyn ancf_core::geometry::ReferenceMap = match taper {
+                Some((h1, lx)) => {
+                    tapered = TaperedQuad {
+                        corners,
+                        half_thickness: corners.map(|c| 0.5 * (h + (h1 - h) * c.x / lx)),
+                    };
+                    &tapered
+                }
+                None => {
+                    uniform = BilinearQuad {
+                        corners,
+                        half_thickness: 0.5 * h,
+                    };
+                    &uniform
+                }
             };
             let reference = ReferenceElement {
-                map: &geometry,
+                map,
                 material,
                 section: section.as_ref(),
             };

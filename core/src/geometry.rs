@@ -18,6 +18,10 @@ pub trait Geometry {
     fn thickness(&self) -> Option<f64> {
         None
     }
+    /// Whether the thickness varies over the element (see [`ReferenceMap::varies_in_thickness`]).
+    fn varies_in_thickness(&self) -> bool {
+        false
+    }
 }
 
 /// A flat or warped quadrilateral: the bilinear map of four corners (counter-clockwise
@@ -46,31 +50,75 @@ impl BilinearQuad {
     }
 }
 
+/// A [`BilinearQuad`] of variable thickness: the half thickness given at the corners and
+/// interpolated bilinearly, `h(ξ, η)/2 = Σ N_k(ξ, η) h_k/2`, along the unit normal of the
+/// bilinear surface. The nodal transverse slopes an element takes from it are
+/// `r_z = (h(node)/h̄) n` with `h̄` the mean corner thickness (the nominal thickness, the
+/// half extent of `z`), so the element's own shape functions interpolate the thickness.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaperedQuad {
+    /// The corners, counter-clockwise from `(ξ, η) = (−1, −1)`.
+    pub corners: [Vector3<f64>; 4],
+    /// Half thickness at each corner.
+    pub half_thickness: [f64; 4],
+}
+
+/// The bilinear shape functions of the corners and their `ξ`, `η` derivatives (times 4).
+fn bilinear<D: Scalar>(xi: [D; 3]) -> ([D; 4], [D; 4], [D; 4]) {
+    let one = D::one();
+    (
+        [
+            (one - xi[0]) * (one - xi[1]) * 0.25,
+            (one + xi[0]) * (one - xi[1]) * 0.25,
+            (one + xi[0]) * (one + xi[1]) * 0.25,
+            (one - xi[0]) * (one + xi[1]) * 0.25,
+        ],
+        [-(one - xi[1]), one - xi[1], one + xi[1], -(one + xi[1])],
+        [-(one - xi[0]), -(one + xi[0]), one + xi[0], one - xi[0]],
+    )
+}
+
+/// The midsurface point, the normal `r,ξ × r,η` and its length of the bilinear surface of
+/// `corners`, and the shape functions at the point.
+fn bilinear_surface<D: Scalar>(corners: &[Vector3<f64>; 4], xi: [D; 3]) -> (Vector3<D>, Vector3<D>, D, [D; 4]) {
+    let (n, dn_dxi, dn_deta) = bilinear(xi);
+    let mut mid = Vector3::new(D::zero(), D::zero(), D::zero());
+    let mut dxi = mid;
+    let mut deta = mid;
+    for k in 0..4 {
+        let p = corners[k].map(D::from);
+        mid += p * n[k];
+        dxi += p * (dn_dxi[k] * 0.25);
+        deta += p * (dn_deta[k] * 0.25);
+    }
+    let normal = dxi.cross(&deta);
+    let len = normal.dot(&normal).sqrt();
+    (mid, normal, len, n)
+}
+
+impl Geometry for TaperedQuad {
+    fn thickness(&self) -> Option<f64> {
+        Some(0.5 * self.half_thickness.iter().sum::<f64>())
+    }
+    fn varies_in_thickness(&self) -> bool {
+        self.half_thickness.iter().any(|h| *h != self.half_thickness[0])
+    }
+    fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
+        let (mid, normal, len, n) = bilinear_surface(&self.corners, xi);
+        let mut half = D::zero();
+        for k in 0..4 {
+            half += n[k] * self.half_thickness[k];
+        }
+        mid + normal * (xi[2] * half / len)
+    }
+}
+
 impl Geometry for BilinearQuad {
     fn thickness(&self) -> Option<f64> {
         Some(2.0 * self.half_thickness)
     }
     fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
-        let one = D::one();
-        let n = [
-            (one - xi[0]) * (one - xi[1]) * 0.25,
-            (one + xi[0]) * (one - xi[1]) * 0.25,
-            (one + xi[0]) * (one + xi[1]) * 0.25,
-            (one - xi[0]) * (one + xi[1]) * 0.25,
-        ];
-        let mut mid = Vector3::new(D::zero(), D::zero(), D::zero());
-        let mut dxi = mid;
-        let mut deta = mid;
-        let dn_dxi = [-(one - xi[1]), one - xi[1], one + xi[1], -(one + xi[1])];
-        let dn_deta = [-(one - xi[0]), -(one + xi[0]), one + xi[0], one - xi[0]];
-        for k in 0..4 {
-            let p = self.corners[k].map(D::from);
-            mid += p * n[k];
-            dxi += p * (dn_dxi[k] * 0.25);
-            deta += p * (dn_deta[k] * 0.25);
-        }
-        let normal = dxi.cross(&deta);
-        let len = normal.dot(&normal).sqrt();
+        let (mid, normal, len, _) = bilinear_surface(&self.corners, xi);
         mid + normal * (xi[2] * self.half_thickness / len)
     }
 }
@@ -113,6 +161,11 @@ pub trait ReferenceMap: Send + Sync {
     fn thickness(&self) -> Option<f64> {
         None
     }
+    /// Whether the thickness varies over the element ([`TaperedQuad`]): the energies that
+    /// take the thickness as one constant (thin plates, the midplane shells) refuse it.
+    fn varies_in_thickness(&self) -> bool {
+        false
+    }
 }
 
 impl<G: Geometry + Send + Sync> ReferenceMap for G {
@@ -142,6 +195,9 @@ impl<G: Geometry + Send + Sync> ReferenceMap for G {
     }
     fn thickness(&self) -> Option<f64> {
         Geometry::thickness(self)
+    }
+    fn varies_in_thickness(&self) -> bool {
+        Geometry::varies_in_thickness(self)
     }
 }
 

@@ -15,6 +15,11 @@ const LAYERED_NEEDS_CONTINUUM: &str =
     "layered sections ([[material.layer]]) need the continuum energy (shell family, energy = \"continuum\"): \
      the thin-plate and midplane energies integrate the thickness in closed form for one isotropic layer";
 
+/// The refusal of a variable thickness by an energy that takes the thickness as a constant.
+const TAPER_NEEDS_CONTINUUM: &str =
+    "a variable thickness (geometry.thickness_east) needs the continuum energy (shell family, energy = \
+     \"continuum\"), whose nodal transverse slopes carry the thickness";
+
 /// Thin gradient-deficient plates: nodal positions and in-plane slopes, the Kirchhoff
 /// energy of thesis eq. 6.18–6.21.
 #[derive(Clone, Copy, Debug, Default)]
@@ -46,6 +51,9 @@ impl Family for ThinPlateFamily {
     ) -> Result<Box<dyn Element>, String> {
         if reference.section.is_some() {
             return Err(LAYERED_NEEDS_CONTINUUM.into());
+        }
+        if reference.map.varies_in_thickness() {
+            return Err(TAPER_NEEDS_CONTINUUM.into());
         }
         let ([l, w, h], q0) = reference.coordinates::<I>();
         Ok(Box::new(thin_plate::<I>(
@@ -196,6 +204,7 @@ impl Family for ShellFamily {
         let m = reference.material;
         match (options.midplane(), options.continuum(registry)?) {
             (Some(_), _) if reference.section.is_some() => Err(LAYERED_NEEDS_CONTINUUM.into()),
+            (Some(_), _) if reference.map.varies_in_thickness() => Err(TAPER_NEEDS_CONTINUUM.into()),
             (Some(so), _) => Ok(Box::new(shell::<I>(m, h, l, w, q0, so)?)),
             (None, Some(co)) => match reference.section {
                 Some(section) => continuum::<I>(section, h, l, w, q0, co),
