@@ -824,6 +824,7 @@ impl SceneFile {
                     tapered = TaperedQuad {
                         corners,
                         half_thickness: corners.map(|c| 0.5 * (h + (h1 - h) * c.x / lx)),
+                        nominal_thickness: h,
                     };
                     &tapered
                 }

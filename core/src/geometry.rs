@@ -53,14 +53,17 @@ impl BilinearQuad {
 /// A [`BilinearQuad`] of variable thickness: the half thickness given at the corners and
 /// interpolated bilinearly, `h(ξ, η)/2 = Σ N_k(ξ, η) h_k/2`, along the unit normal of the
 /// bilinear surface. The nodal transverse slopes an element takes from it are
-/// `r_z = (h(node)/h̄) n` with `h̄` the mean corner thickness (the nominal thickness, the
-/// half extent of `z`), so the element's own shape functions interpolate the thickness.
+/// `r_z = (h(node)/h̄) n` with `h̄` the nominal thickness (the extent of the physical `z`,
+/// one value for the whole mesh so that neighbours share their nodal slopes), so the
+/// element's own shape functions interpolate the thickness.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TaperedQuad {
     /// The corners, counter-clockwise from `(ξ, η) = (−1, −1)`.
     pub corners: [Vector3<f64>; 4],
     /// Half thickness at each corner.
     pub half_thickness: [f64; 4],
+    /// The nominal thickness `h̄` (the same for every element of a mesh).
+    pub nominal_thickness: f64,
 }
 
 /// The bilinear shape functions of the corners and their `ξ`, `η` derivatives (times 4).
@@ -98,7 +101,7 @@ fn bilinear_surface<D: Scalar>(corners: &[Vector3<f64>; 4], xi: [D; 3]) -> (Vect
 
 impl Geometry for TaperedQuad {
     fn thickness(&self) -> Option<f64> {
-        Some(0.5 * self.half_thickness.iter().sum::<f64>())
+        Some(self.nominal_thickness)
     }
     fn varies_in_thickness(&self) -> bool {
         self.half_thickness.iter().any(|h| *h != self.half_thickness[0])
