@@ -422,7 +422,8 @@ impl SceneFile {
                 material,
             });
         }
-        let section = Section::new(layers).or_else(|e| self.err(spec.span(), format!("material.layer: {e}")))?;
+        let section =
+            Section::new(layers).or_else(|e| self.err(spec.span(), format!("material.layer: {e}")))?;
         let total = section.thickness();
         if (total - thickness).abs() > 1e-9 * thickness {
             return self.err(

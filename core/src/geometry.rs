@@ -83,7 +83,10 @@ fn bilinear<D: Scalar>(xi: [D; 3]) -> ([D; 4], [D; 4], [D; 4]) {
 
 /// The midsurface point, the normal `r,ξ × r,η` and its length of the bilinear surface of
 /// `corners`, and the shape functions at the point.
-fn bilinear_surface<D: Scalar>(corners: &[Vector3<f64>; 4], xi: [D; 3]) -> (Vector3<D>, Vector3<D>, D, [D; 4]) {
+fn bilinear_surface<D: Scalar>(
+    corners: &[Vector3<f64>; 4],
+    xi: [D; 3],
+) -> (Vector3<D>, Vector3<D>, D, [D; 4]) {
     let (n, dn_dxi, dn_deta) = bilinear(xi);
     let mut mid = Vector3::new(D::zero(), D::zero(), D::zero());
     let mut dxi = mid;

@@ -416,7 +416,9 @@ impl Continuum {
                 let section = Section::new(section.layers.clone())?;
                 let stiffness = match options.law {
                     ContinuumLaw::Svk => section.local_stiffness(|m| m.stiffness()),
-                    ContinuumLaw::Decoupled => section.local_stiffness(|m| m.decoupled_stiffness(SHEAR_CORRECTION)),
+                    ContinuumLaw::Decoupled => {
+                        section.local_stiffness(|m| m.decoupled_stiffness(SHEAR_CORRECTION))
+                    }
                 };
                 Some((section.interfaces(), stiffness))
             }
@@ -747,7 +749,10 @@ pub fn continuum_rule<I: Interpolation>(options: &ContinuumOptions) -> Result<Ce
 /// interfaces `interfaces` (`ζ`, increasing from −1 to 1): `nζ` Gauss points in each layer
 /// (the layer's rule mapped to `[ζ_k, ζ_k+1]`, weights scaled by `(ζ_k+1 − ζ_k)/2`), so
 /// that the discontinuous stiffness is integrated layer by layer.
-pub fn layered_rule<I: Interpolation>(options: &ContinuumOptions, interfaces: &[f64]) -> Result<CellRule, String> {
+pub fn layered_rule<I: Interpolation>(
+    options: &ContinuumOptions,
+    interfaces: &[f64],
+) -> Result<CellRule, String> {
     let deg = |axis: usize| I::MONOMIALS.iter().map(|m| m[axis] as usize).max().unwrap_or(0);
     let [nx, ny, nz] = options.rule.unwrap_or([deg(0) + 1, deg(1) + 1, 2]);
     if [nx, ny, nz].iter().any(|&n| n == 0 || n > 10) {
@@ -819,7 +824,13 @@ pub fn continuum_plain<I: Interpolation>(
     q0: Vec<f64>,
     options: ContinuumOptions,
 ) -> Result<ContinuumElement<I>, String> {
-    continuum_element(material.into(), [thickness, length, width], q0, options, Term::new)
+    continuum_element(
+        material.into(),
+        [thickness, length, width],
+        q0,
+        options,
+        Term::new,
+    )
 }
 
 /// A continuum element with `A` condensed enhanced parameters.
@@ -831,7 +842,13 @@ pub fn continuum_eas<I: Interpolation, const A: usize>(
     q0: Vec<f64>,
     options: ContinuumOptions,
 ) -> Result<ContinuumEasElement<I, A>, String> {
-    continuum_element(material.into(), [thickness, length, width], q0, options, EasTerm::new)
+    continuum_element(
+        material.into(),
+        [thickness, length, width],
+        q0,
+        options,
+        EasTerm::new,
+    )
 }
 
 /// The largest EAS space [`continuum`] builds from a runtime space (larger ones by type,

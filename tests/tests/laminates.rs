@@ -57,7 +57,9 @@ fn deformed(q0: &[f64], a: f64, seed: u64) -> Vec<f64> {
     let mut s = seed;
     q0.iter()
         .map(|x| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let r = ((s >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0;
             x + a * r
         })
@@ -90,7 +92,11 @@ fn assert_same_response(a: &dyn Element, b: &dyn Element, tol: f64, label: &str)
 }
 
 /// The variants checked at the element level: (label, builder) on the reference `q0`.
-type Build = fn(&dyn Fn(ContinuumOptions) -> ContinuumOptions, ancf_elements::continuum::ContinuumMaterial, f64) -> Box<dyn Element>;
+type Build = fn(
+    &dyn Fn(ContinuumOptions) -> ContinuumOptions,
+    ancf_elements::continuum::ContinuumMaterial,
+    f64,
+) -> Box<dyn Element>;
 
 fn build<I: Interpolation>(
     options: ContinuumOptions,
@@ -114,16 +120,36 @@ fn variants() -> Vec<(&'static str, Build)> {
     }
     vec![
         ("shell4 ANS + EAS-5 (3423-like)", |f, m, h| {
-            b::<Shell4>(f, ContinuumOptions::new(ContinuumLaw::Svk, true, true, EasSpace::YAMASHITA5), m, h)
+            b::<Shell4>(
+                f,
+                ContinuumOptions::new(ContinuumLaw::Svk, true, true, EasSpace::YAMASHITA5),
+                m,
+                h,
+            )
         }),
         ("fp48 (3443-like)", |f, m, h| {
-            b::<ShellFp48>(f, ContinuumOptions::new(ContinuumLaw::Svk, false, false, EasSpace::NONE), m, h)
+            b::<ShellFp48>(
+                f,
+                ContinuumOptions::new(ContinuumLaw::Svk, false, false, EasSpace::NONE),
+                m,
+                h,
+            )
         }),
         ("shell8q (3833-like)", |f, m, h| {
-            b::<Shell8Q>(f, ContinuumOptions::new(ContinuumLaw::Svk, false, false, EasSpace::NONE), m, h)
+            b::<Shell8Q>(
+                f,
+                ContinuumOptions::new(ContinuumLaw::Svk, false, false, EasSpace::NONE),
+                m,
+                h,
+            )
         }),
         ("shell9 MITC9 + EAS-9", |f, m, h| {
-            b::<Shell9>(f, ContinuumOptions::new(ContinuumLaw::Svk, true, true, EasSpace::SOLID_SHELL9), m, h)
+            b::<Shell9>(
+                f,
+                ContinuumOptions::new(ContinuumLaw::Svk, true, true, EasSpace::SOLID_SHELL9),
+                m,
+                h,
+            )
         }),
     ]
 }
@@ -137,13 +163,21 @@ fn a_layer_at_90_degrees_is_the_material_with_swapped_axes() {
             let with_law = move |o: ContinuumOptions| ContinuumOptions { law, ..o };
             let rotated = make(&with_law, one_layer(h, FRAC_PI_2, m).into(), h);
             let swapped = make(&with_law, one_layer(h, 0.0, swapped(&m)).into(), h);
-            assert_same_response(rotated.as_ref(), swapped.as_ref(), 1e-10, &format!("{label} {law:?}"));
+            assert_same_response(
+                rotated.as_ref(),
+                swapped.as_ref(),
+                1e-10,
+                &format!("{label} {law:?}"),
+            );
             // and the rotation matters: at 0° the unswapped lamina responds differently
             let plain = make(&with_law, one_layer(h, 0.0, m).into(), h);
             let q = deformed(plain.reference_coordinates(), 0.02, 7);
             let (wa, _, _) = response(plain.as_ref(), &q);
             let (wb, _, _) = response(swapped.as_ref(), &q);
-            assert!((wa - wb).abs() > 1e-3 * wa.abs(), "{label}: the fibre angle has no effect");
+            assert!(
+                (wa - wb).abs() > 1e-3 * wa.abs(),
+                "{label}: the fibre angle has no effect"
+            );
         }
     }
 }
@@ -184,7 +218,16 @@ fn identical_isotropic_layers_are_one_isotropic_layer() {
 
 /// A cantilever strip scene, `L × b × h`, tip force `F e_z` (half on each tip corner),
 /// 4-node elements, `material` the `[material]` table text.
-fn strip(l: f64, b: f64, h: f64, nx: usize, ny: usize, element: &str, material: &str, force: f64) -> SceneFile {
+fn strip(
+    l: f64,
+    b: f64,
+    h: f64,
+    nx: usize,
+    ny: usize,
+    element: &str,
+    material: &str,
+    force: f64,
+) -> SceneFile {
     let text = format!(
         "title = \"laminated strip\"\n\n\
          [geometry]\nkind = \"rectangle\"\nlx = {l}\nly = {b}\nthickness = {h}\n\n\
@@ -229,14 +272,27 @@ fn identical_isotropic_layers_solve_like_one_layer() {
     let element = "variant = \"shell4\"\nenergy = \"continuum\"\nans_shear = true\nthickness_ans = true\n\
                    eas = \"yamashita5\"\nrule = [2, 2, 3]";
     let force = -20.0; // a tip deflection of 5 % of L: geometrically nonlinear
-    let one = tip_deflection(&strip(l, b, h, 10, 1, element, "[material]\nyoung = 7e10\npoisson = 0.3", force));
+    let one = tip_deflection(&strip(
+        l,
+        b,
+        h,
+        10,
+        1,
+        element,
+        "[material]\nyoung = 7e10\npoisson = 0.3",
+        force,
+    ));
     let mut layers = String::from("[material]\n");
     for (t, angle) in [(0.0005, 10.0), (0.001, -45.0), (0.0005, 90.0)] {
-        layers += &format!("\n[[material.layer]]\nthickness = {t}\nangle = {angle}\nyoung = 7e10\npoisson = 0.3\n");
+        layers +=
+            &format!("\n[[material.layer]]\nthickness = {t}\nangle = {angle}\nyoung = 7e10\npoisson = 0.3\n");
     }
     let many = tip_deflection(&strip(l, b, h, 10, 1, element, &layers, force));
     assert!(one.abs() > 0.02 * l, "deflection {one}");
-    assert!((many / one - 1.0).abs() <= 1e-10, "one layer {one}, three layers {many}");
+    assert!(
+        (many / one - 1.0).abs() <= 1e-10,
+        "one layer {one}, three layers {many}"
+    );
 }
 
 /// The CLT bending compliance `d₁₁ = (D⁻¹)₁₁` of a symmetric cross-ply of equal plies at
@@ -358,7 +414,10 @@ fn liu_laminated_plate_matches_the_published_deflections() {
          | case | layup (angles from the clamp normal) | published w [mm] | variant | w [mm] | error |\n|---|---|---|---|---|---|\n",
     );
     for (case, angles, published) in LIU_CASES {
-        for (label, element, tol) in [("shell4 ANS + EAS-5 (3423-like)", s4, 0.01), ("fp48 (3443-like)", fp48, 0.05)] {
+        for (label, element, tol) in [
+            ("shell4 ANS + EAS-5 (3423-like)", s4, 0.01),
+            ("fp48 (3443-like)", fp48, 0.05),
+        ] {
             let r = solve_scene(&liu_plate(element, 32, &angles));
             assert!(r.converged, "{case}: {:?}", r.error);
             let w = r.points["ne"].displacement[2];
@@ -367,7 +426,10 @@ fn liu_laminated_plate_matches_the_published_deflections() {
                 "| {case} | {angles:?} | {published} | {label} | {w:.3} | {:+.2} % |\n",
                 100.0 * err
             );
-            assert!(err.abs() < tol, "{case} {label}: w = {w} mm, published {published} mm ({err:+.3e})");
+            assert!(
+                err.abs() < tol,
+                "{case} {label}: w = {w} mm, published {published} mm ({err:+.3e})"
+            );
         }
     }
     eprintln!("{md}");
@@ -375,4 +437,42 @@ fn liu_laminated_plate_matches_the_published_deflections() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/benchmarks/laminated-plate.md");
         std::fs::write(&path, md).expect("write the laminated plate table");
     }
+}
+
+/// Bad layered input is refused with the cause named: a midplane variant, a layer that is
+/// not positive definite, thicknesses that do not add up, a mix of isotropic and
+/// orthotropic constants.
+#[test]
+fn bad_layered_sections_are_refused_with_the_cause() {
+    let m = lamina();
+    let good = layer_tables(&m, 0.0005, &[0.0, 90.0, 90.0, 0.0]);
+    let err = |element: &str, material: &str| {
+        strip(0.2, 0.02, 0.002, 4, 1, element, material, -1.0)
+            .build()
+            .err()
+            .expect("refused")
+            .to_string()
+    };
+    let e = err("variant = \"shell8\"", &good);
+    assert!(e.contains("layered sections") && e.contains("continuum"), "{e}");
+    let e = err("variant = \"thin48-c1\"", &good);
+    assert!(e.contains("layered sections"), "{e}");
+    let continuum = "variant = \"shell4\"\nenergy = \"continuum\"";
+    let e = err(continuum, &layer_tables(&m, 0.0004, &[0.0, 90.0, 90.0, 0.0]));
+    assert!(e.contains("add up to"), "{e}");
+    let e = err(continuum, &good.replacen("nu12 = 0.28", "nu12 = 5.0", 1));
+    assert!(
+        e.contains("material.layer[0]") && e.contains("positive definite"),
+        "{e}"
+    );
+    let e = err(
+        continuum,
+        &good.replacen("e1 = ", "young = 1e9\npoisson = 0.3\ne1 = ", 1),
+    );
+    assert!(e.contains("not both"), "{e}");
+    let e = err(
+        continuum,
+        &good.replacen("[material]\n", "[material]\nyoung = 1e9\n", 1),
+    );
+    assert!(e.contains("do not apply to a layered section"), "{e}");
 }

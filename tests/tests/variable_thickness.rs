@@ -91,11 +91,18 @@ const SHELL9: &str =
 #[test]
 fn tapered_cantilever_matches_beam_theory_with_variable_inertia() {
     let reference = beam_theory();
-    for (label, element, nx) in [("shell4", SHELL4, 40), ("shell4", SHELL4, 80), ("shell9", SHELL9, 20)] {
+    for (label, element, nx) in [
+        ("shell4", SHELL4, 40),
+        ("shell4", SHELL4, 80),
+        ("shell9", SHELL9, 20),
+    ] {
         let delta = tip(element, nx, H1);
         let err = delta / reference - 1.0;
         eprintln!("tapered {label} nx = {nx}: δ = {delta:.6e}, beam theory {reference:.6e}, {err:+.3e}");
-        assert!(err.abs() < 0.005, "{label} nx = {nx}: δ = {delta:e}, beam theory {reference:e} ({err:+.3e})");
+        assert!(
+            err.abs() < 0.005,
+            "{label} nx = {nx}: δ = {delta:e}, beam theory {reference:e} ({err:+.3e})"
+        );
     }
     let uniform = tip(SHELL4, 40, H0);
     assert!(tip(SHELL4, 40, H1) / uniform > 1.6, "the taper has no effect");
@@ -105,6 +112,10 @@ fn tapered_cantilever_matches_beam_theory_with_variable_inertia() {
 /// thickness is refused with a message naming the cure.
 #[test]
 fn energies_without_a_thickness_field_refuse_a_taper() {
-    let e = scene("variant = \"shell8\"", 4, H1).build().err().expect("refused").to_string();
+    let e = scene("variant = \"shell8\"", 4, H1)
+        .build()
+        .err()
+        .expect("refused")
+        .to_string();
     assert!(e.contains("variable thickness") && e.contains("continuum"), "{e}");
 }
