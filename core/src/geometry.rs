@@ -112,8 +112,8 @@ impl Geometry for TaperedQuad {
     fn point<D: Scalar>(&self, xi: [D; 3]) -> Vector3<D> {
         let (mid, normal, len, n) = bilinear_surface(&self.corners, xi);
         let mut half = D::zero();
-        for k in 0..4 {
-            half += n[k] * self.half_thickness[k];
+        for (nk, hk) in n.iter().zip(&self.half_thickness) {
+            half += *nk * *hk;
         }
         mid + normal * (xi[2] * half / len)
     }

@@ -334,6 +334,15 @@ pub struct ContinuumPoint {
     pub layer: usize,
 }
 
+/// The layers of a section as the density sees them.
+#[derive(Clone, Debug)]
+struct LayerStiffness {
+    /// The interfaces `ζ_k`, from −1 to 1.
+    interfaces: Vec<f64>,
+    /// `C_local` of each layer.
+    stiffness: Vec<[[f64; 6]; 6]>,
+}
+
 /// The continuum density (six invariants; enhanced parameters by [`EasSpace`]).
 #[derive(Clone, Debug)]
 pub struct Continuum {
@@ -342,7 +351,7 @@ pub struct Continuum {
     /// Layered sections: the interfaces `ζ_k` of the layers and the local stiffness
     /// `C_local` of each (Voigt order of the module, engineering shears; the 3-D matrix for
     /// the Saint Venant–Kirchhoff law, the decoupled one for the decoupled law).
-    layers: Option<(Vec<f64>, Vec<[[f64; 6]; 6]>)>,
+    layers: Option<LayerStiffness>,
     /// The material law (Saint Venant–Kirchhoff, or the decoupled layer law of eq. 17.49).
     pub law: ContinuumLaw,
     /// The enhanced-strain space (`A` enhanced parameters, thesis eq. 18.58–18.59).
@@ -420,7 +429,10 @@ impl Continuum {
                         section.local_stiffness(|m| m.decoupled_stiffness(SHEAR_CORRECTION))
                     }
                 };
-                Some((section.interfaces(), stiffness))
+                Some(LayerStiffness {
+                    interfaces: section.interfaces(),
+                    stiffness,
+                })
             }
         };
         let n_alpha = options.eas.len();
@@ -503,7 +515,9 @@ impl Continuum {
     fn layer_of(&self, zeta: f64) -> usize {
         match &self.layers {
             None => 0,
-            Some((z, _)) => z[1..z.len() - 1].iter().take_while(|&&zk| zk < zeta).count(),
+            Some(LayerStiffness { interfaces: z, .. }) => {
+                z[1..z.len() - 1].iter().take_while(|&&zk| zk < zeta).count()
+            }
         }
     }
 
@@ -691,7 +705,7 @@ impl Density<6> for Continuum {
         ];
         let m = match (&self.material, &self.layers) {
             (ContinuumMaterial::Isotropic(m), _) => m,
-            (_, Some((_, stiffness))) => {
+            (_, Some(LayerStiffness { stiffness, .. })) => {
                 // ψ = ½ εᵀ C ε with engineering shears ε = [E₁₁, E₂₂, E₃₃, 2E₁₂, 2E₁₃, 2E₂₃]
                 let c = &stiffness[p.layer];
                 let eps = [e[0], e[1], e[2], e[3] * 2.0, e[4] * 2.0, e[5] * 2.0];
@@ -701,7 +715,7 @@ impl Density<6> for Continuum {
                     for j in 1..6 {
                         ci += eps[j] * c[i][j];
                     }
-                    psi = psi + eps[i] * ci * 0.5;
+                    psi += eps[i] * ci * 0.5;
                 }
                 return psi;
             }

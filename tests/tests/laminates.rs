@@ -216,18 +216,9 @@ fn identical_isotropic_layers_are_one_isotropic_layer() {
     }
 }
 
-/// A cantilever strip scene, `L × b × h`, tip force `F e_z` (half on each tip corner),
+/// A cantilever strip scene, `[L, b, h]`, tip force `F e_z` (half on each tip corner),
 /// 4-node elements, `material` the `[material]` table text.
-fn strip(
-    l: f64,
-    b: f64,
-    h: f64,
-    nx: usize,
-    ny: usize,
-    element: &str,
-    material: &str,
-    force: f64,
-) -> SceneFile {
+fn strip([l, b, h]: [f64; 3], nx: usize, ny: usize, element: &str, material: &str, force: f64) -> SceneFile {
     let text = format!(
         "title = \"laminated strip\"\n\n\
          [geometry]\nkind = \"rectangle\"\nlx = {l}\nly = {b}\nthickness = {h}\n\n\
@@ -273,9 +264,7 @@ fn identical_isotropic_layers_solve_like_one_layer() {
                    eas = \"yamashita5\"\nrule = [2, 2, 3]";
     let force = -20.0; // a tip deflection of 5 % of L: geometrically nonlinear
     let one = tip_deflection(&strip(
-        l,
-        b,
-        h,
+        [l, b, h],
         10,
         1,
         element,
@@ -287,7 +276,7 @@ fn identical_isotropic_layers_solve_like_one_layer() {
         layers +=
             &format!("\n[[material.layer]]\nthickness = {t}\nangle = {angle}\nyoung = 7e10\npoisson = 0.3\n");
     }
-    let many = tip_deflection(&strip(l, b, h, 10, 1, element, &layers, force));
+    let many = tip_deflection(&strip([l, b, h], 10, 1, element, &layers, force));
     assert!(one.abs() > 0.02 * l, "deflection {one}");
     assert!(
         (many / one - 1.0).abs() <= 1e-10,
@@ -343,7 +332,7 @@ fn cross_ply_cantilever_bends_with_laminate_theory_stiffness() {
             2,
         ),
     ] {
-        let delta = tip_deflection(&strip(l, b, h, nx, ny, element, &layer_tables(&m, h / 4.0, &angles), force));
+        let delta = tip_deflection(&strip([l, b, h], nx, ny, element, &layer_tables(&m, h / 4.0, &angles), force));
         let err = delta / reference - 1.0;
         eprintln!("cross-ply {element:?}: δ = {delta:.6e}, CLT {reference:.6e} (shear part {shear:.2e}), {err:+.3e}");
         assert!(err.abs() < 0.01, "{element}: δ = {delta:e}, CLT {reference:e}, error {err:+.3e}");
@@ -447,7 +436,7 @@ fn bad_layered_sections_are_refused_with_the_cause() {
     let m = lamina();
     let good = layer_tables(&m, 0.0005, &[0.0, 90.0, 90.0, 0.0]);
     let err = |element: &str, material: &str| {
-        strip(0.2, 0.02, 0.002, 4, 1, element, material, -1.0)
+        strip([0.2, 0.02, 0.002], 4, 1, element, material, -1.0)
             .build()
             .err()
             .expect("refused")
