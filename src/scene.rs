@@ -6,8 +6,9 @@
 //! `scenes/` for examples and the README for the reference of every field.
 
 use ancf_core::element::{Edge, ElementLoad};
-use ancf_core::geometry::BilinearQuad;
+use ancf_core::geometry::{BilinearQuad, ReferenceMap, TaperedQuad};
 use ancf_core::interpolation::Functional;
+use ancf_core::laminate::{Layer, Orthotropic, Section};
 use ancf_core::material::Elastic;
 use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
@@ -72,8 +73,12 @@ pub struct GeometrySpec {
     /// `rectangle`, `four-area`: width along `y` [m].
     #[serde(default)]
     pub ly: Option<Spanned<f64>>,
-    /// Plate or shell thickness `h` [m].
+    /// Plate or shell thickness `h` [m] (at `x = 0` with `thickness_east`).
     pub thickness: Spanned<f64>,
+    /// A variable thickness: the thickness at `x = lx` [m], linear in `x` from `thickness` at
+    /// `x = 0` (`rectangle` only; continuum energy, whose nodal slopes `r_z` carry it).
+    #[serde(default)]
+    pub thickness_east: Option<Spanned<f64>>,
     /// `four-area` only: the aspect ratio of the elements of the north-west area (at least
     /// `lx/ly`, the uniform layout).
     #[serde(default)]
@@ -145,17 +150,119 @@ impl ElementSpec {
     }
 }
 
-/// An isotropic linear elastic material.
+/// An isotropic linear elastic material (`young`, `poisson`), or a layered section of
+/// orthotropic layers (`[[material.layer]]` entries, bottom to top; continuum energy only).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
-    /// Young's modulus `E` [Pa].
-    pub young: Spanned<f64>,
-    /// Poisson's ratio `ν` (−1 < ν < 0.5).
-    pub poisson: Spanned<f64>,
-    /// Mass density `ρ` [kg/m³] (needed by gravity loads and by eigen analyses; default 0).
+    /// Young's modulus `E` [Pa] (isotropic material; not with `layer`).
+    #[serde(default)]
+    pub young: Option<Spanned<f64>>,
+    /// Poisson's ratio `ν` (−1 < ν < 0.5; isotropic material; not with `layer`).
+    #[serde(default)]
+    pub poisson: Option<Spanned<f64>>,
+    /// Mass density `ρ` [kg/m³] (needed by gravity loads and by eigen analyses; default 0; one
+    /// value for the whole section).
     #[serde(default)]
     pub density: Option<Spanned<f64>>,
+    /// The layers of a layered section, bottom (`ζ = −1`) to top, as `[[material.layer]]`
+    /// tables: `thickness`, `angle` (fibre angle in degrees from the element's `x` axis about
+    /// the normal, default 0) and either `young`, `poisson` (isotropic) or the nine
+    /// orthotropic constants `e1, e2, e3, nu12, nu13, nu23, g12, g13, g23`; the thicknesses
+    /// must add up to `geometry.thickness`.
+    #[serde(default)]
+    pub layer: Option<Spanned<Vec<LayerSpec>>>,
+}
+
+/// One layer of a layered section (`[[material.layer]]`).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LayerSpec {
+    /// Layer thickness [m].
+    pub thickness: f64,
+    /// Fibre angle [degrees] of the material axis 1 from the element's `x` axis.
+    #[serde(default)]
+    pub angle: f64,
+    /// Isotropic: Young's modulus.
+    #[serde(default)]
+    pub young: Option<f64>,
+    /// Isotropic: Poisson's ratio.
+    #[serde(default)]
+    pub poisson: Option<f64>,
+    /// Orthotropic: `E₁`.
+    #[serde(default)]
+    pub e1: Option<f64>,
+    /// Orthotropic: `E₂`.
+    #[serde(default)]
+    pub e2: Option<f64>,
+    /// Orthotropic: `E₃`.
+    #[serde(default)]
+    pub e3: Option<f64>,
+    /// Orthotropic: `ν₁₂`.
+    #[serde(default)]
+    pub nu12: Option<f64>,
+    /// Orthotropic: `ν₁₃`.
+    #[serde(default)]
+    pub nu13: Option<f64>,
+    /// Orthotropic: `ν₂₃`.
+    #[serde(default)]
+    pub nu23: Option<f64>,
+    /// Orthotropic: `G₁₂`.
+    #[serde(default)]
+    pub g12: Option<f64>,
+    /// Orthotropic: `G₁₃`.
+    #[serde(default)]
+    pub g13: Option<f64>,
+    /// Orthotropic: `G₂₃`.
+    #[serde(default)]
+    pub g23: Option<f64>,
+}
+
+impl LayerSpec {
+    /// The layer's material: isotropic from `young`, `poisson`, or orthotropic from all nine
+    /// constants (a mix, or a missing constant, is an error naming it).
+    pub fn material(&self) -> Result<Orthotropic, String> {
+        let ortho = [
+            ("e1", self.e1),
+            ("e2", self.e2),
+            ("e3", self.e3),
+            ("nu12", self.nu12),
+            ("nu13", self.nu13),
+            ("nu23", self.nu23),
+            ("g12", self.g12),
+            ("g13", self.g13),
+            ("g23", self.g23),
+        ];
+        let m = match (self.young, self.poisson) {
+            (Some(e), Some(nu)) => {
+                if let Some((k, _)) = ortho.iter().find(|(_, v)| v.is_some()) {
+                    return Err(format!(
+                        "give either young, poisson (isotropic) or the orthotropic constants, not both ({k})"
+                    ));
+                }
+                if !(nu > -1.0 && nu < 0.5) {
+                    return Err(format!("poisson = {nu}: must satisfy -1 < poisson < 0.5"));
+                }
+                Orthotropic::isotropic(e, nu)
+            }
+            (None, None) => {
+                let mut v = [0.0; 9];
+                for (slot, (k, x)) in v.iter_mut().zip(ortho) {
+                    *slot = x.ok_or_else(|| {
+                        format!("orthotropic constant {k} missing (give e1, e2, e3, nu12, nu13, nu23, g12, g13, g23)")
+                    })?;
+                }
+                Orthotropic {
+                    young: [v[0], v[1], v[2]],
+                    poisson: [v[3], v[4], v[5]],
+                    shear: [v[6], v[7], v[8]],
+                }
+            }
+            _ => return Err("an isotropic layer needs both young and poisson".into()),
+        };
+        m.validate()?;
+        Ok(m)
+    }
 }
 
 /// A support: coordinate kinds fixed on a node set or point.
@@ -382,6 +489,10 @@ struct Validated {
     variant: Arc<dyn Variant>,
     options: ParsedOptions,
     shape: MeshShape,
+    /// A layered section (`[[material.layer]]`).
+    section: Option<Section>,
+    /// A thickness linear in `x`: `(h(lx), lx)` (`geometry.thickness_east`).
+    taper: Option<(f64, f64)>,
 }
 
 impl SceneFile {
@@ -451,21 +562,88 @@ impl SceneFile {
         Ok(x)
     }
 
-    /// The validated material.
+    /// The validated layered section (`None` for an isotropic material); the layer
+    /// thicknesses must add up to `thickness` (relative 1e-9).
+    pub fn section(&self, thickness: f64) -> Result<Option<Section>, SceneError> {
+        let Some(spec) = &self.scene.material.layer else {
+            return Ok(None);
+        };
+        let mut layers = Vec::new();
+        for (k, l) in spec.get_ref().iter().enumerate() {
+            let material = l
+                .material()
+                .or_else(|e| self.err(spec.span(), format!("material.layer[{k}]: {e}")))?;
+            layers.push(Layer {
+                thickness: l.thickness,
+                angle: l.angle.to_radians(),
+                material,
+            });
+        }
+        let section =
+            Section::new(layers).or_else(|e| self.err(spec.span(), format!("material.layer: {e}")))?;
+        let total = section.thickness();
+        if (total - thickness).abs() > 1e-9 * thickness {
+            return self.err(
+                spec.span(),
+                format!(
+                    "material.layer: the layer thicknesses add up to {total}, not geometry.thickness = {thickness}"
+                ),
+            );
+        }
+        Ok(Some(section))
+    }
+
+    /// The validated material (for a layered section, an isotropic stand-in that carries
+    /// the density: `E` the largest layer modulus, `ν = 0`; the elements take the section).
     pub fn material(&self) -> Result<Elastic, SceneError> {
         let m = &self.scene.material;
-        let young = self.magnitude(&m.young, "material.young")?;
-        let nu = *m.poisson.get_ref();
+        if let Some(layers) = &m.layer {
+            if let Some(v) = m.young.as_ref().or(m.poisson.as_ref()) {
+                return self.err(
+                    v.span(),
+                    "material.young and material.poisson do not apply to a layered section (give them per [[material.layer]])",
+                );
+            }
+            let young = layers
+                .get_ref()
+                .iter()
+                .flat_map(|l| [l.young, l.e1, l.e2, l.e3])
+                .flatten()
+                .filter(|e| e.is_finite() && *e > 0.0)
+                .fold(0.0f64, f64::max);
+            return Ok(Elastic {
+                young: if young > 0.0 { young } else { 1.0 },
+                poisson: 0.0,
+                density: self.density()?,
+            });
+        }
+        let (Some(young), Some(poisson)) = (&m.young, &m.poisson) else {
+            return self.err(
+                0..0,
+                "[material] needs young and poisson (an isotropic material) or [[material.layer]] entries",
+            );
+        };
+        let young = self.magnitude(young, "material.young")?;
+        let nu = *poisson.get_ref();
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
             return self.err(
-                m.poisson.span(),
+                poisson.span(),
                 format!(
                     "material.poisson = {nu}: Poisson's ratio must satisfy -1 < poisson < 0.5 \
                      (0.5 is incompressible; the plane-stress and 3-D constitutive matrices are singular)"
                 ),
             );
         }
-        let density = match &m.density {
+        Ok(Elastic {
+            young,
+            poisson: nu,
+            density: self.density()?,
+        })
+    }
+
+    fn density(&self) -> Result<f64, SceneError> {
+        let m = &self.scene.material;
+        Ok(match &m.density {
             Some(d) => {
                 let x = *d.get_ref();
                 if !(x.is_finite() && x >= 0.0) {
@@ -474,12 +652,24 @@ impl SceneFile {
                 x
             }
             None => 0.0,
-        };
-        Ok(Elastic {
-            young,
-            poisson: nu,
-            density,
         })
+    }
+
+    /// The variable thickness `(h(lx), lx)` of `geometry.thickness_east` (`None`: uniform).
+    fn taper(&self) -> Result<Option<(f64, f64)>, SceneError> {
+        let g = &self.scene.geometry;
+        let Some(h1) = &g.thickness_east else {
+            return Ok(None);
+        };
+        let h1 = self.positive(h1, "geometry.thickness_east")?;
+        if g.kind.get_ref() != "rectangle" {
+            return self.err(
+                g.kind.span(),
+                "geometry.thickness_east applies to kind = \"rectangle\" only",
+            );
+        }
+        let lx = *self.required_spanned(&g.lx, "geometry.lx")?.get_ref();
+        Ok(Some((h1, lx)))
     }
 
     /// The validated numbers of `[geometry]` and `[mesh]`, without building the mesh.
@@ -893,6 +1083,8 @@ impl SceneFile {
         let variant = self.variant(registry)?;
         let options = self.element_options(variant.as_ref(), registry)?;
         let shape = self.mesh_shape()?;
+        let section = self.section(shape.thickness)?;
+        let taper = self.taper()?;
         self.check_analysis(&material)?;
         self.check_output()?;
         // The names of sets and points do not depend on the element counts (nor on the
@@ -909,6 +1101,8 @@ impl SceneFile {
             variant,
             options,
             shape,
+            section,
+            taper,
         };
         let mut b = ModelBuilder::new();
         for p in &probe.nodes {
@@ -1000,25 +1194,39 @@ impl SceneFile {
         for (e, quad) in mesh.quads.iter().enumerate() {
             mesh.check_layout(e, variant.nodes(), 1e-9)
                 .or_else(|m| self.err(self.variant_span(), m))?;
-            let geometry = BilinearQuad {
-                corners: quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0)),
-                half_thickness: 0.5 * h,
-            };
-            let patch = surface.as_ref().map(|s| {
-                let (lo, hi) = (mesh.nodes[quad[0]], mesh.nodes[quad[2]]);
-                SurfacePatch {
-                    surface: s,
-                    u: [lo[0], hi[0]],
-                    v: [lo[1], hi[1]],
-                    half_thickness: 0.5 * h,
+            let corners = quad.map(|n| Vector3::new(mesh.nodes[n][0], mesh.nodes[n][1], 0.0));
+            let (patch, tapered, uniform);
+            let map: &dyn ReferenceMap = match (&surface, v.taper) {
+                (Some(s), _) => {
+                    let (lo, hi) = (mesh.nodes[quad[0]], mesh.nodes[quad[2]]);
+                    patch = SurfacePatch {
+                        surface: s,
+                        u: [lo[0], hi[0]],
+                        v: [lo[1], hi[1]],
+                        half_thickness: 0.5 * h,
+                    };
+                    &patch
                 }
-            });
+                (None, Some((h1, lx))) => {
+                    tapered = TaperedQuad {
+                        corners,
+                        half_thickness: corners.map(|c| 0.5 * (h + (h1 - h) * c.x / lx)),
+                        nominal_thickness: h,
+                    };
+                    &tapered
+                }
+                (None, None) => {
+                    uniform = BilinearQuad {
+                        corners,
+                        half_thickness: 0.5 * h,
+                    };
+                    &uniform
+                }
+            };
             let reference = ReferenceElement {
-                map: match &patch {
-                    Some(p) => p,
-                    None => &geometry,
-                },
+                map,
                 material,
+                section: v.section.as_ref(),
             };
             let element = variant
                 .build(&reference, options, registry)
@@ -1232,6 +1440,7 @@ impl SceneFile {
                 None => &geometry,
             },
             material: v.material,
+            section: v.section.as_ref(),
         };
         let t = Instant::now();
         let (element, bytes) =

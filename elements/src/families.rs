@@ -11,6 +11,16 @@ use ancf_core::geometry::StripLengths;
 use ancf_core::interpolation::Interpolation;
 use serde::{Deserialize, Serialize};
 
+/// The refusal of a layered section by an energy without through-thickness quadrature.
+const LAYERED_NEEDS_CONTINUUM: &str =
+    "layered sections ([[material.layer]]) need the continuum energy (shell family, energy = \"continuum\"): \
+     the thin-plate and midplane energies integrate the thickness in closed form for one isotropic layer";
+
+/// The refusal of a variable thickness by an energy that takes the thickness as a constant.
+const TAPER_NEEDS_CONTINUUM: &str =
+    "a variable thickness (geometry.thickness_east) needs the continuum energy (shell family, energy = \
+     \"continuum\"), whose nodal transverse slopes carry the thickness";
+
 /// Thin gradient-deficient plates: nodal positions and in-plane slopes, the Kirchhoff
 /// energy of thesis eq. 6.18–6.21.
 #[derive(Clone, Copy, Debug, Default)]
@@ -40,6 +50,12 @@ impl Family for ThinPlateFamily {
         options: &ThinPlateOptions,
         _: &Registry,
     ) -> Result<Box<dyn Element>, String> {
+        if reference.section.is_some() {
+            return Err(LAYERED_NEEDS_CONTINUUM.into());
+        }
+        if reference.map.varies_in_thickness() {
+            return Err(TAPER_NEEDS_CONTINUUM.into());
+        }
         // Nodal slopes along the element's parameter lines (unit tangents on a curved map):
         // the same at a node shared by curved neighbours, whatever their nominal sizes.
         let ([l, w, h], q0) = reference.coordinates_node_local::<I>();
@@ -195,8 +211,13 @@ impl Family for ShellFamily {
         let ([l, w, h], q0) = reference.coordinates::<I>();
         let m = reference.material;
         match (options.midplane(), options.continuum(registry)?) {
+            (Some(_), _) if reference.section.is_some() => Err(LAYERED_NEEDS_CONTINUUM.into()),
+            (Some(_), _) if reference.map.varies_in_thickness() => Err(TAPER_NEEDS_CONTINUUM.into()),
             (Some(so), _) => Ok(Box::new(shell::<I>(m, h, l, w, q0, so)?)),
-            (None, Some(co)) => continuum::<I>(m, h, l, w, q0, co),
+            (None, Some(co)) => match reference.section {
+                Some(section) => continuum::<I>(section, h, l, w, q0, co),
+                None => continuum::<I>(m, h, l, w, q0, co),
+            },
             (None, None) => unreachable!("the energy is midplane or continuum"),
         }
     }
