@@ -52,9 +52,13 @@
 
 #![warn(missing_docs)]
 
+pub mod arclength;
 pub mod linear;
 pub mod newton;
 
+pub use arclength::{
+    solve_arc_length, ArcLengthError, ArcLengthOptions, EquilibriumPath, LimitPoint, PathPoint, StopReason,
+};
 pub use linear::{
     LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
     SupernodalMode,

@@ -657,11 +657,11 @@ pub struct Progress {
     pub residual_norm: f64,
 }
 
-fn norm(v: &[f64]) -> f64 {
+pub(crate) fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
@@ -675,7 +675,7 @@ struct StepFailure {
     unknowns: Vec<usize>,
 }
 
-fn linear_kind(e: LinearSolverError) -> SolveErrorKind {
+pub(crate) fn linear_kind(e: LinearSolverError) -> SolveErrorKind {
     match e {
         LinearSolverError::SingularTangent { .. } => SolveErrorKind::SingularTangent(e.to_string()),
         _ => SolveErrorKind::LinearSolver(e.to_string()),
@@ -723,7 +723,7 @@ struct Scales {
     f0_w: f64,
 }
 
-fn wnorm(v: &[f64], w: &[f64]) -> f64 {
+pub(crate) fn wnorm(v: &[f64], w: &[f64]) -> f64 {
     v.iter()
         .zip(w)
         .map(|(x, s)| (x * s) * (x * s))
@@ -731,7 +731,7 @@ fn wnorm(v: &[f64], w: &[f64]) -> f64 {
         .sqrt()
 }
 
-fn wnorm_inv(v: &[f64], w: &[f64]) -> f64 {
+pub(crate) fn wnorm_inv(v: &[f64], w: &[f64]) -> f64 {
     v.iter()
         .zip(w)
         .map(|(x, s)| (x / s) * (x / s))
@@ -739,7 +739,7 @@ fn wnorm_inv(v: &[f64], w: &[f64]) -> f64 {
         .sqrt()
 }
 
-fn relative(x: f64, scale: f64) -> f64 {
+pub(crate) fn relative(x: f64, scale: f64) -> f64 {
     if scale > 0.0 {
         x / scale
     } else if x == 0.0 {
