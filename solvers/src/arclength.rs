@@ -179,7 +179,8 @@ pub struct PathPoint {
     /// Negative pivots of the tangent's `LDLᵀ` at the point (= negative eigenvalues;
     /// `None` when `LU` was used).
     pub negative_pivots: Option<usize>,
-    /// `‖W r‖₂ / s(λ)` at the point.
+    /// `‖W r‖₂ / s(λ)` at the point (at an unloaded reference start: `‖W r‖₂ / ‖W F_ext‖₂`,
+    /// the round-off of the reference state against the load).
     pub relative_residual: f64,
 }
 
@@ -593,19 +594,31 @@ pub fn solve_arc_length(
         path
     };
 
-    // The start: equilibrium at λ = 0 (the reference state itself without dead loads or
-    // prescribed motion; otherwise Newton's iterations from it at λ = 0).
+    // The start: the reference state when it is in equilibrium at λ = 0 (its residual,
+    // round-off of the reference geometry, is negligible against the external load);
+    // otherwise (dead loads, prescribed motion) Newton's iterations from it at λ = 0.
     let mut lambda = 0.0;
-    let (mut du, mut dl) = (vec![0.0; n], 0.0);
-    let start = match t.correct(
-        Constraint::Load { target: 0.0 },
-        &mut u,
-        &mut lambda,
-        &mut du,
-        &mut dl,
-    ) {
-        Ok(c) => c,
-        Err(kind) => return fail(kind, finish(path, &t, &u)),
+    let start_residual = relative(wnorm(&t.r, &t.w), f_ext_w);
+    let start = if start_residual <= options.newton.residual_tolerance {
+        if let Err(e) = t.solver.factorize(&t.k) {
+            return fail(linear_kind(e), finish(path, &t, &u));
+        }
+        Converged {
+            iterations: 0,
+            relative_residual: start_residual,
+        }
+    } else {
+        let (mut du, mut dl) = (vec![0.0; n], 0.0);
+        match t.correct(
+            Constraint::Load { target: 0.0 },
+            &mut u,
+            &mut lambda,
+            &mut du,
+            &mut dl,
+        ) {
+            Ok(c) => c,
+            Err(kind) => return fail(kind, finish(path, &t, &u)),
+        }
     };
     path.points.push(PathPoint {
         load_factor: lambda,
