@@ -50,6 +50,13 @@
 //! the unknown, never as NaN. [`LinearSolverStats`] counts symbolic analyses and numeric
 //! factorizations.
 
+//! # Arc-length continuation
+//!
+//! [`solve_arc_length`] traces the equilibrium path `r(u, λ) = 0` past limit points with
+//! `λ` as an unknown and a spherical/cylindrical arc-length constraint, Newton's method on
+//! the bordered system (one `LDLᵀ` of the exact tangent, two solves per iteration) and
+//! adaptive arc length; see [`arclength`].
+
 #![warn(missing_docs)]
 
 pub mod arclength;

@@ -183,3 +183,23 @@ fn linear_system_reaches_the_target_exactly() {
         "{x} {y}"
     );
 }
+
+#[test]
+fn a_failed_continuation_returns_the_path_so_far() {
+    let t = truss();
+    let mut options = ArcLengthOptions::default();
+    options.newton.stepping.max_steps = 4;
+    let e = solve_arc_length(&t, &options).unwrap_err();
+    assert!(matches!(e.kind, SolveErrorKind::MaxSteps { steps: 4 }), "{e}");
+    assert_eq!(e.path.points.len(), 5, "the start and four converged steps");
+    assert_eq!(e.path.stop, None);
+    assert_eq!(e.path.unknowns[1], e.path.points[4].unknowns[1]);
+    // Too few corrections allowed: every attempt fails, Δs is cut to its minimum.
+    let mut options = ArcLengthOptions::default();
+    options.newton.max_iterations = 1;
+    options.newton.residual_tolerance = 1e-14;
+    options.min_step_ratio = 1e-2;
+    let e = solve_arc_length(&t, &options).unwrap_err();
+    assert!(matches!(e.kind, SolveErrorKind::StepBelowMinimum { .. }), "{e}");
+    assert!(e.to_string().contains("last load factor"), "{e}");
+}
