@@ -38,8 +38,10 @@
 //! solved by block elimination with **one** factorization of `K_T` and two solves,
 //! `K_T a = −r` and `K_T b = F_ext`: `δu = a + δλ b`,
 //! `δλ = −(g + 2 Δuᵀ D a) / (2 Δuᵀ D b + 2 ψ² ‖F‖²_W Δλ)`. The bordered matrix stays
-//! regular at a limit point, where `K_T` alone is singular, so convergence remains
-//! quadratic there. A point is converged by the same tests as a Newton load step
+//! regular at a limit point, where `K_T` alone is singular; the block elimination needs
+//! `K_T` regular at the iterates themselves, which only fails when an iterate falls
+//! exactly on the limit point (the linear solver then reports it and the step is cut).
+//! Limit points are located afterwards from the path ([`EquilibriumPath::limit_points`]). A point is converged by the same tests as a Newton load step
 //! ([`NewtonOptions::residual_tolerance`], [`NewtonOptions::increment_tolerance`],
 //! [`NewtonOptions::convergence`]) applied to `r(u, λ)` and `δu`; the constraint itself
 //! only parameterizes the path (every point satisfying the equilibrium tests lies on it)
