@@ -56,9 +56,17 @@
 //! symbolic analysis also computed once). Singular tangents are reported as errors naming
 //! the unknown, never as NaN. [`LinearSolverStats`] counts symbolic analyses and numeric
 //! factorizations.
+//!
+//! # Arc-length continuation
+//!
+//! [`solve_arc_length`] traces the equilibrium path `r(u, λ) = 0` past limit points with
+//! `λ` as an unknown and a spherical/cylindrical arc-length constraint, Newton's method on
+//! the bordered system (one `LDLᵀ` of the exact tangent, two solves per iteration) and
+//! adaptive arc length; see [`arclength`].
 
 #![warn(missing_docs)]
 
+pub mod arclength;
 pub mod dynamics;
 pub mod eigen;
 pub mod linear;
@@ -66,6 +74,9 @@ pub mod linear_static;
 pub mod newton;
 
 pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
+pub use arclength::{
+    solve_arc_length, ArcLengthError, ArcLengthOptions, EquilibriumPath, LimitPoint, PathPoint, StopReason,
+};
 pub use linear::{
     LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
     SupernodalMode,
