@@ -5,7 +5,10 @@ use crate::scene::{BuiltScene, SceneFile};
 use ancf_core::interpolation::Functional;
 use ancf_core::model::Model;
 use ancf_core::system::StaticSystem;
-use ancf_solvers::{solve_static_controlled, Progress, SolveControl, SolveErrorKind, SolveReport};
+use ancf_solvers::{
+    solve_linear, solve_static_controlled, LinearSolverError, LinearStaticError, LinearStaticReport, Progress,
+    SolveControl, SolveError, SolveErrorKind, SolveReport, StaticSolution,
+};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -89,6 +92,10 @@ pub struct RunResult {
     pub newton_iterations: usize,
     pub load_steps: usize,
     pub newton: SolveReport,
+    /// `kind = "linear"`: the linear analysis's report (the accuracy of its solve and, for
+    /// information, the nonlinear residual of the linear state); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub linear: Option<LinearStaticReport>,
     pub timings: RunTimings,
     /// Peak resident memory of the process [bytes] (Linux `VmHWM`), if available.
     pub peak_memory_bytes: Option<u64>,
@@ -106,6 +113,23 @@ impl RunResult {
                 "  {name}: displacement = [{:.6e}, {:.6e}, {:.6e}] (scene length unit)\n",
                 p.displacement[0], p.displacement[1], p.displacement[2]
             );
+        }
+        if let Some(l) = &self.linear {
+            s += &format!(
+                "  linear analysis: solved with one factorization (relative residual of the linear \
+                 system {:.1e}), {:.3} s; the linear state's nonlinear residual is {:.2e} of the load \
+                 (small-displacement answer: run kind = \"static\" for the nonlinear one)\n",
+                l.linear_residual,
+                self.timings.build + self.timings.solve + self.timings.output,
+                l.relative_nonlinear_residual
+            );
+            for w in &self.warnings {
+                s += &format!("  WARNING ({}): {}\n", w.kind, w.message);
+            }
+            if let Some(e) = &self.error {
+                s += &format!("  error: {e}\n");
+            }
+            return s;
         }
         let status = match self.status {
             RunStatus::Converged => "converged".to_string(),
@@ -502,8 +526,13 @@ pub fn solve_cancellable(
 ) -> (RunResult, Vec<f64>) {
     let model = &built.model;
     let t = Instant::now();
+    let mut linear = None;
     let outcome = match preflight(built) {
         Err(m) => Err(m),
+        Ok(()) if file.scene.analysis.kind.get_ref() == "linear" => {
+            let solved = solve_linear(model, &file.scene.analysis.newton.linear);
+            Ok(linear_outcome(solved, model, &mut linear))
+        }
         Ok(()) => {
             let control = SolveControl { observer, cancel };
             Ok(solve_static_controlled(
@@ -608,6 +637,7 @@ pub fn solve_cancellable(
         newton_iterations: report.total_iterations,
         load_steps: report.converged_steps,
         newton: report,
+        linear,
         timings: RunTimings {
             build: build_seconds,
             solve: solve_seconds,
@@ -619,6 +649,47 @@ pub fn solve_cancellable(
         peak_memory_bytes: peak_memory_bytes(),
     };
     (result, q)
+}
+
+/// A linear analysis's result in the form of a static solve's: one factorization, no
+/// iterations or load steps (`report` totals stay zero), its own report in `linear`.
+#[allow(clippy::result_large_err)]
+fn linear_outcome(
+    solved: Result<ancf_solvers::LinearStaticSolution, LinearStaticError>,
+    model: &Model,
+    linear: &mut Option<LinearStaticReport>,
+) -> Result<StaticSolution, SolveError> {
+    match solved {
+        Ok(s) => {
+            let report = SolveReport {
+                seconds: s.report.seconds,
+                linear: s.report.linear.clone(),
+                warnings: s.report.warnings.clone(),
+                ..SolveReport::default()
+            };
+            let solution = StaticSolution {
+                unknowns: s.unknowns,
+                load_factor: 1.0,
+                residual_norm: s.report.nonlinear_residual_norm,
+                report,
+            };
+            *linear = Some(s.report);
+            Ok(solution)
+        }
+        Err(e) => {
+            let unknowns = match &e {
+                LinearStaticError::Linear(LinearSolverError::SingularTangent { unknown: Some(i), .. }) => vec![*i],
+                _ => Vec::new(),
+            };
+            Err(SolveError {
+                kind: SolveErrorKind::LinearSolver(e.to_string()),
+                last_converged_load_factor: 0.0,
+                last_converged_unknowns: model.initial_unknowns(),
+                report: SolveReport::default(),
+                unknowns,
+            })
+        }
+    }
 }
 
 /// The deformed shape resampled on `m × m` cells per element.

@@ -314,7 +314,9 @@ pub struct LoadSpec {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysisSpec {
-    /// `static` (the default): nonlinear equilibrium at the full load; `eigen`: natural
+    /// `static` (the default): nonlinear equilibrium at the full load; `linear`: the
+    /// small-displacement solution `K(q₀) Δu = F` (one factorization; the first Newton
+    /// iterate, `ancf_solvers::linear_static`; only `[analysis.newton.linear]` applies); `eigen`: natural
     /// frequencies `K φ = ω² M φ` (about the reference, or the loaded equilibrium with
     /// `prestress = true`); `dynamic`: implicit time integration (generalized-α).
     #[serde(default = "default_kind")]
@@ -357,7 +359,7 @@ pub struct AnalysisSpec {
 }
 
 /// The analysis kinds a scene may ask for.
-pub const ANALYSIS_KINDS: [&str; 3] = ["static", "eigen", "dynamic"];
+pub const ANALYSIS_KINDS: [&str; 4] = ["static", "linear", "eigen", "dynamic"];
 
 fn default_kind() -> Spanned<String> {
     Spanned::new(0..0, "static".to_string())

@@ -169,3 +169,32 @@ fn singular_reference_tangent_is_an_error() {
     let e = solve_linear(&built.model, &LinearSolverOptions::default()).unwrap_err();
     assert!(e.to_string().contains("singular"), "{e}");
 }
+
+/// `analysis.kind = "linear"` in a scene runs the linear analysis: the reported corner
+/// deflection is the library's linear solution bit for bit, the run says it is linear
+/// (its report is present, Newton's totals are zero), and it differs from the nonlinear
+/// run of the same scene by the (small) geometric nonlinearity of B5 at F = 100 N.
+#[test]
+fn linear_kind_in_a_scene() {
+    let edits = [("nx = 8", "nx = 4"), ("ny = 8", "ny = 4")];
+    let mut linear_edits = edits.to_vec();
+    linear_edits.push(("kind = \"static\"", "kind = \"linear\""));
+    let linear_scene = scene_with("b5-thin-sd.toml", &linear_edits);
+    let r = ancf_tests::scenes::solve_scene(&linear_scene);
+    assert!(r.converged, "{:?}", r.error);
+    let report = r.linear.as_ref().expect("a linear report");
+    assert!(report.linear_residual < 1e-10);
+    assert_eq!((r.newton_iterations, r.load_steps), (0, 0));
+    let built = b5_thin();
+    let lin = solve_linear(&built.model, &LinearSolverOptions::default()).unwrap();
+    let q = built.model.coordinates(&lin.unknowns);
+    let node = built.mesh.points["ne"];
+    let w = built.model.node_position(&q, node).unwrap().z
+        - built.model.node_position(built.model.reference_coordinates(), node).unwrap().z;
+    assert_eq!(r.points["ne"].displacement[2].to_bits(), w.to_bits());
+    let nonlinear = ancf_tests::scenes::solve_scene(&scene_with("b5-thin-sd.toml", &edits));
+    let d = nonlinear.points["ne"].displacement[2];
+    let rel = (w / d - 1.0).abs();
+    eprintln!("B5 4 × 4 corner deflection: linear {w:.6e}, nonlinear {d:.6e} ({rel:.2e})");
+    assert!(rel > 1e-6 && rel < 1e-2, "linear {w:e} vs nonlinear {d:e}");
+}
