@@ -418,10 +418,21 @@ struct ShiftInvert<'a> {
     solver: SparseSymmetricSolver,
     applications: usize,
     mx: Vec<f64>,
+    /// `K − σM` in pattern order.
+    shifted: Vec<f64>,
+    /// Whether the factorization currently holds a Sturm probe instead of `K − σM`.
+    probed: bool,
 }
 
 impl ShiftInvert<'_> {
     fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), EigenError> {
+        if self.probed {
+            // A Sturm count re-used the factorization: restore K − σM.
+            self.solver
+                .factorize(&self.shifted)
+                .map_err(|e| linear_err("re-factorizing K − σM", e))?;
+            self.probed = false;
+        }
         sparse_matvec(self.pattern, self.m, x, &mut self.mx);
         self.applications += 1;
         self.solver
@@ -450,12 +461,16 @@ impl ShiftInvert<'_> {
         (coef, nrm)
     }
 
-    /// Eigenvalues below `tau` by the inertia of `K − τ M`, if an `LDLᵀ` was accepted.
-    fn count_below(&self, k: &[f64], tau: f64) -> Option<usize> {
+    /// Eigenvalues below `tau` by the inertia of `K − τ M`, if an `LDLᵀ` was accepted (the
+    /// same symbolic analysis, one numeric factorization).
+    fn count_below(&mut self, k: &[f64], tau: f64) -> Option<usize> {
         let values: Vec<f64> = k.iter().zip(self.m).map(|(a, b)| a - tau * b).collect();
-        let mut solver = SparseSymmetricSolver::new(self.pattern, LinearSolverOptions::default()).ok()?;
-        solver.factorize(&values).ok()?;
-        solver.negative_pivots()
+        self.probed = true;
+        self.solver.factorize(&values).ok()?;
+        if self.solver.uses_lu() {
+            return None;
+        }
+        self.solver.negative_pivots()
     }
 }
 
@@ -484,6 +499,8 @@ fn lanczos(
         solver,
         applications: 0,
         mx: vec![0.0; n],
+        shifted,
+        probed: false,
     };
     let b = options.block_size.min(n);
     let max_dim = if options.max_subspace > 0 {
