@@ -333,6 +333,13 @@ pub fn run_study_file(
                     .collect();
                 let case_path = PathBuf::from(format!("{} [{}]", base_path.display(), label.join(", ")));
                 let file = SceneFile::parse(&case_path, text).map_err(|e| e.to_string())?;
+                if file.scene.analysis.kind.get_ref() != "static" {
+                    return Err(format!(
+                        "{}: a study sweeps static scenes; analysis.kind = \"{}\" runs with `ancf run`",
+                        case_path.display(),
+                        file.scene.analysis.kind.get_ref()
+                    ));
+                }
                 // One thread per case: timings comparable across cases.
                 // One thread per case, timings comparable across cases: every worker of the
                 // outer pool keeps one single-thread pool for all its cases (a new pool per
