@@ -333,9 +333,9 @@ pub fn run_study_file(
                     .collect();
                 let case_path = PathBuf::from(format!("{} [{}]", base_path.display(), label.join(", ")));
                 let file = SceneFile::parse(&case_path, text).map_err(|e| e.to_string())?;
-                if file.scene.analysis.kind.get_ref() != "static" {
+                if !matches!(file.scene.analysis.kind.get_ref().as_str(), "static" | "linear") {
                     return Err(format!(
-                        "{}: a study sweeps static scenes; analysis.kind = \"{}\" runs with `ancf run`",
+                        "{}: a study sweeps static (or linear) scenes; analysis.kind = \"{}\" runs with `ancf run`",
                         case_path.display(),
                         file.scene.analysis.kind.get_ref()
                     ));
