@@ -6,8 +6,8 @@ use ancf_core::interpolation::Functional;
 use ancf_core::model::Model;
 use ancf_core::system::StaticSystem;
 use ancf_solvers::{
-    solve_linear, solve_static_controlled, LinearSolverError, LinearStaticError, LinearStaticReport, Progress,
-    SolveControl, SolveError, SolveErrorKind, SolveReport, StaticSolution,
+    solve_linear, solve_static_controlled, LinearSolverError, LinearStaticError, LinearStaticReport,
+    Progress, SolveControl, SolveError, SolveErrorKind, SolveReport, StaticSolution,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -678,7 +678,9 @@ fn linear_outcome(
         }
         Err(e) => {
             let unknowns = match &e {
-                LinearStaticError::Linear(LinearSolverError::SingularTangent { unknown: Some(i), .. }) => vec![*i],
+                LinearStaticError::Linear(LinearSolverError::SingularTangent {
+                    unknown: Some(i), ..
+                }) => vec![*i],
                 _ => Vec::new(),
             };
             Err(SolveError {

@@ -784,12 +784,19 @@ impl SceneFile {
     }
 
     /// `geometry.<field>` of the flat kinds, required.
-    fn required_spanned<'a>(&self, v: &'a Option<Spanned<f64>>, field: &str) -> Result<&'a Spanned<f64>, SceneError> {
+    fn required_spanned<'a>(
+        &self,
+        v: &'a Option<Spanned<f64>>,
+        field: &str,
+    ) -> Result<&'a Spanned<f64>, SceneError> {
         match v {
             Some(x) => Ok(x),
             None => self.err(
                 self.scene.geometry.kind.span(),
-                format!("geometry.kind = \"{}\" needs {field}", self.scene.geometry.kind.get_ref()),
+                format!(
+                    "geometry.kind = \"{}\" needs {field}",
+                    self.scene.geometry.kind.get_ref()
+                ),
             ),
         }
     }

@@ -73,10 +73,10 @@ pub mod linear;
 pub mod linear_static;
 pub mod newton;
 
-pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
 pub use arclength::{
     solve_arc_length, ArcLengthError, ArcLengthOptions, EquilibriumPath, LimitPoint, PathPoint, StopReason,
 };
+pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
 pub use linear::{
     LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
     SupernodalMode,

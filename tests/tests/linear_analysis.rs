@@ -190,7 +190,11 @@ fn linear_kind_in_a_scene() {
     let q = built.model.coordinates(&lin.unknowns);
     let node = built.mesh.points["ne"];
     let w = built.model.node_position(&q, node).unwrap().z
-        - built.model.node_position(built.model.reference_coordinates(), node).unwrap().z;
+        - built
+            .model
+            .node_position(built.model.reference_coordinates(), node)
+            .unwrap()
+            .z;
     assert_eq!(r.points["ne"].displacement[2].to_bits(), w.to_bits());
     let nonlinear = ancf_tests::scenes::solve_scene(&scene_with("b5-thin-sd.toml", &edits));
     let d = nonlinear.points["ne"].displacement[2];
