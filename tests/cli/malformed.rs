@@ -131,7 +131,7 @@ const CASES: &[Case] = &[
     case(
         "geometry-kind",
         &[("kind = \"rectangle\"", "kind = \"circle\"")],
-        &["geometry.kind = \"circle\"", "\"rectangle\" or \"four-area\""],
+        &["geometry.kind = \"circle\"", "\"rectangle\", \"four-area\", \"annulus\", \"cylinder\" or \"sphere\""],
         Some("kind = \"circle\""),
     ),
     // Types and syntax: the field named, in words.
