@@ -234,9 +234,9 @@ const CASES: &[Case] = &[
     ),
     case(
         "analysis-kind",
-        &[("kind = \"static\"", "kind = \"dynamic\"")],
-        &["analysis.kind = \"dynamic\"", "only \"static\""],
-        Some("kind = \"dynamic\""),
+        &[("kind = \"static\"", "kind = \"modal\"")],
+        &["analysis.kind = \"modal\"", "must be one of \"static\", \"linear\", \"eigen\", \"dynamic\""],
+        Some("kind = \"modal\""),
     ),
     // Output settings: out of range is an error, never clamped silently.
     case(
@@ -276,7 +276,7 @@ const CASES: &[Case] = &[
     case(
         "load-kind",
         &[("kind = \"point\"", "kind = \"pressure\"")],
-        &["load[0].kind = \"pressure\"", "point, line, surface or gravity"],
+        &["load[0].kind = \"pressure\"", "point, line, surface, gravity or moment"],
         Some("kind = \"pressure\""),
     ),
     case(
