@@ -1379,7 +1379,7 @@ impl SceneFile {
                 }
                 "moment" => {
                     let a = at()?;
-                    let node = self.point(&mesh, a, &field("at"))?;
+                    let node = self.point(mesh, a, &field("at"))?;
                     moments.push((i, node, vector(&l.moment, "moment")?));
                 }
                 "surface" => {

@@ -52,9 +52,9 @@ pub struct AnnulusSector {
     pub inner_radius: f64,
     /// Outer radius `b`.
     pub outer_radius: f64,
-    /// First polar angle `θ₀` [rad].
+    /// First polar angle `θ₀` (rad).
     pub angle_start: f64,
-    /// Last polar angle `θ₁` [rad].
+    /// Last polar angle `θ₁` (rad).
     pub angle_end: f64,
 }
 
@@ -89,9 +89,9 @@ pub struct CylinderPanel {
     pub radius: f64,
     /// Length along `x`.
     pub length: f64,
-    /// First angle `φ₀` [rad].
+    /// First angle `φ₀` (rad).
     pub angle_start: f64,
-    /// Last angle `φ₁` [rad].
+    /// Last angle `φ₁` (rad).
     pub angle_end: f64,
 }
 
@@ -120,9 +120,9 @@ impl Surface for CylinderPanel {
 pub struct SpherePatch {
     /// Radius `R`.
     pub radius: f64,
-    /// Longitudes `[φ₀, φ₁]` [rad].
+    /// Longitudes `[φ₀, φ₁]` (rad).
     pub longitude: [f64; 2],
-    /// Latitudes `[θ₀, θ₁]` [rad] (within `(−π/2, π/2)`: the poles are singular points of
+    /// Latitudes `[θ₀, θ₁]` (rad) (within `(−π/2, π/2)`: the poles are singular points of
     /// the map).
     pub latitude: [f64; 2],
 }

@@ -52,9 +52,9 @@ use std::time::Instant;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsOptions {
-    /// Time step `h` [s].
+    /// Time step `h` (s).
     pub time_step: f64,
-    /// End time [s] (the integration starts at `t = 0`).
+    /// End time (s) (the integration starts at `t = 0`).
     pub end_time: f64,
     /// Spectral radius at infinite frequency `ρ∞ ∈ [0, 1]` (1: no numerical dissipation,
     /// the midpoint rule; default 0.9).
@@ -155,7 +155,7 @@ impl GeneralizedAlpha {
 /// The state at one instant.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct DynamicState {
-    /// Time [s].
+    /// Time (s).
     pub time: f64,
     /// Unknowns `d`.
     #[serde(skip)]
@@ -171,7 +171,7 @@ pub struct DynamicState {
 /// Energies and iteration count after a step.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct StepEnergy {
-    /// Time [s].
+    /// Time (s).
     pub time: f64,
     /// Kinetic energy `½ vᵀ M v`.
     pub kinetic: f64,
@@ -202,9 +202,9 @@ pub struct DynamicSolution {
     pub iterations: usize,
     /// Numeric factorizations (mass matrix once, then one per Newton iteration).
     pub factorizations: usize,
-    /// Wall time [s].
+    /// Wall time (s).
     pub seconds: f64,
-    /// Wall time per step [s].
+    /// Wall time per step (s).
     pub seconds_per_step: f64,
     /// Steps accepted at the residual's round-off floor (the Newton correction at the
     /// round-off level of `d`, the residual within [`ROUND_OFF_FACTOR`] of
@@ -236,7 +236,7 @@ fn abs_matvec_norm(pattern: &ancf_core::system::SparsityPattern, values: &[f64],
 pub struct DynamicsError {
     /// What failed and why.
     pub message: String,
-    /// The time of the last completed step [s].
+    /// The time of the last completed step (s).
     pub time: f64,
 }
 

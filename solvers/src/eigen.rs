@@ -57,7 +57,7 @@ pub enum EigenMethod {
 pub struct EigenOptions {
     /// Number of modes, rigid-body modes included (a free body has six; default 10).
     pub modes: usize,
-    /// Frequency [Hz] around which the modes are sought (`ω² = (2π shift)²`); omitted: the
+    /// Frequency (Hz) around which the modes are sought (`ω² = (2π shift)²`); omitted: the
     /// lowest modes (a shift below the spectrum is chosen automatically).
     pub shift: Option<f64>,
     /// `auto` (default), `dense` or `sparse`.
@@ -122,7 +122,7 @@ impl EigenOptions {
 pub struct Mode {
     /// `λ = ω²` [1/s²] (negative: an unstable direction of a prestressed state).
     pub omega_squared: f64,
-    /// `f = sign(λ) √|λ| / 2π` [Hz].
+    /// `f = sign(λ) √|λ| / 2π` (Hz).
     pub frequency: f64,
     /// Whether this is a zero-energy mode — a rigid-body mode, or a spurious mode of an
     /// under-integrated element (`|λ|` at round-off level, see
@@ -152,9 +152,9 @@ pub struct EigenSolution {
     /// Sparse path: whether the Sturm (inertia) count confirmed that no eigenvalue in the
     /// range of the returned ones was missed.
     pub sturm_verified: bool,
-    /// Assembly of `K` and `M` [s].
+    /// Assembly of `K` and `M` (s).
     pub assembly_seconds: f64,
-    /// Factorization and eigensolution [s].
+    /// Factorization and eigensolution (s).
     pub solve_seconds: f64,
 }
 

@@ -131,7 +131,10 @@ const CASES: &[Case] = &[
     case(
         "geometry-kind",
         &[("kind = \"rectangle\"", "kind = \"circle\"")],
-        &["geometry.kind = \"circle\"", "\"rectangle\", \"four-area\", \"annulus\", \"cylinder\" or \"sphere\""],
+        &[
+            "geometry.kind = \"circle\"",
+            "\"rectangle\", \"four-area\", \"annulus\", \"cylinder\" or \"sphere\"",
+        ],
         Some("kind = \"circle\""),
     ),
     // Types and syntax: the field named, in words.
@@ -235,7 +238,10 @@ const CASES: &[Case] = &[
     case(
         "analysis-kind",
         &[("kind = \"static\"", "kind = \"modal\"")],
-        &["analysis.kind = \"modal\"", "must be one of \"static\", \"linear\", \"eigen\", \"dynamic\""],
+        &[
+            "analysis.kind = \"modal\"",
+            "must be one of \"static\", \"linear\", \"eigen\", \"dynamic\"",
+        ],
         Some("kind = \"modal\""),
     ),
     // Output settings: out of range is an error, never clamped silently.
@@ -276,7 +282,10 @@ const CASES: &[Case] = &[
     case(
         "load-kind",
         &[("kind = \"point\"", "kind = \"pressure\"")],
-        &["load[0].kind = \"pressure\"", "point, line, surface, gravity or moment"],
+        &[
+            "load[0].kind = \"pressure\"",
+            "point, line, surface, gravity or moment",
+        ],
         Some("kind = \"pressure\""),
     ),
     case(
