@@ -387,7 +387,7 @@ fn run_eigen(
     force: bool,
     quiet: bool,
 ) -> Result<ExitCode, String> {
-    let options = file.scene.analysis.eigen.clone().unwrap_or_default();
+    let options = file.scene.analysis.eigen_options();
     let files = ancf::modal::output_files(&options);
     let names: Vec<&str> = files.iter().map(String::as_str).collect();
     let names = if file.scene.output.vtu {

@@ -156,7 +156,7 @@ pub fn solve_modes(
     build_seconds: f64,
 ) -> (ModalResult, Option<EigenSolution>, Vec<f64>) {
     let model = &built.model;
-    let options = file.scene.analysis.eigen.clone().unwrap_or_default();
+    let options = file.scene.analysis.eigen_options();
     let density = file.material().map(|m| m.density).unwrap_or(0.0);
     let mut timings = ModalTimings {
         build: build_seconds,

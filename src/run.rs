@@ -41,7 +41,9 @@ pub enum RunStatus {
     /// Written before the solve starts: a `result.json` still saying so belongs to a run
     /// that was killed (or is still going).
     Running,
-    /// The full load was reached.
+    /// The full load was reached (nonlinear equilibrium to the requested tolerances; for
+    /// `analysis = "linear"`, the linear system solved to its backward-error tolerance — not
+    /// nonlinear equilibrium).
     Converged,
     /// The solve stopped with an error; the state is the last converged one.
     Failed,
@@ -62,6 +64,9 @@ pub struct RunWarning {
 pub struct RunResult {
     /// `running` (written before solving), `converged`, `failed` or `interrupted`.
     pub status: RunStatus,
+    /// `static` (nonlinear equilibrium) or `linear` (the small-displacement solution), so
+    /// that `converged` is read for what it means.
+    pub analysis: String,
     /// Version of the program that wrote this file.
     pub program_version: String,
     /// `fnv1a64:` hash of the scene file's text, to tie the result to its input.
@@ -616,6 +621,7 @@ pub fn solve_cancellable(
     let seconds = report.seconds;
     let result = RunResult {
         status,
+        analysis: file.scene.analysis.kind.get_ref().clone(),
         program_version: PROGRAM_VERSION.to_string(),
         scene_hash: text_hash(&file.source),
         units: UNITS_NOTE.to_string(),

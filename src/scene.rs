@@ -361,6 +361,14 @@ pub struct AnalysisSpec {
 /// The analysis kinds a scene may ask for.
 pub const ANALYSIS_KINDS: [&str; 4] = ["static", "linear", "eigen", "dynamic"];
 
+impl AnalysisSpec {
+    /// The eigensolver settings: `[analysis.eigen]`, or the documented defaults of
+    /// [`EigenOptions`] when the table is omitted.
+    pub fn eigen_options(&self) -> EigenOptions {
+        self.eigen.clone().unwrap_or_default()
+    }
+}
+
 fn default_kind() -> Spanned<String> {
     Spanned::new(0..0, "static".to_string())
 }
