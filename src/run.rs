@@ -90,8 +90,11 @@ pub struct RunResult {
     /// equilibrium, LU fallbacks, output failures.
     pub warnings: Vec<RunWarning>,
     pub points: BTreeMap<String, PointResult>,
-    /// Total support reaction force on the positions (sum over fixed position coordinates).
+    /// Total support reaction force on the positions (sum over fixed position coordinates);
+    /// for a linear analysis, from the linearized equations (`Model::linearized_residual`).
     pub reaction_force: [f64; 3],
+    /// Strain energy of the returned state; for a linear analysis the linear energy
+    /// `½ Δqᵀ K₀ Δq` (`Model::linearized_energy`).
     pub elastic_energy: f64,
     pub external_work: f64,
     pub newton_iterations: usize,
@@ -602,7 +605,16 @@ pub fn solve_cancellable(
     }
     let mut reaction = [0.0; 3];
     let mut external_work = 0.0;
-    if let Ok(res) = model.global_residual(&q, lambda) {
+    // A linear analysis reports the reactions and the energy of its own (linearized)
+    // equations: the nonlinear residual of a linear state is its small-deflection error and
+    // its reactions would not balance the loads.
+    let is_linear = file.scene.analysis.kind.get_ref() == "linear";
+    let residual = if is_linear {
+        model.linearized_residual(&q, lambda)
+    } else {
+        model.global_residual(&q, lambda)
+    };
+    if let Ok(res) = residual {
         for (k, v) in model.nodal_vectors().iter().enumerate() {
             if v.functional() == Functional::new(0, 0, 0) {
                 for (a, r) in reaction.iter_mut().enumerate() {
@@ -617,7 +629,12 @@ pub fn solve_cancellable(
             external_work += lambda * f * (q[c] - q0[c]);
         }
     }
-    let elastic_energy = model.energy_of(&q).unwrap_or(f64::NAN);
+    let elastic_energy = if is_linear {
+        model.linearized_energy(&q)
+    } else {
+        model.energy_of(&q)
+    }
+    .unwrap_or(f64::NAN);
     let seconds = report.seconds;
     let result = RunResult {
         status,

@@ -32,7 +32,10 @@ pub enum Paths {
 #[serde(deny_unknown_fields)]
 pub struct Axis {
     pub name: String,
-    /// TOML path(s) into the base scene, e.g. `"element.variant"` or `["mesh.nx", "mesh.ny"]`.
+    /// TOML path(s) into the base scene, e.g. `"element.variant"` or `["mesh.nx", "mesh.ny"]`,
+    /// set to each value. Without a path (and without `scale_loads`) every value is a table
+    /// of its own paths and values, e.g. `{ element = { variant = "shell8" }, "analysis.kind"
+    /// = "linear" }`: one value of the axis may then change several parts of the scene.
     #[serde(default)]
     pub path: Option<Paths>,
     /// Multiply every load of the scene by the value instead.
@@ -116,6 +119,53 @@ fn one() -> usize {
     1
 }
 
+impl Study {
+    /// The scene of one case: the base scene with the value of every axis applied (its
+    /// path(s) set, or its own paths for a path-less axis, or the loads scaled), in axis
+    /// order. `values` holds one value per axis. This is the one place that says what a
+    /// case is: `ancf study` and the regression tests of the published numbers build their
+    /// cases here.
+    ///
+    /// # Errors
+    /// A value that cannot be applied (a path through a non-table, an index out of range,
+    /// a load factor that is not a number, a path-less value that is not a table).
+    pub fn case_scene(&self, base: &Value, values: &[Value]) -> Result<Value, String> {
+        if values.len() != self.axes.len() {
+            return Err(format!("{} values for {} axes", values.len(), self.axes.len()));
+        }
+        let mut scene = base.clone();
+        for (a, v) in self.axes.iter().zip(values) {
+            if a.scale_loads {
+                let f = as_f64(v).ok_or_else(|| format!("axis {}: {v} is not a number", a.name))?;
+                scale_loads(&mut scene, f)?;
+            }
+            match &a.path {
+                Some(Paths::One(p)) => set_path(&mut scene, p, v.clone())?,
+                Some(Paths::Many(ps)) => {
+                    for p in ps {
+                        set_path(&mut scene, p, v.clone())?;
+                    }
+                }
+                None if a.scale_loads => {}
+                None => match v {
+                    Value::Table(t) => {
+                        for (p, x) in t {
+                            set_path(&mut scene, p, x.clone())?;
+                        }
+                    }
+                    other => {
+                        return Err(format!(
+                            "axis {}: {other} is not a table of paths and values (the axis has no path)",
+                            a.name
+                        ))
+                    }
+                },
+            }
+        }
+        Ok(scene)
+    }
+}
+
 /// One solved case.
 #[derive(Clone, Debug)]
 pub struct CaseResult {
@@ -177,13 +227,11 @@ fn scale_loads(root: &mut Value, factor: f64) -> Result<(), String> {
     };
     for l in loads {
         if let Value::Table(t) = l {
-            for key in ["force", "force_per_length", "force_per_area", "acceleration"] {
+            for key in ["force", "force_per_length", "force_per_area", "acceleration", "moment"] {
                 if let Some(Value::Array(v)) = t.get_mut(key) {
                     for x in v.iter_mut() {
-                        let f = x
-                            .as_float()
-                            .or_else(|| x.as_integer().map(|i| i as f64))
-                            .unwrap_or(0.0);
+                        let f = as_f64(x)
+                            .ok_or_else(|| format!("scale_loads: load {key} component {x} is not a number"))?;
                         *x = Value::Float(f * factor);
                     }
                 }
@@ -242,9 +290,9 @@ pub fn run_study_file(
                 a.values.len()
             ));
         }
-        if a.path.is_none() && !a.scale_loads {
+        if a.path.is_none() && !a.scale_loads && a.values.iter().any(|v| !v.is_table()) {
             return Err(format!(
-                "{}: axis \"{}\" needs a path or scale_loads = true",
+                "{}: axis \"{}\" needs a path, scale_loads = true, or values that are tables of paths and values",
                 path.display(),
                 a.name
             ));
@@ -308,22 +356,7 @@ pub fn run_study_file(
         cases
             .par_iter()
             .map(|values| {
-                let mut scene = base.clone();
-                for (a, v) in study.axes.iter().zip(values) {
-                    if a.scale_loads {
-                        let f = as_f64(v).ok_or_else(|| format!("axis {}: {v} is not a number", a.name))?;
-                        scale_loads(&mut scene, f)?;
-                    }
-                    match &a.path {
-                        Some(Paths::One(p)) => set_path(&mut scene, p, v.clone())?,
-                        Some(Paths::Many(ps)) => {
-                            for p in ps {
-                                set_path(&mut scene, p, v.clone())?;
-                            }
-                        }
-                        None => {}
-                    }
-                }
+                let scene = study.case_scene(&base, values)?;
                 let text = toml::to_string(&scene).map_err(|e| e.to_string())?;
                 let label: Vec<String> = study
                     .axes
@@ -392,6 +425,82 @@ pub fn run_study_file(
     let results: Vec<CaseResult> = results.into_iter().collect::<Result<_, _>>()?;
     let total = t_all.elapsed().as_secs_f64();
     write_outputs(&study, path, &out_dir, &stem, &results, jobs, total)
+}
+
+/// Whether each series converges monotonically under mesh refinement: for a study with an
+/// axis named `mesh` of at least three values, the cases of each series (every other axis
+/// fixed), in the order of their unknowns, and the signs of the successive changes of the
+/// quantity. A series is monotone when every change has the same sign (changes below 1e-9
+/// of the value count as either sign: round-off, not a trend).
+fn mesh_convergence(study: &Study, results: &[CaseResult], key: &dyn Fn(&CaseResult) -> String) -> Option<String> {
+    let mesh = study.axes.iter().position(|a| a.name == "mesh")?;
+    if study.axes[mesh].values.len() < 3 {
+        return None;
+    }
+    let mut groups: BTreeMap<String, Vec<&CaseResult>> = BTreeMap::new();
+    for r in results.iter().filter(|r| r.converged) {
+        groups.entry(key(r)).or_default().push(r);
+    }
+    let mut table = Table::new(&[
+        "series",
+        "meshes",
+        "changes under refinement",
+        "monotone",
+        "finest value",
+        "last change (rel.)",
+    ]);
+    for (label, mut cases) in groups {
+        cases.sort_by_key(|r| r.unknowns);
+        if cases.len() < 3 {
+            continue;
+        }
+        let finest = cases[cases.len() - 1].quantity;
+        let signs: Vec<i8> = cases
+            .windows(2)
+            .map(|w| {
+                let d = w[1].quantity - w[0].quantity;
+                if d.abs() <= 1e-9 * finest.abs() {
+                    0
+                } else {
+                    d.signum() as i8
+                }
+            })
+            .collect();
+        let monotone = !(signs.contains(&1) && signs.contains(&-1));
+        let direction = if !monotone {
+            "no".to_string()
+        } else if signs.iter().all(|&x| x == 0) {
+            "yes (constant)".to_string()
+        } else {
+            // Of the magnitude: a deflection growing in size converges from below.
+            let growing = signs.iter().any(|&x| x as f64 * finest.signum() > 0.0);
+            format!("yes ({})", if growing { "|value| increasing" } else { "|value| decreasing" })
+        };
+        let pattern: Vec<&str> = signs
+            .iter()
+            .map(|&x| match x {
+                1 => "+",
+                -1 => "−",
+                _ => "0",
+            })
+            .collect();
+        let previous = cases[cases.len() - 2].quantity;
+        let meshes: Vec<String> = cases.iter().map(|r| study.axes[mesh].label(&r.values[mesh])).collect();
+        table.push(vec![
+            label,
+            meshes.join(", "),
+            pattern.join(" "),
+            direction,
+            fmt_sig(finest, 6),
+            fmt_sig((finest - previous).abs() / finest.abs(), 3),
+        ]);
+    }
+    Some(format!(
+        "## Monotone convergence\n\nPer series, the signs of the successive changes of the quantity as the \
+         mesh is refined (`+`: the quantity grows, `−`: it falls, `0`: a change below 1e-9 of the value), and \
+         whether they all agree.\n\n{}\n",
+        table.to_markdown()
+    ))
 }
 
 fn matches(when: &BTreeMap<String, Value>, study: &Study, values: &[Value]) -> bool {
@@ -672,6 +781,9 @@ fn write_outputs(
     }
     md += &table.to_markdown();
     md += "\n";
+    if let Some(summary) = mesh_convergence(study, results, &|r| key(r, true)) {
+        md += &summary;
+    }
     std::fs::write(out_dir.join(format!("{stem}.md")), md).map_err(|e| e.to_string())?;
     std::fs::write(out_dir.join(format!("{stem}.csv")), table.to_csv()).map_err(|e| e.to_string())?;
     let failed = results.iter().filter(|r| !r.converged).count();

@@ -457,6 +457,58 @@ impl Model {
         Ok(r)
     }
 
+    /// The internal forces of the linearized model at all coordinates,
+    /// `Q_int(q₀) + K(q₀) (q − q₀)`, element by element from the exact element tangents at
+    /// `q₀ = coordinates(initial_unknowns())`, the reference with the prescribed values
+    /// applied: the state the linear analysis linearizes about (its first Newton iterate).
+    fn linearized_internal_force(&self, q: &[f64]) -> Result<Vec<f64>, SystemError> {
+        let q_lin = self.coordinates(&self.initial_unknowns());
+        let mut r = vec![0.0; q.len()];
+        for (e, me) in self.elements.iter().enumerate() {
+            let q0 = self.element_coordinates(e, &q_lin);
+            let n = q0.len();
+            let dq: Vec<f64> = me.coords.iter().map(|c| q[*c] - q_lin[*c]).collect();
+            let mut fe = vec![0.0; n];
+            let mut ke = vec![0.0; n * n];
+            me.element
+                .force_and_tangent(&q0, &mut fe, &mut ke)
+                .map_err(|err| SystemError {
+                    message: format!("element {e}: {err}"),
+                })?;
+            for (a, c) in me.coords.iter().enumerate() {
+                r[*c] += fe[a] + (0..n).map(|b| ke[a * n + b] * dq[b]).sum::<f64>();
+            }
+        }
+        Ok(r)
+    }
+
+    /// [`Model::global_residual`] of the linearized model (the linear analysis's
+    /// equations): `Q_int(q₀) + K(q₀) (q − q₀) − λ F − F_dead` at all coordinates. At the
+    /// free coordinates it vanishes for the linear solution; at fixed coordinates it is the
+    /// reaction of the linear analysis (with opposite sign), which balances the loads
+    /// exactly as the nonlinear reactions do (a rigid translation is in the null space of
+    /// `K(q₀)`), where the nonlinear residual of a linear state would not.
+    pub fn linearized_residual(&self, q: &[f64], lambda: f64) -> Result<Vec<f64>, SystemError> {
+        let mut r = self.linearized_internal_force(q)?;
+        for ((rc, fe), fd) in r.iter_mut().zip(&self.f_ext).zip(&self.f_dead) {
+            *rc -= lambda * fe + fd;
+        }
+        Ok(r)
+    }
+
+    /// The strain energy of the linearized model about a stress-free `q₀` (see
+    /// [`Model::linearized_residual`]), `½ (q − q₀)ᵀ K(q₀) (q − q₀)`: the energy a linear
+    /// analysis reports.
+    pub fn linearized_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
+        let q_lin = self.coordinates(&self.initial_unknowns());
+        let f = self.linearized_internal_force(q)?;
+        Ok(0.5
+            * f.iter()
+                .zip(q.iter().zip(&q_lin))
+                .map(|(fc, (a, b))| fc * (a - b))
+                .sum::<f64>())
+    }
+
     /// Evaluate elements in parallel batches and scatter sequentially (deterministic).
     fn assemble(
         &self,

@@ -202,3 +202,50 @@ fn linear_kind_in_a_scene() {
     eprintln!("B5 4 × 4 corner deflection: linear {w:.6e}, nonlinear {d:.6e} ({rel:.2e})");
     assert!(rel > 1e-6 && rel < 1e-2, "linear {w:e} vs nonlinear {d:e}");
 }
+
+/// A linear run reports the reactions and the energy of its own equations: the support
+/// reactions balance the applied load to round-off (`R + F = 0`: the rigid translations
+/// are in the null space of the reference tangent), and the strain energy is Clapeyron's
+/// `½ F · u` (the linear elastic energy is half the work of the loads). The nonlinear
+/// residual of the linear state does not balance (the linear state is not a nonlinear
+/// equilibrium): on B5 at 24 × 24 it left −0.74 N in x before the reactions were taken
+/// from the linearized equations, which this test catches on the 4 × 4 mesh as well.
+#[test]
+fn linear_reactions_balance_the_load_and_energy_is_clapeyrons() {
+    let edits = [
+        ("nx = 8", "nx = 4"),
+        ("ny = 8", "ny = 4"),
+        ("kind = \"static\"", "kind = \"linear\""),
+    ];
+    let r = ancf_tests::scenes::solve_scene(&scene_with("b5-thin-sd.toml", &edits));
+    assert!(r.converged, "{:?}", r.error);
+    let applied = [0.0, 0.0, -100.0];
+    for a in 0..3 {
+        assert!(
+            (r.reaction_force[a] + applied[a]).abs() <= 1e-9 * 100.0,
+            "reaction {:?} does not balance the load {applied:?}",
+            r.reaction_force
+        );
+    }
+    // External work λ F·(q − q₀) of the point load; for a linear state W = ½ F·u.
+    let clapeyron = 0.5 * r.external_work;
+    let rel = (r.elastic_energy / clapeyron - 1.0).abs();
+    assert!(
+        rel < 1e-9,
+        "linear strain energy {:e} vs ½ F·u {clapeyron:e} ({rel:.1e})",
+        r.elastic_energy
+    );
+    // The nonlinear measures of the same state disagree (a check that the two differ).
+    let built = b5_thin();
+    let lin = solve_linear(&built.model, &LinearSolverOptions::default()).unwrap();
+    let q = built.model.coordinates(&lin.unknowns);
+    let nonlinear_residual = built.model.global_residual(&q, 1.0).unwrap();
+    let linear_residual = built.model.linearized_residual(&q, 1.0).unwrap();
+    let free_max = |res: &[f64]| {
+        (0..q.len())
+            .filter(|c| !built.model.is_fixed(*c))
+            .fold(0.0f64, |m, c| m.max(res[c].abs()))
+    };
+    assert!(free_max(&linear_residual) < 1e-9 * 100.0, "{:e}", free_max(&linear_residual));
+    assert!(free_max(&nonlinear_residual) > 1e-6 * 100.0, "{:e}", free_max(&nonlinear_residual));
+}

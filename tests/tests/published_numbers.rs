@@ -27,7 +27,7 @@
 
 use ancf::run::solve;
 use ancf::scene::SceneFile;
-use ancf::study::{Paths, Study};
+use ancf::study::Study;
 use ancf_core::system::StaticSystem;
 use std::path::{Path, PathBuf};
 use toml::Value;
@@ -66,54 +66,29 @@ impl StudyCases {
     /// `ancf study` builds it: paths set, loads scaled.
     fn scene(&self, labels: &[&str]) -> SceneFile {
         assert_eq!(labels.len(), self.study.axes.len());
-        let mut scene = self.base.clone();
-        for (axis, want) in self.study.axes.iter().zip(labels) {
-            let shown = |i: usize, v: &Value| match &axis.labels {
-                Some(l) => l[i].clone(),
-                None => match v {
-                    Value::String(s) => s.clone(),
-                    other => other.to_string(),
-                },
-            };
-            let (_, value) = axis
-                .values
-                .iter()
-                .enumerate()
-                .find(|(i, v)| shown(*i, v) == *want)
-                .unwrap_or_else(|| panic!("axis {}: no value labelled {want}", axis.name));
-            if axis.scale_loads {
-                let f = value.as_float().unwrap();
-                for load in scene["load"].as_array_mut().unwrap() {
-                    for key in ["force", "force_per_length", "force_per_area", "acceleration"] {
-                        if let Some(Value::Array(v)) = load.get_mut(key) {
-                            for x in v.iter_mut() {
-                                let old = x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).unwrap();
-                                *x = Value::Float(old * f);
-                            }
-                        }
-                    }
-                }
-            }
-            let paths: Vec<&String> = match &axis.path {
-                Some(Paths::One(p)) => vec![p],
-                Some(Paths::Many(ps)) => ps.iter().collect(),
-                None => vec![],
-            };
-            for p in paths {
-                let mut cur = &mut scene;
-                let parts: Vec<&str> = p.split('.').collect();
-                for part in &parts[..parts.len() - 1] {
-                    cur = cur
-                        .as_table_mut()
-                        .unwrap()
-                        .entry(part.to_string())
-                        .or_insert_with(|| Value::Table(Default::default()));
-                }
-                cur.as_table_mut()
-                    .unwrap()
-                    .insert(parts[parts.len() - 1].to_string(), value.clone());
-            }
-        }
+        let values: Vec<Value> = self
+            .study
+            .axes
+            .iter()
+            .zip(labels)
+            .map(|(axis, want)| {
+                let shown = |i: usize, v: &Value| match &axis.labels {
+                    Some(l) => l[i].clone(),
+                    None => match v {
+                        Value::String(s) => s.clone(),
+                        other => other.to_string(),
+                    },
+                };
+                axis.values
+                    .iter()
+                    .enumerate()
+                    .find(|(i, v)| shown(*i, v) == *want)
+                    .unwrap_or_else(|| panic!("axis {}: no value labelled {want}", axis.name))
+                    .1
+                    .clone()
+            })
+            .collect();
+        let scene = self.study.case_scene(&self.base, &values).expect("the case applies");
         SceneFile::parse(&self.base_path, toml::to_string(&scene).unwrap()).expect("valid scene")
     }
 }
@@ -178,7 +153,25 @@ fn solve_case_here(
     let load = model.load_norm();
     let tol = (options.residual_tolerance * load).max(options.absolute_residual_tolerance);
     // The residual at the returned state, element by element (not the solver's assembly).
-    let residual = model.global_residual(&q, r.load_factor).expect("residual");
+    // For a linear analysis the state solves the linearized equations `K₀ Δq = λ F` (its
+    // nonlinear residual is the small-deflection error, not a solver error): their residual
+    // is `K₀ Δq − λ F`, with `K₀ Δq` the central difference of the internal forces along
+    // `Δq` (exact for the quadratic part of the forces; the cubic part leaves a relative
+    // error of order (ε w / h)² ≈ 1e-8 here with ε = 1e-3), independent of the assembly.
+    let residual = if r.analysis == "linear" {
+        let q0 = model.reference_coordinates();
+        let eps = 1e-3;
+        let at = |s: f64| -> Vec<f64> { q0.iter().zip(&q).map(|(a, b)| a + s * (b - a)).collect() };
+        let plus = model.global_residual(&at(eps), r.load_factor).expect("residual");
+        let minus = model.global_residual(&at(-eps), r.load_factor).expect("residual");
+        plus.iter()
+            .zip(&minus)
+            .zip(model.external_load())
+            .map(|((p, m), f)| (p - m) / (2.0 * eps) - r.load_factor * f)
+            .collect()
+    } else {
+        model.global_residual(&q, r.load_factor).expect("residual")
+    };
     let free: Vec<f64> = (0..q.len())
         .filter(|c| !model.is_fixed(*c))
         .map(|c| residual[c])
@@ -702,6 +695,31 @@ const B5_THIN_SD: &[B5Row] = &[
     ("fp48 continuum + EAS ζ", 8, 864, -0.00248537, 0.0306, 3, 1),
     ("fp48 continuum + EAS ζ", 16, 3264, -0.00254634, 0.00677, 3, 1),
     ("fp48 continuum + EAS ζ", 24, 7200, -0.00255308, 0.00414, 3, 1),
+    ("shell12 unmodified", 2, 156, -0.00246582, 0.0382, 3, 1),
+    ("shell12 unmodified", 4, 552, -0.00253589, 0.0108, 3, 1),
+    ("shell12 unmodified", 8, 2064, -0.00255456, 0.00357, 3, 1),
+    ("shell12 unmodified", 16, 7968, -0.00255983, 0.00151, 3, 1),
+    ("shell12 unmodified", 24, 17712, -0.00256164, 8.03e-4, 3, 1),
+    ("shell12 RI εm+γt", 2, 156, -0.00249430, 0.0271, 3, 1),
+    ("shell12 RI εm+γt", 4, 552, -0.00254468, 0.00742, 3, 1),
+    ("shell12 RI εm+γt", 8, 2064, -0.00256078, 0.00114, 3, 1),
+    ("shell12 RI εm+γt", 16, 7968, -0.00256324, 1.78e-4, 3, 1),
+    ("shell12 RI εm+γt", 24, 17712, -0.00256353, 6.67e-5, 3, 1),
+    ("shell16 unmodified", 2, 252, -0.00254086, 0.00891, 3, 1),
+    ("shell16 unmodified", 4, 936, -0.00255269, 0.00429, 3, 1),
+    ("shell16 unmodified", 8, 3600, -0.00255710, 0.00258, 3, 1),
+    ("shell16 unmodified", 16, 14112, -0.00256016, 0.00138, 3, 1),
+    ("shell16 unmodified", 24, 31536, -0.00256177, 7.54e-4, 3, 1),
+    ("shell16 RI εm+γt", 2, 252, -0.00256739, 0.00144, 3, 1),
+    ("shell16 RI εm+γt", 4, 936, -0.00256215, 6.04e-4, 3, 1),
+    ("shell16 RI εm+γt", 8, 3600, -0.00256369, 2.27e-6, 3, 1),
+    ("shell16 RI εm+γt", 16, 14112, -0.00256396, 9.97e-5, 3, 1),
+    ("shell16 RI εm+γt", 24, 31536, -0.00256405, 1.38e-4, 3, 1),
+    ("shell8 RI εm+γt, linear analysis", 2, 96, -0.00254597, 0.00691, 0, 0),
+    ("shell8 RI εm+γt, linear analysis", 4, 336, -0.00255377, 0.00387, 0, 0),
+    ("shell8 RI εm+γt, linear analysis", 8, 1248, -0.00256156, 8.35e-4, 0, 0),
+    ("shell8 RI εm+γt, linear analysis", 16, 4800, -0.00256352, 6.98e-5, 0, 0),
+    ("shell8 RI εm+γt, linear analysis", 24, 10656, -0.00256372, 7.87e-6, 0, 0),
 ];
 
 /// B5 thick-sd (`b5-thick-sd.md`): element label, mesh, unknowns, corner deflection w [m],
@@ -834,11 +852,11 @@ const B5_THIN_LD: &[B5Row] = &[
     ("shell4 continuum ANS+EAS5 (3423-like)", 8, 432, -0.226630, 0.0111, 12, 1),
     ("shell4 continuum ANS+EAS5 (3423-like)", 16, 1632, -0.228154, 0.00443, 12, 1),
     ("shell4 continuum ANS+EAS5 (3423-like)", 24, 3600, -0.228495, 0.00294, 12, 1),
-    ("shell8 continuum ANS+EAS9", 2, 96, -0.142261, 0.379, 61, 3),
-    ("shell8 continuum ANS+EAS9", 4, 336, -0.202838, 0.115, 31, 2),
+    ("shell8 continuum ANS+EAS9", 2, 96, -0.142261, 0.379, 66, 3),
+    ("shell8 continuum ANS+EAS9", 4, 336, -0.202838, 0.115, 32, 2),
     ("shell8 continuum ANS+EAS9", 8, 1248, -0.225956, 0.0140, 12, 1),
     ("shell8 continuum ANS+EAS9", 16, 4800, -0.228547, 0.00272, 12, 1),
-    ("shell8 continuum ANS+EAS9", 24, 10656, -0.228741, 0.00187, 19, 2),
+    ("shell8 continuum ANS+EAS9", 24, 10656, -0.228741, 0.00187, 20, 2),
     ("shell9 continuum MITC9+EAS9", 2, 120, -0.146779, 0.360, 13, 1),
     ("shell9 continuum MITC9+EAS9", 4, 432, -0.203242, 0.113, 12, 1),
     ("shell9 continuum MITC9+EAS9", 8, 1632, -0.226029, 0.0137, 12, 1),
@@ -888,7 +906,7 @@ const B5_THICK_LD: &[B5Row] = &[
     ("shell9 RI εm+γt", 2, 120, -0.349276, 0.00647, 7, 1),
     ("shell9 RI εm+γt", 4, 432, -0.352248, 0.00198, 7, 1),
     ("shell9 RI εm+γt", 8, 1632, -0.354113, 0.00729, 7, 1),
-    ("shell9 RI εm+γt", 16, 6336, -0.371619, 0.0571, 32, 2),
+    ("shell9 RI εm+γt", 16, 6336, -0.371619, 0.0571, 28, 2),
     ("shell9 RI εm+γt", 24, 14112, -0.363790, 0.0348, 11, 1),
     ("shell4 unmodified", 2, 36, -0.0880378, 0.750, 5, 1),
     ("shell4 unmodified", 4, 120, -0.180725, 0.486, 6, 1),
