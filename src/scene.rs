@@ -1077,6 +1077,14 @@ impl SceneFile {
             })
     }
 
+    /// Every check of [`SceneFile::build`] that needs no mesh and no element (names,
+    /// options, supports, loads and points against a 2 × 2 probe of the same variant), with
+    /// the standard registry: milliseconds, so a study checks all its cases before it
+    /// solves any.
+    pub fn validate_only(&self) -> Result<(), SceneError> {
+        self.validate(&Registry::standard()).map(|_| ())
+    }
+
     /// Build the model with the standard variant registry (validating everything), refusing
     /// a model whose estimated memory exceeds the available memory.
     pub fn build(&self) -> Result<BuiltScene, SceneError> {

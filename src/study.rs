@@ -227,11 +227,18 @@ fn scale_loads(root: &mut Value, factor: f64) -> Result<(), String> {
     };
     for l in loads {
         if let Value::Table(t) = l {
-            for key in ["force", "force_per_length", "force_per_area", "acceleration", "moment"] {
+            for key in [
+                "force",
+                "force_per_length",
+                "force_per_area",
+                "acceleration",
+                "moment",
+            ] {
                 if let Some(Value::Array(v)) = t.get_mut(key) {
                     for x in v.iter_mut() {
-                        let f = as_f64(x)
-                            .ok_or_else(|| format!("scale_loads: load {key} component {x} is not a number"))?;
+                        let f = as_f64(x).ok_or_else(|| {
+                            format!("scale_loads: load {key} component {x} is not a number")
+                        })?;
                         *x = Value::Float(f * factor);
                     }
                 }
@@ -347,6 +354,22 @@ pub fn run_study_file(
     let jobs = jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
         .max(1);
+    // Every case checked before any is solved: a case that cannot run is reported at once,
+    // not after the solves before it.
+    for values in &cases {
+        let scene = study.case_scene(&base, values)?;
+        let text = toml::to_string(&scene).map_err(|e| e.to_string())?;
+        let label: Vec<String> = study
+            .axes
+            .iter()
+            .zip(values)
+            .map(|(a, v)| format!("{}={}", a.name, a.label(v)))
+            .collect();
+        let case_path = PathBuf::from(format!("{} [{}]", base_path.display(), label.join(", ")));
+        SceneFile::parse(&case_path, text)
+            .and_then(|f| f.validate_only())
+            .map_err(|e| format!("{e}\n(no case was solved: every case is checked first)"))?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -362,7 +385,7 @@ pub fn run_study_file(
                     .axes
                     .iter()
                     .zip(values)
-                    .map(|(a, v)| format!("{}={}", a.name, show(v)))
+                    .map(|(a, v)| format!("{}={}", a.name, a.label(v)))
                     .collect();
                 let case_path = PathBuf::from(format!("{} [{}]", base_path.display(), label.join(", ")));
                 let file = SceneFile::parse(&case_path, text).map_err(|e| e.to_string())?;
@@ -432,7 +455,11 @@ pub fn run_study_file(
 /// fixed), in the order of their unknowns, and the signs of the successive changes of the
 /// quantity. A series is monotone when every change has the same sign (changes below 1e-9
 /// of the value count as either sign: round-off, not a trend).
-fn mesh_convergence(study: &Study, results: &[CaseResult], key: &dyn Fn(&CaseResult) -> String) -> Option<String> {
+fn mesh_convergence(
+    study: &Study,
+    results: &[CaseResult],
+    key: &dyn Fn(&CaseResult) -> String,
+) -> Option<String> {
     let mesh = study.axes.iter().position(|a| a.name == "mesh")?;
     if study.axes[mesh].values.len() < 3 {
         return None;
@@ -474,7 +501,14 @@ fn mesh_convergence(study: &Study, results: &[CaseResult], key: &dyn Fn(&CaseRes
         } else {
             // Of the magnitude: a deflection growing in size converges from below.
             let growing = signs.iter().any(|&x| x as f64 * finest.signum() > 0.0);
-            format!("yes ({})", if growing { "|value| increasing" } else { "|value| decreasing" })
+            format!(
+                "yes ({})",
+                if growing {
+                    "|value| increasing"
+                } else {
+                    "|value| decreasing"
+                }
+            )
         };
         let pattern: Vec<&str> = signs
             .iter()
@@ -485,7 +519,10 @@ fn mesh_convergence(study: &Study, results: &[CaseResult], key: &dyn Fn(&CaseRes
             })
             .collect();
         let previous = cases[cases.len() - 2].quantity;
-        let meshes: Vec<String> = cases.iter().map(|r| study.axes[mesh].label(&r.values[mesh])).collect();
+        let meshes: Vec<String> = cases
+            .iter()
+            .map(|r| study.axes[mesh].label(&r.values[mesh]))
+            .collect();
         table.push(vec![
             label,
             meshes.join(", "),

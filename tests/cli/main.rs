@@ -4,6 +4,7 @@
 mod malformed;
 mod modal;
 mod registry;
+mod study;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -246,6 +246,14 @@ fn linear_reactions_balance_the_load_and_energy_is_clapeyrons() {
             .filter(|c| !built.model.is_fixed(*c))
             .fold(0.0f64, |m, c| m.max(res[c].abs()))
     };
-    assert!(free_max(&linear_residual) < 1e-9 * 100.0, "{:e}", free_max(&linear_residual));
-    assert!(free_max(&nonlinear_residual) > 1e-6 * 100.0, "{:e}", free_max(&nonlinear_residual));
+    assert!(
+        free_max(&linear_residual) < 1e-9 * 100.0,
+        "{:e}",
+        free_max(&linear_residual)
+    );
+    assert!(
+        free_max(&nonlinear_residual) > 1e-6 * 100.0,
+        "{:e}",
+        free_max(&nonlinear_residual)
+    );
 }

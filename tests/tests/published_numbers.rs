@@ -88,7 +88,10 @@ impl StudyCases {
                     .clone()
             })
             .collect();
-        let scene = self.study.case_scene(&self.base, &values).expect("the case applies");
+        let scene = self
+            .study
+            .case_scene(&self.base, &values)
+            .expect("the case applies");
         SceneFile::parse(&self.base_path, toml::to_string(&scene).unwrap()).expect("valid scene")
     }
 }
@@ -796,6 +799,26 @@ const B5_THICK_SD: &[B5Row] = &[
     ("fp48 continuum + EAS ζ", 8, 864, -0.00262801, 0.0322, 3, 1),
     ("fp48 continuum + EAS ζ", 16, 3264, -0.00266491, 0.0186, 3, 1),
     ("fp48 continuum + EAS ζ", 24, 7200, -0.00267823, 0.0137, 3, 1),
+    ("shell12 unmodified", 2, 156, -0.00263636, 0.0291, 3, 1),
+    ("shell12 unmodified", 4, 552, -0.00268162, 0.0124, 3, 1),
+    ("shell12 unmodified", 8, 2064, -0.00269746, 0.00661, 3, 1),
+    ("shell12 unmodified", 16, 7968, -0.00270474, 0.00392, 3, 1),
+    ("shell12 unmodified", 24, 17712, -0.00270854, 0.00253, 3, 1),
+    ("shell12 RI εm+γt", 2, 156, -0.00266364, 0.0191, 3, 1),
+    ("shell12 RI εm+γt", 4, 552, -0.00268972, 0.00946, 3, 1),
+    ("shell12 RI εm+γt", 8, 2064, -0.00269843, 0.00625, 3, 1),
+    ("shell12 RI εm+γt", 16, 7968, -0.00270485, 0.00389, 3, 1),
+    ("shell12 RI εm+γt", 24, 17712, -0.00270860, 0.00250, 3, 1),
+    ("shell16 unmodified", 2, 252, -0.00265773, 0.0212, 3, 1),
+    ("shell16 unmodified", 4, 936, -0.00269097, 0.00900, 3, 1),
+    ("shell16 unmodified", 8, 3600, -0.00270611, 0.00342, 3, 1),
+    ("shell16 unmodified", 16, 14112, -0.00271396, 5.31e-4, 3, 1),
+    ("shell16 unmodified", 24, 31536, -0.00271793, 9.31e-4, 3, 1),
+    ("shell16 RI εm+γt", 2, 252, -0.00270381, 0.00427, 3, 1),
+    ("shell16 RI εm+γt", 4, 936, -0.00272126, 0.00216, 3, 1),
+    ("shell16 RI εm+γt", 8, 3600, -0.00273526, 0.00731, 3, 1),
+    ("shell16 RI εm+γt", 16, 14112, -0.00274865, 0.0122, 3, 1),
+    ("shell16 RI εm+γt", 24, 31536, -0.00275640, 0.0151, 3, 1),
 ];
 
 /// B5 thin-ld (`b5-thin-ld.md`): element label, mesh, unknowns, corner deflection w [m],
@@ -949,3 +972,55 @@ const B5_THICK_LD: &[B5Row] = &[
     ("fp48 continuum + EAS ζ", 16, 3264, -0.346743, 0.0137, 7, 1),
     ("fp48 continuum + EAS ζ", 24, 7200, -0.347940, 0.0103, 7, 1),
 ];
+
+/// B3 (`b3.md`), the load case with a reference (P = 0.01 N, the linear closed form):
+/// every row of the document for that load, read from `docs/benchmarks/b3.csv` and solved
+/// again: the inner-edge deflection to its 6 published digits, the error against the
+/// closed form, the unknowns, iterations and steps; and the document's answer to the
+/// thesis's question, monotone convergence under refinement, recomputed from the solved
+/// values (every series grows in magnitude from the coarsest to the finest mesh: the thesis
+/// found non-monotone convergence for its thin elements, Fig. 20 and 24).
+#[test]
+fn b3_published_numbers_reference_load() {
+    let cases = StudyCases::load("b3.study.toml");
+    let reference = cases.reference();
+    let csv = std::fs::read_to_string(scenes_dir().join("../docs/benchmarks/b3.csv")).unwrap();
+    let mut problems = Vec::new();
+    let mut series: std::collections::BTreeMap<String, Vec<(usize, f64)>> = Default::default();
+    for line in csv.lines().skip(1) {
+        let c: Vec<&str> = line.split(',').map(|s| s.trim_matches('"')).collect();
+        let (element, load, mesh) = (c[0], c[1], c[2]);
+        if load != "0.01" {
+            continue;
+        }
+        let unknowns: usize = c[3].parse().unwrap();
+        let w: f64 = c[4].parse().unwrap();
+        let error: f64 = c[6].parse().unwrap();
+        let iterations: usize = c[7].parse().unwrap();
+        let steps: usize = c[8].parse().unwrap();
+        let case = format!("b3 {element} {mesh}");
+        let s = solve_case(
+            &cases.scene(&[element, load, mesh]),
+            "inner-mid",
+            2,
+            &case,
+            &mut problems,
+        );
+        check_digits(&case, "w", s.quantity, w, 6, &mut problems);
+        check_error(&case, s.quantity, reference, error, &mut problems);
+        check_counts(&case, &s, unknowns, iterations, steps, &mut problems);
+        series
+            .entry(element.to_string())
+            .or_default()
+            .push((s.unknowns, s.quantity));
+    }
+    assert_eq!(series.len(), 16, "series of the document");
+    for (element, mut points) in series {
+        points.sort_by_key(|p| p.0);
+        assert_eq!(points.len(), 4, "{element}: meshes");
+        if !points.windows(2).all(|p| p[1].1 < p[0].1) {
+            problems.push(format!("{element}: not monotone under refinement: {points:?}"));
+        }
+    }
+    report(problems);
+}
