@@ -282,7 +282,8 @@ pub struct SupportSpec {
 /// `"line"` (`force_per_length` along the edge `at`), `"surface"` (`force_per_area` on every
 /// element), `"gravity"` (`acceleration`, needs `material.density`) or `"moment"` (`moment`
 /// at the point `at`: generalized forces on the node's slope vectors doing the moment's
-/// work under small rotations about the reference, `ancf_core::moments`).
+/// work at the current slopes, exact at large rotation, `ancf_core::moments::NodalMoment`;
+/// dead, i.e. fixed in space, unless `follower = true`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct LoadSpec {
@@ -303,10 +304,16 @@ pub struct LoadSpec {
     /// `gravity`: the acceleration [m/s²] (with `material.density`).
     #[serde(default)]
     pub acceleration: Option<[f64; 3]>,
-    /// `moment`: the moment `[Mx, My, Mz]` [N m] (small rotations: its work on the
-    /// reference slopes).
+    /// `moment`: the moment `[Mx, My, Mz]` [N m], exact at large rotation: its work on the
+    /// current slopes (at small rotation the work on the reference slopes).
     #[serde(default)]
     pub moment: Option<[f64; 3]>,
+    /// `moment`: `false` (the default): a dead moment, its axis fixed in space; `true`: a
+    /// follower moment, `moment` given at the reference and turning with the node's slope
+    /// frame (`ancf_core::moments`). The two agree about a fixed bending axis (a strip bent
+    /// in its plane) and at small rotation.
+    #[serde(default)]
+    pub follower: Option<bool>,
 }
 
 /// The analysis: static nonlinear equilibrium by Newton's method with exact tangents, or
@@ -1312,7 +1319,7 @@ impl SceneFile {
                 "line" => &["at", "force_per_length"],
                 "surface" => &["force_per_area"],
                 "gravity" => &["acceleration"],
-                "moment" => &["at", "moment"],
+                "moment" => &["at", "moment", "follower"],
                 other => {
                     return self.err(
                         l.kind.span(),
@@ -1330,6 +1337,7 @@ impl SceneFile {
                 ("force_per_area", l.force_per_area.is_some()),
                 ("acceleration", l.acceleration.is_some()),
                 ("moment", l.moment.is_some()),
+                ("follower", l.follower.is_some()),
             ];
             if let Some((name, _)) = present.iter().find(|(n, p)| *p && !allowed.contains(n)) {
                 return self.err(
@@ -1594,9 +1602,10 @@ impl SceneFile {
         Ok(())
     }
 
-    /// Load `i`, a moment at `node`: generalized forces on the node's reference slopes
-    /// (those of the first element holding the node, `elements` listing each element's dofs
-    /// and reference coordinates) by [`ancf_core::moments::moment_on_slopes`].
+    /// Load `i`, a moment at `node`: generalized forces on the node's slopes (those of the
+    /// first element holding the node, `elements` listing each element's dofs and reference
+    /// coordinates) at the current configuration, dead or follower
+    /// ([`ancf_core::moments::NodalMoment`]).
     fn add_moment(
         &self,
         b: &mut ModelBuilder,
@@ -1624,11 +1633,13 @@ impl SceneFile {
             })
             .collect();
         let vectors: Vec<Vector3<f64>> = slopes.iter().map(|s| s.1).collect();
-        let forces = ancf_core::moments::moment_on_slopes(moment, &vectors)
+        let follower = self.scene.loads[i].follower.unwrap_or(false);
+        let load = ancf_core::moments::NodalMoment::new(moment, follower, &vectors)
             .or_else(|m| self.err(span.clone(), format!("load[{i}] (moment): {m}")))?;
-        for ((f, _), force) in slopes.iter().zip(forces) {
-            b.add_generalized_force(node, *f, force);
-        }
+        b.add_configuration_load(
+            slopes.iter().map(|(f, _)| (node, *f)).collect(),
+            Box::new(load),
+        );
         Ok(())
     }
 

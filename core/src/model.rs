@@ -14,6 +14,7 @@
 
 use crate::element::{Element, ElementLoad};
 use crate::interpolation::Functional;
+use crate::load::ConfigurationLoad;
 use crate::system::{AssemblyTimings, SparsityPattern, StaticSystem, SystemError};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -36,6 +37,12 @@ impl NodalVector {
     }
 }
 
+/// A configuration-dependent load and the global coordinates it acts on.
+struct ModelLoad {
+    load: Box<dyn ConfigurationLoad>,
+    coords: Vec<usize>,
+}
+
 struct ModelElement {
     element: Box<dyn Element>,
     /// Global coordinate index of each element coordinate.
@@ -52,6 +59,7 @@ pub struct ModelBuilder {
     nodal_forces: Vec<(usize, Functional, Vector3<f64>)>,
     element_loads: Vec<(usize, ElementLoad)>,
     dead_element_loads: Vec<(usize, ElementLoad)>,
+    configuration_loads: Vec<(Vec<(usize, Functional)>, Box<dyn ConfigurationLoad>)>,
 }
 
 impl ModelBuilder {
@@ -112,6 +120,13 @@ impl ModelBuilder {
     /// An element load applied in full at every load factor (e.g. self weight).
     pub fn add_dead_element_load(&mut self, element: usize, load: ElementLoad) {
         self.dead_element_loads.push((element, load));
+    }
+
+    /// A configuration-dependent load ([`ConfigurationLoad`], e.g. a large-rotation moment)
+    /// acting on the nodal vectors `vectors` (its coordinates `x`, three per vector, in this
+    /// order), scaled by the load factor.
+    pub fn add_configuration_load(&mut self, vectors: Vec<(usize, Functional)>, load: Box<dyn ConfigurationLoad>) {
+        self.configuration_loads.push((vectors, load));
     }
 
     /// Assemble the model: nodal vectors, dof map, loads, sparsity pattern.
@@ -282,8 +297,44 @@ impl ModelBuilder {
                 }
             }
         }
-        let pattern = build_pattern(&elements, &unknown_of, &coord_of_unknown, n_coords);
-        let load_norm = f_ext
+        // Configuration-dependent loads: their coordinates, and their forces at the
+        // reference (for the load norm and the check that they do work).
+        let mut f_ref = f_ext.clone();
+        let mut loads = Vec::with_capacity(self.configuration_loads.len());
+        for (vectors, load) in self.configuration_loads {
+            let what = load.describe();
+            let mut coords = Vec::with_capacity(3 * vectors.len());
+            for (node, f) in &vectors {
+                let v = find_vector(*node, *f, &what)?;
+                coords.extend([3 * v, 3 * v + 1, 3 * v + 2]);
+            }
+            if coords.len() != load.n_coordinates() {
+                return Err(format!(
+                    "{what}: acts on {} coordinates, {} given",
+                    load.n_coordinates(),
+                    coords.len()
+                ));
+            }
+            let x: Vec<f64> = coords.iter().map(|c| values[*c]).collect();
+            let mut fl = vec![0.0; x.len()];
+            load.force(&x, &mut fl).map_err(|m| format!("{what} at the reference: {m}"))?;
+            if fl.iter().zip(&coords).all(|(f, c)| *f == 0.0 || fixed[*c]) && fl.iter().any(|f| *f != 0.0) {
+                return Err(format!(
+                    "{what} acts only on fixed coordinates: it would do no work and only appear as a reaction"
+                ));
+            }
+            for (f, c) in fl.iter().zip(&coords) {
+                f_ref[*c] += f;
+            }
+            loads.push(ModelLoad { load, coords });
+        }
+        let cliques: Vec<&[usize]> = elements
+            .iter()
+            .map(|me| me.coords.as_slice())
+            .chain(loads.iter().map(|l| l.coords.as_slice()))
+            .collect();
+        let pattern = build_pattern(&cliques, &unknown_of, &coord_of_unknown, n_coords);
+        let load_norm = f_ref
             .iter()
             .zip(&unknown_of)
             .filter(|(_, u)| **u != usize::MAX)
@@ -300,25 +351,27 @@ impl ModelBuilder {
             coord_of_unknown,
             f_ext,
             f_dead,
+            loads,
             pattern,
             load_norm,
         })
     }
 }
 
-/// The tangent's pattern: unknowns `i` and `j` are coupled when an element holds both.
-/// Built row by row from the elements of each coordinate with a marker array, so no
+/// The tangent's pattern: unknowns `i` and `j` are coupled when an element (or a
+/// configuration-dependent load) holds both: `cliques` lists the global coordinates of
+/// each. Built row by row from the cliques of each coordinate with a marker array, so no
 /// temporary holds more than the final pattern.
 fn build_pattern(
-    elements: &[ModelElement],
+    elements: &[&[usize]],
     unknown_of: &[usize],
     coord_of_unknown: &[usize],
     n_coords: usize,
 ) -> SparsityPattern {
     let n = coord_of_unknown.len();
     let mut elements_of: Vec<Vec<usize>> = vec![Vec::new(); n_coords];
-    for (e, me) in elements.iter().enumerate() {
-        for &c in &me.coords {
+    for (e, coords) in elements.iter().enumerate() {
+        for &c in coords.iter() {
             elements_of[c].push(e);
         }
     }
@@ -330,7 +383,7 @@ fn build_pattern(
     for (i, &c) in coord_of_unknown.iter().enumerate() {
         row.clear();
         for &e in &elements_of[c] {
-            for &cc in &elements[e].coords {
+            for &cc in elements[e].iter() {
                 let u = unknown_of[cc];
                 if u != usize::MAX && mark[u] != i {
                     mark[u] = i;
@@ -357,6 +410,7 @@ pub struct Model {
     coord_of_unknown: Vec<usize>,
     f_ext: Vec<f64>,
     f_dead: Vec<f64>,
+    loads: Vec<ModelLoad>,
     pattern: SparsityPattern,
     load_norm: f64,
 }
@@ -454,6 +508,11 @@ impl Model {
         for ((rc, fe), fd) in r.iter_mut().zip(&self.f_ext).zip(&self.f_dead) {
             *rc -= lambda * fe + fd;
         }
+        for (l, fl) in self.loads.iter().zip(self.configuration_forces(q)?) {
+            for (c, f) in l.coords.iter().zip(fl) {
+                r[*c] -= lambda * f;
+            }
+        }
         Ok(r)
     }
 
@@ -542,12 +601,85 @@ impl Model {
         for (k, c) in self.coord_of_unknown.iter().enumerate() {
             r[k] -= lambda * self.f_ext[*c] + self.f_dead[*c];
         }
+        if lambda != 0.0 {
+            self.add_configuration_loads(&q, lambda, r, k_values)?;
+        }
         if let Some((i, _)) = r.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(SystemError {
                 message: format!("non-finite residual at unknown {i}"),
             });
         }
         Ok(timings)
+    }
+
+    /// The forces `f(x)` of every configuration-dependent load at `q` (global coordinates),
+    /// at load factor 1, in the order of [`Model::configuration_load_coordinates`].
+    pub fn configuration_forces(&self, q: &[f64]) -> Result<Vec<Vec<f64>>, SystemError> {
+        self.loads
+            .iter()
+            .map(|l| {
+                let x: Vec<f64> = l.coords.iter().map(|c| q[*c]).collect();
+                let mut f = vec![0.0; x.len()];
+                l.load.force(&x, &mut f).map_err(|m| SystemError {
+                    message: format!("{}: {m}", l.load.describe()),
+                })?;
+                Ok(f)
+            })
+            .collect()
+    }
+
+    /// The global coordinates of each configuration-dependent load.
+    pub fn configuration_load_coordinates(&self) -> Vec<&[usize]> {
+        self.loads.iter().map(|l| l.coords.as_slice()).collect()
+    }
+
+    /// Whether the model has a load without a potential (its tangent is then non-symmetric).
+    pub fn has_nonconservative_loads(&self) -> bool {
+        self.loads.iter().any(|l| !l.load.is_conservative())
+    }
+
+    /// `r −= λ f(x)` and `K −= λ ∂f/∂x` of the configuration-dependent loads over the free
+    /// unknowns.
+    fn add_configuration_loads(
+        &self,
+        q: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        mut k_values: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        for l in &self.loads {
+            let n = l.coords.len();
+            let x: Vec<f64> = l.coords.iter().map(|c| q[*c]).collect();
+            let mut f = vec![0.0; n];
+            let mut j = vec![0.0; if k_values.is_some() { n * n } else { 0 }];
+            let res = if k_values.is_some() {
+                l.load.force_and_jacobian(&x, &mut f, &mut j)
+            } else {
+                l.load.force(&x, &mut f)
+            };
+            res.map_err(|m| SystemError {
+                message: format!("{}: {m}", l.load.describe()),
+            })?;
+            for (a, ca) in l.coords.iter().enumerate() {
+                let ua = self.unknown_of[*ca];
+                if ua == usize::MAX {
+                    continue;
+                }
+                r[ua] -= lambda * f[a];
+                if let Some(k) = k_values.as_deref_mut() {
+                    for (b, cb) in l.coords.iter().enumerate() {
+                        let ub = self.unknown_of[*cb];
+                        if ub == usize::MAX {
+                            continue;
+                        }
+                        // The pattern holds every pair of a load's unknowns.
+                        let pos = self.pattern.find(ua, ub).unwrap_or_else(|| unreachable!());
+                        k[pos] -= lambda * j[a * n + b];
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The external load vector (global coordinates) at `λ = 1`.
@@ -602,6 +734,9 @@ impl StaticSystem for Model {
     }
     fn load_norm(&self) -> f64 {
         self.load_norm
+    }
+    fn tangent_is_symmetric(&self) -> bool {
+        !self.has_nonconservative_loads()
     }
 }
 

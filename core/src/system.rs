@@ -1,8 +1,9 @@
 //! The interface between assembled models and solvers.
 //!
 //! A solver crate sees a model only through [`StaticSystem`]: unknowns `u` (the free
-//! coordinates), the residual `r(u, λ) = Q_int(u) − λ F_ext − F_dead` at load factor `λ`,
-//! and its exact tangent `K(u) = ∂r/∂u` on a sparsity pattern built once. Prescribed and
+//! coordinates), the residual `r(u, λ) = Q_int(u) − λ F_ext − F_dead` at load factor `λ`
+//! (`F_ext` depends on `u` for configuration-dependent loads, [`crate::load`], and is
+//! constant otherwise), and its exact tangent `K(u) = ∂r/∂u` on a sparsity pattern built once. Prescribed and
 //! fixed coordinates are eliminated by the model, so `K` is square in the unknowns.
 
 use std::fmt;
@@ -85,6 +86,13 @@ pub trait StaticSystem: Sync {
 
     /// A norm of the external load at `λ = 1`, for relative residual tolerances.
     fn load_norm(&self) -> f64;
+
+    /// Whether the tangent is symmetric (default `true`). A load without a potential (a
+    /// follower moment, [`crate::load::ConfigurationLoad`]) makes it non-symmetric: solvers
+    /// must then not factorize one triangle only.
+    fn tangent_is_symmetric(&self) -> bool {
+        true
+    }
 }
 
 /// A model with inertia: the constant ANCF mass matrix in the unknowns.

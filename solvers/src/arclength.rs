@@ -17,6 +17,11 @@
 //! as the Newton tests of [`NewtonOptions`]; both terms are in energy units), and `ψ`
 //! blends the cylindrical (`ψ = 0`) and the spherical (`ψ = 1`) constraint.
 //!
+//! `F_ext` is the load vector at the reference, `r(u_ref, 0) − r(u_ref, 1)`: exact for
+//! constant loads. Under configuration-dependent loads (moments at large rotation,
+//! `ancf_core::load`) `∂r/∂λ = −F_ext(u)` differs from it, so the border of the corrector
+//! is approximate there (the equilibrium test still uses the exact residual).
+//!
 //! # Predictor
 //!
 //! At the converged point the tangent `K_T = ∂r/∂u` is factorized once (`LDLᵀ`) and
@@ -531,7 +536,7 @@ pub fn solve_arc_length(
         let m = "the tangent's pattern lacks a diagonal entry".to_string();
         return fail(SolveErrorKind::InvalidInput(m), path);
     };
-    let solver = match SparseSymmetricSolver::new(pattern, options.newton.linear.clone()) {
+    let solver = match SparseSymmetricSolver::new(pattern, crate::linear::options_for(system, &options.newton.linear)) {
         Ok(s) => s,
         Err(e) => return fail(linear_kind(e), path),
     };

@@ -33,7 +33,7 @@ use std::cmp::Ordering;
 use std::fmt;
 use std::time::Instant;
 
-use ancf_core::system::SparsityPattern;
+use ancf_core::system::{SparsityPattern, StaticSystem};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::solvers::SolveCore;
@@ -237,6 +237,17 @@ enum Active {
     None,
     Ldlt,
     Lu,
+}
+
+/// The solver options for `system`: [`LinearMethod::Auto`] becomes [`LinearMethod::Lu`] when
+/// the system's tangent is not symmetric ([`StaticSystem::tangent_is_symmetric`], e.g. under
+/// a follower moment), since `LDLᵀ` reads one triangle only; other choices are kept.
+pub fn options_for(system: &dyn StaticSystem, options: &LinearSolverOptions) -> LinearSolverOptions {
+    let mut o = options.clone();
+    if o.method == LinearMethod::Auto && !system.tangent_is_symmetric() {
+        o.method = LinearMethod::Lu;
+    }
+    o
 }
 
 /// The degree of parallelism the factorizations and solves are split for, whatever the

@@ -90,8 +90,8 @@ pub fn solve_linear(
     system: &dyn StaticSystem,
     options: &LinearSolverOptions,
 ) -> Result<LinearStaticSolution, LinearStaticError> {
-    let mut solver =
-        SparseSymmetricSolver::new(system.pattern(), options.clone()).map_err(LinearStaticError::Linear)?;
+    let options = crate::linear::options_for(system, options);
+    let mut solver = SparseSymmetricSolver::new(system.pattern(), options).map_err(LinearStaticError::Linear)?;
     solve_linear_with_solver(system, &mut solver)
 }
 
@@ -117,8 +117,18 @@ pub fn solve_linear_with_solver(
     let u_ref = system.initial_unknowns();
     let mut r0 = vec![0.0; n];
     let mut k = vec![0.0; system.pattern().nnz()];
+    // A non-symmetric tangent comes from configuration-dependent loads (moments at large
+    // rotation), whose load stiffness `−λ ∂F/∂u` is a large-rotation effect: the linear
+    // tangent is taken at λ = 0 without it, the load at λ = 1 from a second residual.
+    let tangent_lambda = if system.tangent_is_symmetric() { 1.0 } else { 0.0 };
     let assembly = system
-        .residual_and_tangent(&u_ref, 1.0, &mut r0, &mut k)
+        .residual_and_tangent(&u_ref, tangent_lambda, &mut r0, &mut k)
+        .and_then(|a| {
+            if tangent_lambda != 1.0 {
+                system.residual(&u_ref, 1.0, &mut r0)?;
+            }
+            Ok(a)
+        })
         .map_err(|e| LinearStaticError::Element(e.message))?;
     if let Some(i) = r0.iter().position(|v| !v.is_finite()) {
         return Err(LinearStaticError::Element(format!(

@@ -1167,7 +1167,8 @@ pub fn solve_static_controlled(
     if let Err(m) = options.validate() {
         return Err(early(SolveErrorKind::InvalidInput(m), u0));
     }
-    let mut solver = match SparseSymmetricSolver::new(system.pattern(), options.linear.clone()) {
+    let linear = crate::linear::options_for(system, &options.linear);
+    let mut solver = match SparseSymmetricSolver::new(system.pattern(), linear) {
         Ok(s) => s,
         Err(e) => return Err(early(linear_kind(e), u0)),
     };
