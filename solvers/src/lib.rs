@@ -72,10 +72,12 @@ pub mod eigen;
 pub mod linear;
 pub mod linear_static;
 pub mod newton;
+pub mod path;
 
 pub use arclength::{
     solve_arc_length, ArcLengthError, ArcLengthOptions, EquilibriumPath, LimitPoint, PathPoint, StopReason,
 };
+pub use path::{solve_load_levels, LevelState, LevelsError, LoadSegment};
 pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
 pub use linear::{
     LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
