@@ -1636,10 +1636,7 @@ impl SceneFile {
         let follower = self.scene.loads[i].follower.unwrap_or(false);
         let load = ancf_core::moments::NodalMoment::new(moment, follower, &vectors)
             .or_else(|m| self.err(span.clone(), format!("load[{i}] (moment): {m}")))?;
-        b.add_configuration_load(
-            slopes.iter().map(|(f, _)| (node, *f)).collect(),
-            Box::new(load),
-        );
+        b.add_configuration_load(slopes.iter().map(|(f, _)| (node, *f)).collect(), Box::new(load));
         Ok(())
     }
 

@@ -177,7 +177,13 @@ fn scale_loads(root: &mut Value, factor: f64) -> Result<(), String> {
     };
     for l in loads {
         if let Value::Table(t) = l {
-            for key in ["force", "force_per_length", "force_per_area", "acceleration", "moment"] {
+            for key in [
+                "force",
+                "force_per_length",
+                "force_per_area",
+                "acceleration",
+                "moment",
+            ] {
                 if let Some(Value::Array(v)) = t.get_mut(key) {
                     for x in v.iter_mut() {
                         let f = x

@@ -125,7 +125,11 @@ impl ModelBuilder {
     /// A configuration-dependent load ([`ConfigurationLoad`], e.g. a large-rotation moment)
     /// acting on the nodal vectors `vectors` (its coordinates `x`, three per vector, in this
     /// order), scaled by the load factor.
-    pub fn add_configuration_load(&mut self, vectors: Vec<(usize, Functional)>, load: Box<dyn ConfigurationLoad>) {
+    pub fn add_configuration_load(
+        &mut self,
+        vectors: Vec<(usize, Functional)>,
+        load: Box<dyn ConfigurationLoad>,
+    ) {
         self.configuration_loads.push((vectors, load));
     }
 
@@ -317,7 +321,8 @@ impl ModelBuilder {
             }
             let x: Vec<f64> = coords.iter().map(|c| values[*c]).collect();
             let mut fl = vec![0.0; x.len()];
-            load.force(&x, &mut fl).map_err(|m| format!("{what} at the reference: {m}"))?;
+            load.force(&x, &mut fl)
+                .map_err(|m| format!("{what} at the reference: {m}"))?;
             if fl.iter().zip(&coords).all(|(f, c)| *f == 0.0 || fixed[*c]) && fl.iter().any(|f| *f != 0.0) {
                 return Err(format!(
                     "{what} acts only on fixed coordinates: it would do no work and only appear as a reaction"

@@ -91,7 +91,11 @@ fn dot<D: Scalar>(a: &[D; 3], b: &[D; 3]) -> D {
 ///
 /// # Errors
 /// Parallel slopes (`Σ |a_k|² I − a_k a_kᵀ` singular) or a vanishing slope.
-pub fn slope_forces<D: Scalar>(moment: &[D; 3], slopes: &[[D; 3]], forces: &mut [[D; 3]]) -> Result<(), String> {
+pub fn slope_forces<D: Scalar>(
+    moment: &[D; 3],
+    slopes: &[[D; 3]],
+    forces: &mut [[D; 3]],
+) -> Result<(), String> {
     let v = if slopes.len() == 1 {
         let a = &slopes[0];
         let aa = dot(a, a);
@@ -139,7 +143,11 @@ pub fn slope_forces<D: Scalar>(moment: &[D; 3], slopes: &[[D; 3]], forces: &mut 
 /// The rotation `R` of a node's slope frame from the reference slopes to `slopes`, applied
 /// to `m0` (module docs: Gram–Schmidt triads of the first two slopes, or the smallest
 /// rotation of a single director).
-fn rotate_with_slopes<D: Scalar>(m0: &[f64; 3], reference: &[[f64; 3]], slopes: &[[D; 3]]) -> Result<[D; 3], String> {
+fn rotate_with_slopes<D: Scalar>(
+    m0: &[f64; 3],
+    reference: &[[f64; 3]],
+    slopes: &[[D; 3]],
+) -> Result<[D; 3], String> {
     let lift = |v: &[f64; 3]| v.map(D::from);
     let unit = |v: [D; 3]| -> Result<[D; 3], String> {
         let n = dot(&v, &v).sqrt();
@@ -198,7 +206,11 @@ impl NodalMoment {
     /// # Errors
     /// Whatever [`moment_on_slopes`] refuses at the reference (no slopes, parallel slopes,
     /// a drilling moment about a single director).
-    pub fn new(moment: Vector3<f64>, follower: bool, reference_slopes: &[Vector3<f64>]) -> Result<Self, String> {
+    pub fn new(
+        moment: Vector3<f64>,
+        follower: bool,
+        reference_slopes: &[Vector3<f64>],
+    ) -> Result<Self, String> {
         moment_on_slopes(moment, reference_slopes)?;
         if follower && reference_slopes.len() > 1 {
             let n = reference_slopes[0].cross(&reference_slopes[1]);
@@ -282,7 +294,6 @@ mod tests {
         }
     }
 
-
     /// A rotation by `angle` about the unit axis `k` (Rodrigues).
     fn rotation(k: Vector3<f64>, angle: f64) -> nalgebra::Rotation3<f64> {
         nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(k), angle)
@@ -323,8 +334,16 @@ mod tests {
                 };
                 let m = if follower { e(a[0], a[1]) * m0 } else { m0 };
                 for dphi in [Vector3::x(), Vector3::y(), Vector3::z()] {
-                    let work: f64 = a[..n].iter().zip(&f).map(|(ak, fk)| fk.dot(&dphi.cross(ak))).sum();
-                    assert!((work - m.dot(&dphi)).abs() < 1e-13, "{n} {follower}: {work} vs {}", m.dot(&dphi));
+                    let work: f64 = a[..n]
+                        .iter()
+                        .zip(&f)
+                        .map(|(ak, fk)| fk.dot(&dphi.cross(ak)))
+                        .sum();
+                    assert!(
+                        (work - m.dot(&dphi)).abs() < 1e-13,
+                        "{n} {follower}: {work} vs {}",
+                        m.dot(&dphi)
+                    );
                 }
             }
         }
@@ -368,7 +387,11 @@ mod tests {
                 let mut dtheta = theta_of(&ap) - theta_of(&am);
                 dtheta -= (dtheta / std::f64::consts::TAU).round() * std::f64::consts::TAU;
                 let grad = m * dtheta / (2.0 * h);
-                assert!((f[0][c] - grad).abs() < 1e-7 * m, "θ = {angle}: {} vs {grad}", f[0][c]);
+                assert!(
+                    (f[0][c] - grad).abs() < 1e-7 * m,
+                    "θ = {angle}: {} vs {grad}",
+                    f[0][c]
+                );
             }
             assert!(f[1].norm() < 1e-14 && f[0].y.abs() < 1e-14);
         }
@@ -395,7 +418,11 @@ mod tests {
                 load.force(&xm, &mut fm).unwrap();
                 for a in 0..n {
                     let fd = (fp[a] - fm[a]) / (2.0 * h);
-                    assert!((j[a * n + b] - fd).abs() < 1e-7, "{follower} ({a}, {b}): {} vs {fd}", j[a * n + b]);
+                    assert!(
+                        (j[a * n + b] - fd).abs() < 1e-7,
+                        "{follower} ({a}, {b}): {} vs {fd}",
+                        j[a * n + b]
+                    );
                     asym = asym.max((j[a * n + b] - j[b * n + a]).abs());
                 }
             }

@@ -536,7 +536,10 @@ pub fn solve_arc_length(
         let m = "the tangent's pattern lacks a diagonal entry".to_string();
         return fail(SolveErrorKind::InvalidInput(m), path);
     };
-    let solver = match SparseSymmetricSolver::new(pattern, crate::linear::options_for(system, &options.newton.linear)) {
+    let solver = match SparseSymmetricSolver::new(
+        pattern,
+        crate::linear::options_for(system, &options.newton.linear),
+    ) {
         Ok(s) => s,
         Err(e) => return fail(linear_kind(e), path),
     };

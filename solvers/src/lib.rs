@@ -77,7 +77,6 @@ pub mod path;
 pub use arclength::{
     solve_arc_length, ArcLengthError, ArcLengthOptions, EquilibriumPath, LimitPoint, PathPoint, StopReason,
 };
-pub use path::{solve_load_levels, LevelState, LevelsError, LoadSegment};
 pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
 pub use linear::{
     LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
@@ -93,3 +92,4 @@ pub use newton::{
     RoundOffPolicy, SolveControl, SolveError, SolveErrorKind, SolveReport, SolveWarning, StaticSolution,
     StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
 };
+pub use path::{solve_load_levels, LevelState, LevelsError, LoadSegment};

@@ -91,7 +91,8 @@ pub fn solve_linear(
     options: &LinearSolverOptions,
 ) -> Result<LinearStaticSolution, LinearStaticError> {
     let options = crate::linear::options_for(system, options);
-    let mut solver = SparseSymmetricSolver::new(system.pattern(), options).map_err(LinearStaticError::Linear)?;
+    let mut solver =
+        SparseSymmetricSolver::new(system.pattern(), options).map_err(LinearStaticError::Linear)?;
     solve_linear_with_solver(system, &mut solver)
 }
 

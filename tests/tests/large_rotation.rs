@@ -109,7 +109,10 @@ const MESHES: [(&str, usize, usize); 3] = [
 ];
 
 fn mesh_of(v: &Variant, moment: bool) -> usize {
-    let m = MESHES.iter().find(|m| m.0 == v.label).expect("mesh of the variant");
+    let m = MESHES
+        .iter()
+        .find(|m| m.0 == v.label)
+        .expect("mesh of the variant");
     if moment {
         m.1
     } else {
@@ -152,7 +155,10 @@ fn displacement(built: &BuiltScene, u: &[f64], point: &str) -> [f64; 3] {
     let node = built.mesh.points[point];
     let q = built.model.coordinates(u);
     let r = built.model.node_position(&q, node).expect("position");
-    let r0 = built.model.node_position(built.model.reference_coordinates(), node).expect("position");
+    let r0 = built
+        .model
+        .node_position(built.model.reference_coordinates(), node)
+        .expect("position");
     (r - r0).into()
 }
 
@@ -167,7 +173,10 @@ fn tip_path(file: &SceneFile) -> Vec<(f64, f64)> {
     points
         .iter()
         .map(|p| {
-            let (a, b) = (displacement(&built, &p.unknowns, "ne"), displacement(&built, &p.unknowns, "se"));
+            let (a, b) = (
+                displacement(&built, &p.unknowns, "ne"),
+                displacement(&built, &p.unknowns, "se"),
+            );
             (-0.5 * (a[0] + b[0]), 0.5 * (a[2] + b[2]))
         })
         .collect()
@@ -191,10 +200,18 @@ fn end_moment_rolls_the_strip_up_along_the_exact_elastica() {
         let path = tip_path(&scene(v, true, mesh_of(v, true)));
         let e = worst(&path, &moment_reference(), L_MOMENT);
         eprintln!("case (b) {}: worst deviation {e:.3e} L", v.label);
-        assert!(e < 5e-3, "{}: tip deviates by {e:.3e} L from the exact elastica", v.label);
+        assert!(
+            e < 5e-3,
+            "{}: tip deviates by {e:.3e} L from the exact elastica",
+            v.label
+        );
         // The full circle: the tip back at the clamp.
         let last = path[19];
-        assert!((last.0 - L_MOMENT).abs() < 0.06 && last.1.abs() < 0.06, "{}: {last:?}", v.label);
+        assert!(
+            (last.0 - L_MOMENT).abs() < 0.06 && last.1.abs() < 0.06,
+            "{}: {last:?}",
+            v.label
+        );
     }
 }
 
@@ -204,7 +221,11 @@ fn end_shear_follows_the_reference_path() {
         let path = tip_path(&scene(v, false, mesh_of(v, false)));
         let e = worst(&path, &SHEAR_REFERENCE, L_SHEAR);
         eprintln!("case (a) {}: worst deviation {e:.3e} L", v.label);
-        assert!(e < 1e-2, "{}: tip deviates by {e:.3e} L from Sze's S4R path", v.label);
+        assert!(
+            e < 1e-2,
+            "{}: tip deviates by {e:.3e} L from Sze's S4R path",
+            v.label
+        );
     }
 }
 
@@ -218,8 +239,14 @@ fn combined(level: f64, torsion: f64, follower: bool) -> SceneFile {
     );
     let edits = [
         ("nx = 16", "nx = 8"),
-        ("at = \"ne\"\nmoment = [0.0, -26.17993877991494, 0.0]", &format!("at = \"ne\"\n{load}")),
-        ("at = \"se\"\nmoment = [0.0, -26.17993877991494, 0.0]", &format!("at = \"se\"\n{load}")),
+        (
+            "at = \"ne\"\nmoment = [0.0, -26.17993877991494, 0.0]",
+            &format!("at = \"ne\"\n{load}"),
+        ),
+        (
+            "at = \"se\"\nmoment = [0.0, -26.17993877991494, 0.0]",
+            &format!("at = \"se\"\n{load}"),
+        ),
     ];
     scene_with("strip-end-moment.toml", &edits)
 }
@@ -230,7 +257,10 @@ fn corners(file: &SceneFile) -> ([f64; 3], [f64; 3]) {
     let s = ancf_solvers::solve_static(&built.model, &file.scene.analysis.newton, None)
         .unwrap_or_else(|e| panic!("{e}"));
     assert!(!built.model.tangent_is_symmetric());
-    (displacement(&built, &s.unknowns, "ne"), displacement(&built, &s.unknowns, "se"))
+    (
+        displacement(&built, &s.unknowns, "ne"),
+        displacement(&built, &s.unknowns, "se"),
+    )
 }
 
 #[test]
@@ -240,10 +270,16 @@ fn dead_and_follower_moments_agree_about_a_fixed_bending_axis() {
     // benchmark's 0.5 % of L. They are not identical: the follower frame is the tip corner's,
     // which the corner moments of a one-element-wide strip distort slightly (the corners
     // move by 4e-4 sideways), so its axis tilts off y; measured 1.5e-3 L apart (8 × 1).
-    let (d, f) = (corners(&combined(0.5, 0.0, false)), corners(&combined(0.5, 0.0, true)));
+    let (d, f) = (
+        corners(&combined(0.5, 0.0, false)),
+        corners(&combined(0.5, 0.0, true)),
+    );
     let (u, w) = moment_exact(0.5);
     for c in [d.0, f.0] {
-        assert!((-c[0] - u).abs() < 5e-3 * L_MOMENT && (c[2] - w).abs() < 5e-3 * L_MOMENT, "{c:?}");
+        assert!(
+            (-c[0] - u).abs() < 5e-3 * L_MOMENT && (c[2] - w).abs() < 5e-3 * L_MOMENT,
+            "{c:?}"
+        );
     }
     let apart = (0..3).map(|a| (d.0[a] - f.0[a]).abs()).fold(0.0, f64::max);
     eprintln!("dead and follower half circles {apart:e} apart");
@@ -259,18 +295,36 @@ fn dead_and_follower_moments_differ_at_large_rotation() {
     // part, so the strip twists the other way: the transverse tip displacements v and the
     // twist (w_ne − w_se) change sign.
     let t = 0.5;
-    let small = (corners(&combined(1e-4, t * 1e-4, false)), corners(&combined(1e-4, t * 1e-4, true)));
+    let small = (
+        corners(&combined(1e-4, t * 1e-4, false)),
+        corners(&combined(1e-4, t * 1e-4, true)),
+    );
     let twist = |c: &([f64; 3], [f64; 3])| c.0[2] - c.1[2];
     let (ts, tf) = (twist(&small.0), twist(&small.1));
-    assert!(ts.abs() > 0.0 && (ts - tf).abs() < 1e-3 * ts.abs(), "small rotation: {ts:e} vs {tf:e}");
-    let (dead, follower) = (corners(&combined(0.5, t, false)), corners(&combined(0.5, t, true)));
+    assert!(
+        ts.abs() > 0.0 && (ts - tf).abs() < 1e-3 * ts.abs(),
+        "small rotation: {ts:e} vs {tf:e}"
+    );
+    let (dead, follower) = (
+        corners(&combined(0.5, t, false)),
+        corners(&combined(0.5, t, true)),
+    );
     let (td, tf) = (twist(&dead), twist(&follower));
-    eprintln!("twist at θ = π: dead {td:e}, follower {tf:e}; v_ne dead {:e}, follower {:e}", dead.0[1], follower.0[1]);
-    assert!(td * tf < 0.0 && td.abs() > 1e-4 && tf.abs() > 1e-4, "dead {td:e}, follower {tf:e}");
+    eprintln!(
+        "twist at θ = π: dead {td:e}, follower {tf:e}; v_ne dead {:e}, follower {:e}",
+        dead.0[1], follower.0[1]
+    );
+    assert!(
+        td * tf < 0.0 && td.abs() > 1e-4 && tf.abs() > 1e-4,
+        "dead {td:e}, follower {tf:e}"
+    );
     // Both still near the half circle (T is small).
     let (u, w) = moment_exact(0.5);
     for c in [dead.0, follower.0] {
-        assert!((-c[0] - u).abs() < 2e-2 * L_MOMENT && (c[2] - w).abs() < 2e-2 * L_MOMENT, "{c:?}");
+        assert!(
+            (-c[0] - u).abs() < 2e-2 * L_MOMENT && (c[2] - w).abs() < 2e-2 * L_MOMENT,
+            "{c:?}"
+        );
     }
 }
 
@@ -308,9 +362,17 @@ fn large_rotation_table() {
                 (&SHELL, 16),
             ]
         } else {
-            vec![(&THIN, mesh_of(&THIN, false)), (&SHELL, mesh_of(&SHELL, false)), (&THIN, 16), (&SHELL, 16)]
+            vec![
+                (&THIN, mesh_of(&THIN, false)),
+                (&SHELL, mesh_of(&SHELL, false)),
+                (&THIN, 16),
+                (&SHELL, 16),
+            ]
         };
-        let paths: Vec<Vec<(f64, f64)>> = variants.iter().map(|(v, n)| tip_path(&scene(v, moment, *n))).collect();
+        let paths: Vec<Vec<(f64, f64)>> = variants
+            .iter()
+            .map(|(v, n)| tip_path(&scene(v, moment, *n)))
+            .collect();
         if moment {
             md.push_str(
                 "## (b) End moment up to M_max = 2πEI/L (roll-up into a full circle)\n\n\
@@ -340,7 +402,11 @@ fn large_rotation_table() {
         md.push_str(&rule);
         md.push('\n');
         for (k, level) in levels().into_iter().enumerate() {
-            let _ = write!(md, "| {level:.2} | {:.3} | {:.3} |", reference[k].0, reference[k].1);
+            let _ = write!(
+                md,
+                "| {level:.2} | {:.3} | {:.3} |",
+                reference[k].0, reference[k].1
+            );
             for p in &paths {
                 let _ = write!(md, " {:.3} | {:.3} |", p[k].0, p[k].1);
             }
