@@ -49,6 +49,9 @@ struct ModelElement {
     coords: Vec<usize>,
 }
 
+/// A configuration-dependent load and the nodal vectors it acts on, before numbering.
+type PendingLoad = (Vec<(usize, Functional)>, Box<dyn ConfigurationLoad>);
+
 /// Builds a [`Model`].
 #[derive(Default)]
 pub struct ModelBuilder {
@@ -59,7 +62,7 @@ pub struct ModelBuilder {
     nodal_forces: Vec<(usize, Functional, Vector3<f64>)>,
     element_loads: Vec<(usize, ElementLoad)>,
     dead_element_loads: Vec<(usize, ElementLoad)>,
-    configuration_loads: Vec<(Vec<(usize, Functional)>, Box<dyn ConfigurationLoad>)>,
+    configuration_loads: Vec<PendingLoad>,
 }
 
 impl ModelBuilder {

@@ -124,7 +124,7 @@ pub fn slope_forces<D: Scalar>(
         let c2 = cross(&m[0], &m[1]);
         let det = dot(&m[0], &c0);
         let scale = m[0][0].re() + m[1][1].re() + m[2][2].re();
-        if !(det.re().abs() > 1e-12 * scale.powi(3)) {
+        if det.re().abs() <= 1e-12 * scale.powi(3) || !det.re().is_finite() {
             return Err("the slope vectors of the node became parallel: they cannot take a moment".into());
         }
         // (A Aᵀ)⁻¹ = [c0 c1 c2] / det (columns; symmetric, so also rows).
