@@ -283,7 +283,9 @@ pub struct SupportSpec {
 /// element), `"gravity"` (`acceleration`, needs `material.density`) or `"moment"` (`moment`
 /// at the point `at`: generalized forces on the node's slope vectors doing the moment's
 /// work at the current slopes, exact at large rotation, `ancf_core::moments::NodalMoment`;
-/// dead, i.e. fixed in space, unless `follower = true`).
+/// or `moment_per_length` along the edge `at`, carried by the fibres the elements
+/// interpolate along it, `ancf_core::moments::EdgeMoment`; dead, i.e. fixed in space,
+/// unless `follower = true`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct LoadSpec {
@@ -314,6 +316,13 @@ pub struct LoadSpec {
     /// in its plane) and at small rotation.
     #[serde(default)]
     pub follower: Option<bool>,
+    /// `moment` along an edge (instead of `moment` at a point): the moment per unit
+    /// reference length `[mx, my, mz]` [N m/m] on the element edges of the node set `at`,
+    /// its work consistent with each element's interpolation of the slopes along the edge
+    /// (for the C1 thin elements including the twist terms `r_xy`, so the edge bends
+    /// without corner kinks).
+    #[serde(default)]
+    pub moment_per_length: Option<[f64; 3]>,
 }
 
 /// The analysis: static nonlinear equilibrium by Newton's method with exact tangents, or
@@ -1212,7 +1221,8 @@ impl SceneFile {
         for p in &mesh.nodes {
             b.add_node(Self::node_position(&v.shape, *p));
         }
-        let moments = self.apply_supports_and_loads(&mesh, &v, &mut b)?;
+        let (moments, edge_moments) = self.apply_supports_and_loads(&mesh, &v, &mut b)?;
+        let mut edge_loads: Vec<(Vec<(usize, Functional)>, ancf_core::moments::EdgeMoment)> = Vec::new();
         // Elements last: every name and option above is checked before any is built.
         let mut built_elements: Vec<(&'static [ancf_core::interpolation::NodalDof], Vec<f64>)> = Vec::new();
         for (e, quad) in mesh.quads.iter().enumerate() {
@@ -1258,10 +1268,25 @@ impl SceneFile {
             if !moments.is_empty() {
                 built_elements.push((element.dofs(), element.reference_coordinates().to_vec()));
             }
+            for (i, _, edge, m) in edge_moments.iter().filter(|r| r.1 == e) {
+                let follower = self.scene.loads[*i].follower.unwrap_or(false);
+                let load = ancf_core::moments::EdgeMoment::new(element.as_ref(), *edge, *m, follower).or_else(|msg| {
+                    self.err(
+                        self.scene.loads[*i].kind.span(),
+                        format!("load[{i}] (moment_per_length), element {e}: {msg}"),
+                    )
+                })?;
+                let nodes = mesh.nodes_of(e);
+                let vectors = element.dofs().iter().map(|d| (nodes[d.node], d.functional)).collect();
+                edge_loads.push((vectors, load));
+            }
             b.add_element(element, mesh.nodes_of(e));
         }
         for (i, node, moment) in moments {
             self.add_moment(&mut b, &mesh, &built_elements, i, node, moment)?;
+        }
+        for (vectors, load) in edge_loads {
+            b.add_configuration_load(vectors, Box::new(load));
         }
         let model = b.build().or_else(|m| self.err(0..0, m))?;
         Ok(BuiltScene {
@@ -1280,7 +1305,7 @@ impl SceneFile {
         mesh: &QuadMesh,
         v: &Validated,
         b: &mut ModelBuilder,
-    ) -> Result<Vec<(usize, usize, Vector3<f64>)>, SceneError> {
+    ) -> Result<MomentLoads, SceneError> {
         let (variant, material) = (&v.variant, v.material);
         // Supports.
         for (i, s) in self.scene.supports.iter().enumerate() {
@@ -1301,6 +1326,7 @@ impl SceneFile {
         // Moments act on the reference slopes of their node: applied once the elements are
         // built.
         let mut moments: Vec<(usize, usize, Vector3<f64>)> = Vec::new();
+        let mut edge_moments: Vec<(usize, usize, Edge, Vector3<f64>)> = Vec::new();
         for (i, l) in self.scene.loads.iter().enumerate() {
             let field = |f: &str| format!("load[{i}].{f}");
             let vector = |v: &Option<[f64; 3]>, name: &str| -> Result<Vector3<f64>, SceneError> {
@@ -1319,7 +1345,7 @@ impl SceneFile {
                 "line" => &["at", "force_per_length"],
                 "surface" => &["force_per_area"],
                 "gravity" => &["acceleration"],
-                "moment" => &["at", "moment", "follower"],
+                "moment" => &["at", "moment", "moment_per_length", "follower"],
                 other => {
                     return self.err(
                         l.kind.span(),
@@ -1338,6 +1364,7 @@ impl SceneFile {
                 ("acceleration", l.acceleration.is_some()),
                 ("moment", l.moment.is_some()),
                 ("follower", l.follower.is_some()),
+                ("moment_per_length", l.moment_per_length.is_some()),
             ];
             if let Some((name, _)) = present.iter().find(|(n, p)| *p && !allowed.contains(n)) {
                 return self.err(
@@ -1393,6 +1420,27 @@ impl SceneFile {
                         );
                     }
                 }
+                "moment" if l.moment_per_length.is_some() => {
+                    if l.moment.is_some() {
+                        return self.err(
+                            l.kind.span(),
+                            format!("load[{i}]: give moment (at a point) or moment_per_length (along an edge), not both"),
+                        );
+                    }
+                    let a = at()?;
+                    let nodes = self.node_set(mesh, a, &field("at"))?;
+                    let edges = edges_on(mesh, &nodes);
+                    if edges.is_empty() {
+                        return self.err(
+                            a.span(),
+                            format!("{} = \"{}\": no element edge lies on it", field("at"), a.get_ref()),
+                        );
+                    }
+                    let m = vector(&l.moment_per_length, "moment_per_length")?;
+                    for (e, edge) in edges {
+                        edge_moments.push((i, e, edge, m));
+                    }
+                }
                 "moment" => {
                     let a = at()?;
                     let node = self.point(mesh, a, &field("at"))?;
@@ -1425,7 +1473,7 @@ impl SceneFile {
         for p in &self.scene.output.points {
             self.point(mesh, p, "output.points")?;
         }
-        Ok(moments)
+        Ok((moments, edge_moments))
     }
 
     /// The size estimate of the model (see [`SizeEstimate`]), after every cheap check and
@@ -1728,6 +1776,10 @@ impl SceneFile {
 }
 
 /// Element edges whose two corner nodes both lie in `nodes`.
+/// The moments of a scene before the elements exist: `(load, node, moment)` at points and
+/// `(load, element, edge, moment per length)` along edges.
+type MomentLoads = (Vec<(usize, usize, Vector3<f64>)>, Vec<(usize, usize, Edge, Vector3<f64>)>);
+
 fn edges_on(mesh: &QuadMesh, nodes: &[usize]) -> Vec<(usize, Edge)> {
     let set: std::collections::BTreeSet<usize> = nodes.iter().copied().collect();
     let mut out = Vec::new();

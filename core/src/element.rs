@@ -128,6 +128,21 @@ pub trait Element: Send + Sync {
     fn scalar_mass_matrix(&self, density: f64) -> Vec<f64>;
     /// Generalized external forces of a load (length `n_dof`).
     fn generalized_force(&self, load: &ElementLoad) -> Vec<f64>;
+    /// The quadrature of an edge that edge loads use: reference points and weights times
+    /// the reference length element (`Σ w = ` the edge's reference length). Empty for
+    /// elements without edge loads.
+    fn edge_rule(&self, edge: Edge) -> Vec<([f64; 3], f64)> {
+        let _ = edge;
+        Vec::new()
+    }
+    /// The first derivatives of the scalar shape functions along the element's axes at a
+    /// reference point, `[∂N_I/∂x, ∂N_I/∂y, ∂N_I/∂z]`, so that `r_x(ξ) = Σ_I ∂N_I/∂x q_I`
+    /// (distributed moments act on these fields, [`crate::moments::EdgeMoment`]). `None`
+    /// for elements that do not provide them.
+    fn shape_gradients(&self, xi: [f64; 3]) -> Option<[Vec<f64>; 3]> {
+        let _ = xi;
+        None
+    }
     /// The oracle in directional form: the total element energy at `q + s v + t w`
     /// differentiated by second-order forward AD (hyper-dual numbers) over all coordinates,
     /// giving `W`, `∇W·v`, `∇W·w` and `wᵀ ∇²W v` of the same energy the fast path
@@ -414,6 +429,29 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
         }
         m
     }
+    fn edge_rule(&self, edge: Edge) -> Vec<([f64; 3], f64)> {
+        let r = gauss_legendre(Self::max_degree(0).max(Self::max_degree(1)) + 2);
+        let q0 = as_vectors(&self.q0);
+        r.points
+            .iter()
+            .zip(&r.weights)
+            .map(|(&t, &w)| {
+                let (xi, axis) = edge.point(t);
+                let half = self.half_at(xi);
+                let sd = shape_derivatives::<I, f64>(xi, half);
+                let tangent = if axis == 0 { &sd.n_x } else { &sd.n_y };
+                let mut rt = Vector3::zeros();
+                for (b, qi) in tangent.iter().zip(&q0) {
+                    rt += qi * *b;
+                }
+                (xi, w * rt.norm() * half[axis])
+            })
+            .collect()
+    }
+    fn shape_gradients(&self, xi: [f64; 3]) -> Option<[Vec<f64>; 3]> {
+        let sd = shape_derivatives::<I, f64>(xi, self.half_at(xi));
+        Some([sd.n_x, sd.n_y, sd.n_z])
+    }
     fn oracle_directional(&self, q: &[f64], v: &[f64], w: &[f64]) -> Option<Directional> {
         let n = 3 * I::N_SHAPE;
         if q.len() != n || v.len() != n || w.len() != n {
@@ -446,19 +484,8 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
                 edge,
                 force_per_length,
             } => {
-                let r = gauss_legendre(Self::max_degree(0).max(Self::max_degree(1)) + 2);
-                let q0 = as_vectors(&self.q0);
-                for (&t, &w) in r.points.iter().zip(&r.weights) {
-                    let (xi, axis) = edge.point(t);
-                    let half = self.half_at(xi);
-                    let sd = shape_derivatives::<I, f64>(xi, half);
-                    let tangent = if axis == 0 { &sd.n_x } else { &sd.n_y };
-                    let mut rt = Vector3::zeros();
-                    for (b, qi) in tangent.iter().zip(&q0) {
-                        rt += qi * *b;
-                    }
-                    let ds = rt.norm() * half[axis];
-                    add(&sd.n, force_per_length * (w * ds));
+                for (xi, wds) in self.edge_rule(edge) {
+                    add(&self.shape_values(xi), force_per_length * wds);
                 }
             }
             ElementLoad::Surface { force_per_area } => {

@@ -265,6 +265,168 @@ impl ConfigurationLoad for NodalMoment {
     }
 }
 
+/// A moment per unit length along an element edge at large rotation, dead or follower:
+/// at each point of the edge's quadrature the fibres the element's nodes carry slopes of
+/// (`r_x`, `r_y` of thin elements, the director `r_z` of shells, all three for fully
+/// parameterized ones) are interpolated by the element's own shape functions,
+/// `a_k(s) = Σ_I ∂N_I/∂x_k q_I`, and the moment's work `∫ m · δφ(s) ds` is carried by
+/// [`slope_forces`] at those fibres: `Q_I = Σ_points w ds Σ_k ∂N_I/∂x_k f_k(s)`. The
+/// generalized forces therefore reach every coordinate the edge's fibres depend on — for
+/// the C1 thin elements the cross slopes `r_xy` (twist terms) and, for the 36-dof ones, the
+/// positions and slopes that span `r_x` along the edge — so a uniform edge moment bends
+/// the edge uniformly instead of through corner kinks. A follower moment turns with the
+/// fibres' frame at each point ([`NodalMoment`]'s rule).
+#[derive(Clone, Debug)]
+pub struct EdgeMoment {
+    moment: [f64; 3],
+    follower: bool,
+    n_shape: usize,
+    points: Vec<EdgeFibres>,
+}
+
+/// One quadrature point of an [`EdgeMoment`].
+#[derive(Clone, Debug)]
+struct EdgeFibres {
+    /// Weight times reference length element.
+    weight: f64,
+    /// Per fibre, the coefficients `∂N_I/∂x_k` over the element's shape functions.
+    coefficients: Vec<Vec<f64>>,
+    /// The reference fibres.
+    reference: Vec<[f64; 3]>,
+}
+
+impl EdgeMoment {
+    /// `moment_per_length` (at the reference for a follower moment) along `edge` of
+    /// `element`, whose coordinates the load acts on (all of them, in element order).
+    ///
+    /// # Errors
+    /// An element without shape gradients or edge quadrature, or a moment its fibres cannot
+    /// take at the reference ([`moment_on_slopes`]: a drilling moment about a director).
+    pub fn new(
+        element: &dyn crate::element::Element,
+        edge: crate::element::Edge,
+        moment_per_length: Vector3<f64>,
+        follower: bool,
+    ) -> Result<Self, String> {
+        let mut axes: Vec<usize> = element
+            .dofs()
+            .iter()
+            .filter_map(|d| {
+                let f = d.functional;
+                match (f.dx, f.dy, f.dz) {
+                    (1, 0, 0) => Some(0),
+                    (0, 1, 0) => Some(1),
+                    (0, 0, 1) => Some(2),
+                    _ => None,
+                }
+            })
+            .collect();
+        axes.sort_unstable();
+        axes.dedup();
+        if axes.is_empty() {
+            return Err(format!("{} has no slope vectors for a moment to act on", element.name()));
+        }
+        let q0 = element.reference_coordinates();
+        let rule = element.edge_rule(edge);
+        if rule.is_empty() {
+            return Err(format!("{} takes no edge loads", element.name()));
+        }
+        let mut points = Vec::with_capacity(rule.len());
+        for (xi, weight) in rule {
+            let grads = element
+                .shape_gradients(xi)
+                .ok_or_else(|| format!("{} gives no shape gradients", element.name()))?;
+            let coefficients: Vec<Vec<f64>> = axes.iter().map(|&k| grads[k].clone()).collect();
+            let reference: Vec<[f64; 3]> = coefficients
+                .iter()
+                .map(|c| {
+                    let mut a = [0.0; 3];
+                    for (i, ci) in c.iter().enumerate() {
+                        for (j, aj) in a.iter_mut().enumerate() {
+                            *aj += ci * q0[3 * i + j];
+                        }
+                    }
+                    a
+                })
+                .collect();
+            let fibres: Vec<Vector3<f64>> = reference.iter().map(|a| Vector3::from(*a)).collect();
+            NodalMoment::new(moment_per_length, follower, &fibres)?;
+            points.push(EdgeFibres {
+                weight,
+                coefficients,
+                reference,
+            });
+        }
+        Ok(Self {
+            moment: moment_per_length.into(),
+            follower,
+            n_shape: element.dofs().len(),
+            points,
+        })
+    }
+
+    /// The generalized forces on the element coordinates `x`, over any scalar.
+    pub fn forces<D: Scalar>(&self, x: &[D], f: &mut [D]) -> Result<(), String> {
+        f.iter_mut().for_each(|v| *v = D::from(0.0));
+        for p in &self.points {
+            let fibres: Vec<[D; 3]> = p
+                .coefficients
+                .iter()
+                .map(|c| {
+                    let mut a = [D::from(0.0); 3];
+                    for (i, ci) in c.iter().enumerate() {
+                        if *ci != 0.0 {
+                            for (j, aj) in a.iter_mut().enumerate() {
+                                *aj += x[3 * i + j] * *ci;
+                            }
+                        }
+                    }
+                    a
+                })
+                .collect();
+            let moment = if self.follower {
+                rotate_with_slopes(&self.moment, &p.reference, &fibres)?
+            } else {
+                self.moment.map(D::from)
+            };
+            let mut forces = vec![[D::from(0.0); 3]; fibres.len()];
+            slope_forces(&moment, &fibres, &mut forces)?;
+            for (c, fk) in p.coefficients.iter().zip(&forces) {
+                for (i, ci) in c.iter().enumerate() {
+                    if *ci != 0.0 {
+                        for j in 0..3 {
+                            f[3 * i + j] += fk[j] * (*ci * p.weight);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl ConfigurationLoad for EdgeMoment {
+    fn describe(&self) -> String {
+        format!(
+            "{} edge moment {:?} per length",
+            if self.follower { "follower" } else { "dead" },
+            self.moment
+        )
+    }
+    fn n_coordinates(&self) -> usize {
+        3 * self.n_shape
+    }
+    fn force(&self, x: &[f64], f: &mut [f64]) -> Result<(), String> {
+        self.forces(x, f)
+    }
+    fn force_and_jacobian(&self, x: &[f64], f: &mut [f64], j: &mut [f64]) -> Result<(), String> {
+        forward_jacobian(x, f, j, |x, f| self.forces(x, f))
+    }
+    fn is_conservative(&self) -> bool {
+        false
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -72,40 +72,52 @@ fn levels() -> Vec<f64> {
 struct Variant {
     label: &'static str,
     element: &'static str,
-    /// Tip moments shared by the corners (`M/2` each, 4-node) or by the edge nodes in the
-    /// proportions of the quadratic edge interpolation (`M/6, 4M/6, M/6`, 8-node): the
-    /// consistent nodal moments of a uniform edge moment turning the edge rigidly.
-    quadratic_edge: bool,
+    /// Case (b) with the end moment as two concentrated moments `M/2` on the tip corners
+    /// instead of the scene's edge moment (for comparison: without the twist terms of the
+    /// edge moment the corners of a C1 strip kink).
+    corner_moments: bool,
 }
 
 const THIN: Variant = Variant {
     label: "thin48-c1 (thesis curvature)",
     element: "variant = \"thin48-c1\"",
-    quadratic_edge: false,
+    corner_moments: false,
 };
 const THIN_UNIT_NORMAL: Variant = Variant {
     label: "thin48-c1 (unit-normal curvature)",
     element: "variant = \"thin48-c1\"\ncurvature = \"unit-normal\"",
-    quadratic_edge: false,
+    corner_moments: false,
+};
+const THIN_CORNERS: Variant = Variant {
+    label: "thin48-c1 (thesis curvature, corner moments)",
+    element: "variant = \"thin48-c1\"",
+    corner_moments: true,
 };
 const SHELL: Variant = Variant {
     label: "shell8 ri-membrane-shear",
     element: "variant = \"shell8\"\nremedy = \"ri-membrane-shear\"",
-    quadratic_edge: true,
+    corner_moments: false,
 };
 
+/// The scene's edge moment line.
+const EDGE_MOMENT: &str = "at = \"east\"\nmoment_per_length = [0.0, -52.35987755982988, 0.0]";
+
 /// The coarsest meshes meeting the tolerances at every level (`nx × 1`): case (b), case (a).
-/// From `coarsest_meshes` (worst deviation / L on 4, 6, 8, 10, 12, 16 × 1):
-/// thin48-c1 thesis (b) 1.09e-2, 1.63e-3, 1.47e-3, 2.00e-3, 2.24e-3, 2.40e-3, (a) 5.78e-3,
-/// 1.48e-3, 3.07e-4, 3.06e-4, 3.68e-4, 3.99e-4; unit-normal (b) 1.30e-2, 3.48e-3, 1.22e-3,
-/// 1.29e-3, 1.42e-3, 1.49e-3, (a) as thesis to 3 digits; shell8 RI (b) 6.42e-2, 1.83e-2,
-/// 5.97e-3, 2.07e-3, 5.69e-4, 4.55e-4, (a) 5.99e-3, 1.53e-3, 3.22e-4, 2.93e-4, 3.54e-4, 3.84e-4.
-/// (Case (a) levels off at 3e-4 L: the reference is itself a 16 × 1 S4R solution printed to
-/// three decimals.)
-const MESHES: [(&str, usize, usize); 3] = [
+/// From `coarsest_meshes` (worst deviation / L on 4, 6, 8, 10, 12, 16 × 1), edge moment:
+/// thin48-c1 thesis curvature (b) 1.12e-2, 1.70e-3, 9.34e-4, 1.69e-3, 1.99e-3, 2.19e-3;
+/// unit-normal (b) 1.32e-2, 3.56e-3, 9.49e-4, 1.47e-4, 2.09e-4, 3.59e-4; thesis with corner
+/// moments (b) 1.09e-2, 1.63e-3, 1.47e-3, 2.00e-3, 2.24e-3, 2.40e-3; shell8 RI (b) 6.42e-2,
+/// 1.83e-2, 5.97e-3, 2.07e-3, 5.69e-4, 4.55e-4. Case (a), thin48-c1 5.78e-3, 1.48e-3,
+/// 3.07e-4, 3.06e-4, 3.68e-4, 3.99e-4 (both curvature measures alike to 3 digits), shell8
+/// 5.99e-3, 1.53e-3, 3.22e-4, 2.93e-4, 3.54e-4, 3.84e-4: it levels off at 3e-4 L, the
+/// reference being itself a 16 × 1 S4R solution printed to three decimals. In case (b) the
+/// thesis measure levels off at 2.2e-3 L (it over-rotates, below), the unit-normal one
+/// converges to 1.5e-4 L.
+const MESHES: [(&str, usize, usize); 4] = [
     ("thin48-c1 (thesis curvature)", 6, 4),
     ("thin48-c1 (unit-normal curvature)", 6, 4),
     ("shell8 ri-membrane-shear", 10, 4),
+    ("thin48-c1 (thesis curvature, corner moments)", 6, 4),
 ];
 
 fn mesh_of(v: &Variant, moment: bool) -> usize {
@@ -126,19 +138,12 @@ fn scene(v: &Variant, moment: bool, nx: usize) -> SceneFile {
         ("variant = \"thin48-c1\"", v.element.to_string()),
         ("nx = 16", nx_line),
     ];
-    if moment && v.quadratic_edge {
-        let m = 50.0 * std::f64::consts::PI / 3.0;
-        let corner = format!("moment = [0.0, {:?}, 0.0]", -m / 6.0);
+    if moment && v.corner_moments {
         edits.push((
-            "at = \"ne\"\nmoment = [0.0, -26.17993877991494, 0.0]",
-            format!("at = \"ne\"\n{corner}"),
-        ));
-        edits.push((
-            "at = \"se\"\nmoment = [0.0, -26.17993877991494, 0.0]",
-            format!(
-                "at = \"se\"\n{corner}\n\n[[load]]\nkind = \"moment\"\nat = \"east-mid\"\nmoment = [0.0, {:?}, 0.0]",
-                -4.0 * m / 6.0
-            ),
+            EDGE_MOMENT,
+            "at = \"ne\"\nmoment = [0.0, -26.17993877991494, 0.0]\n\n[[load]]\nkind = \"moment\"\nat = \"se\"\n\
+             moment = [0.0, -26.17993877991494, 0.0]"
+                .to_string(),
         ));
     }
     let edits: Vec<(&str, &str)> = edits.iter().map(|(a, b)| (*a, b.as_str())).collect();
@@ -232,23 +237,10 @@ fn end_shear_follows_the_reference_path() {
 /// The strip of case (b) at `M/M_max = level`, with an extra torsional moment `torsion`
 /// (total, about x at the reference) and `follower` set on both tip loads.
 fn combined(level: f64, torsion: f64, follower: bool) -> SceneFile {
-    let m = -level * 50.0 * std::f64::consts::PI / 3.0 / 2.0;
-    let load = format!(
-        "moment = [{:?}, {m:?}, 0.0]\nfollower = {follower}",
-        0.5 * torsion
-    );
-    let edits = [
-        ("nx = 16", "nx = 8"),
-        (
-            "at = \"ne\"\nmoment = [0.0, -26.17993877991494, 0.0]",
-            &format!("at = \"ne\"\n{load}"),
-        ),
-        (
-            "at = \"se\"\nmoment = [0.0, -26.17993877991494, 0.0]",
-            &format!("at = \"se\"\n{load}"),
-        ),
-    ];
-    scene_with("strip-end-moment.toml", &edits)
+    // b = 1: per unit length = total.
+    let m = -level * 50.0 * std::f64::consts::PI / 3.0;
+    let load = format!("at = \"east\"\nmoment_per_length = [{torsion:?}, {m:?}, 0.0]\nfollower = {follower}");
+    scene_with("strip-end-moment.toml", &[("nx = 16", "nx = 8"), (EDGE_MOMENT, &load)])
 }
 
 /// `[u, v, w]` of both corners at the end of a solve of `file`.
@@ -267,9 +259,10 @@ fn corners(file: &SceneFile) -> ([f64; 3], [f64; 3]) {
 fn dead_and_follower_moments_agree_about_a_fixed_bending_axis() {
     // Bending about y only: the follower's axis (the slope frame's e₂, along r_y) stays along
     // y, so both are the half circle at M_max/2: tip at (−u, w) = (L, 2L/π), within the
-    // benchmark's 0.5 % of L. They are not identical: the follower frame is the tip corner's,
-    // which the corner moments of a one-element-wide strip distort slightly (the corners
-    // move by 4e-4 sideways), so its axis tilts off y; measured 1.5e-3 L apart (8 × 1).
+    // benchmark's 0.5 % of L, and the same equilibrium up to Newton's tolerances (relative
+    // increment 1e-10; measured 7e-9 L apart on 8 × 1). (With the moment as two corner
+    // moments instead of the edge moment the corners of the one-element-wide strip distort,
+    // the corner frames tilt off y and the two end 1.5e-3 L apart.)
     let (d, f) = (
         corners(&combined(0.5, 0.0, false)),
         corners(&combined(0.5, 0.0, true)),
@@ -283,7 +276,7 @@ fn dead_and_follower_moments_agree_about_a_fixed_bending_axis() {
     }
     let apart = (0..3).map(|a| (d.0[a] - f.0[a]).abs()).fold(0.0, f64::max);
     eprintln!("dead and follower half circles {apart:e} apart");
-    assert!(apart < 5e-3 * L_MOMENT, "{:?} vs {:?}", d.0, f.0);
+    assert!(apart < 1e-6 * L_MOMENT, "{:?} vs {:?}", d.0, f.0);
 }
 
 #[test]
@@ -359,6 +352,7 @@ fn large_rotation_table() {
                 (&SHELL, mesh_of(&SHELL, true)),
                 (&THIN, 16),
                 (&THIN_UNIT_NORMAL, 16),
+                (&THIN_CORNERS, 16),
                 (&SHELL, 16),
             ]
         } else {
@@ -378,7 +372,20 @@ fn large_rotation_table() {
                 "## (b) End moment up to M_max = 2πEI/L (roll-up into a full circle)\n\n\
                  L = 12, EI = 100; reference: the exact elastica `−u = L (1 − sin θ/θ)`, \
                  `w = L (1 − cos θ)/θ`, `θ = ML/EI` (a dead moment about y through the current slopes; \
-                 about a fixed bending axis the follower moment is the same).\n\n",
+                 about a fixed bending axis the follower moment is the same), applied as a moment per \
+                 unit length along the free edge (`moment_per_length`); one column shows the same \
+                 moment as two corner moments instead.\n\n\
+                 **Curvature measures of the thin elements.** The thesis measure `r_αβ·n/|n|³` \
+                 (eq. 6.21) over-rotates: at M_max the 16 × 1 tip has come back past the clamp \
+                 (−u < 12), and its worst error stays at about 2e-3 L under mesh refinement (likely \
+                 because `|n|⁻³` couples the curvature to the membrane stretch three times as strongly as the \
+                 geometric curvature does, so pure bending stretches the midsurface and the measured \
+                 curvature falls short of the geometric one). The second fundamental form \
+                 `r_αβ·n/|n|` (`curvature = \"unit-normal\"`) converges to the elastica (an order of \
+                 magnitude smaller error at 10 × 1 and 16 × 1); it is the better default for large \
+                 rotations (the thesis measure stays the default so that the thesis's own \
+                 benchmarks are reproduced). Concentrated corner moments, without the twist terms of \
+                 the edge moment, distort the corners of the C1 strip (w ≠ 0 at the full circle).\n\n",
             );
         } else {
             md.push_str(
@@ -433,7 +440,7 @@ fn large_rotation_table() {
 #[test]
 #[ignore]
 fn coarsest_meshes() {
-    for v in [&THIN, &THIN_UNIT_NORMAL, &SHELL] {
+    for v in [&THIN, &THIN_UNIT_NORMAL, &THIN_CORNERS, &SHELL] {
         for nx in [4, 6, 8, 10, 12, 16] {
             let b = tip_path(&scene(v, true, nx));
             let a = tip_path(&scene(v, false, nx));
