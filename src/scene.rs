@@ -1270,14 +1270,19 @@ impl SceneFile {
             }
             for (i, _, edge, m) in edge_moments.iter().filter(|r| r.1 == e) {
                 let follower = self.scene.loads[*i].follower.unwrap_or(false);
-                let load = ancf_core::moments::EdgeMoment::new(element.as_ref(), *edge, *m, follower).or_else(|msg| {
-                    self.err(
-                        self.scene.loads[*i].kind.span(),
-                        format!("load[{i}] (moment_per_length), element {e}: {msg}"),
-                    )
-                })?;
+                let load = ancf_core::moments::EdgeMoment::new(element.as_ref(), *edge, *m, follower)
+                    .or_else(|msg| {
+                        self.err(
+                            self.scene.loads[*i].kind.span(),
+                            format!("load[{i}] (moment_per_length), element {e}: {msg}"),
+                        )
+                    })?;
                 let nodes = mesh.nodes_of(e);
-                let vectors = element.dofs().iter().map(|d| (nodes[d.node], d.functional)).collect();
+                let vectors = element
+                    .dofs()
+                    .iter()
+                    .map(|d| (nodes[d.node], d.functional))
+                    .collect();
                 edge_loads.push((vectors, load));
             }
             b.add_element(element, mesh.nodes_of(e));
@@ -1433,7 +1438,11 @@ impl SceneFile {
                     if edges.is_empty() {
                         return self.err(
                             a.span(),
-                            format!("{} = \"{}\": no element edge lies on it", field("at"), a.get_ref()),
+                            format!(
+                                "{} = \"{}\": no element edge lies on it",
+                                field("at"),
+                                a.get_ref()
+                            ),
                         );
                     }
                     let m = vector(&l.moment_per_length, "moment_per_length")?;
@@ -1778,7 +1787,10 @@ impl SceneFile {
 /// Element edges whose two corner nodes both lie in `nodes`.
 /// The moments of a scene before the elements exist: `(load, node, moment)` at points and
 /// `(load, element, edge, moment per length)` along edges.
-type MomentLoads = (Vec<(usize, usize, Vector3<f64>)>, Vec<(usize, usize, Edge, Vector3<f64>)>);
+type MomentLoads = (
+    Vec<(usize, usize, Vector3<f64>)>,
+    Vec<(usize, usize, Edge, Vector3<f64>)>,
+);
 
 fn edges_on(mesh: &QuadMesh, nodes: &[usize]) -> Vec<(usize, Edge)> {
     let set: std::collections::BTreeSet<usize> = nodes.iter().copied().collect();

@@ -30,6 +30,10 @@
 //!   smallest rotation taking `d₀/|d₀|` to `d/|d|` (Rodrigues). Non-conservative in general
 //!   (non-symmetric load stiffness); about a fixed bending axis it equals the dead moment.
 //!
+//! A node whose only slope is a director (`r_z` of a shell) takes no moment about that
+//! director (drilling): refused at the reference, and at large rotation the part of a dead
+//! moment along the *current* director does no work.
+//!
 //! Forces and their exact Jacobians come from one function, [`slope_forces`], written over
 //! dual numbers (forward-mode AD, [`crate::load::forward_jacobian`]).
 
@@ -324,7 +328,10 @@ impl EdgeMoment {
         axes.sort_unstable();
         axes.dedup();
         if axes.is_empty() {
-            return Err(format!("{} has no slope vectors for a moment to act on", element.name()));
+            return Err(format!(
+                "{} has no slope vectors for a moment to act on",
+                element.name()
+            ));
         }
         let q0 = element.reference_coordinates();
         let rule = element.edge_rule(edge);

@@ -240,7 +240,10 @@ fn combined(level: f64, torsion: f64, follower: bool) -> SceneFile {
     // b = 1: per unit length = total.
     let m = -level * 50.0 * std::f64::consts::PI / 3.0;
     let load = format!("at = \"east\"\nmoment_per_length = [{torsion:?}, {m:?}, 0.0]\nfollower = {follower}");
-    scene_with("strip-end-moment.toml", &[("nx = 16", "nx = 8"), (EDGE_MOMENT, &load)])
+    scene_with(
+        "strip-end-moment.toml",
+        &[("nx = 16", "nx = 8"), (EDGE_MOMENT, &load)],
+    )
 }
 
 /// `[u, v, w]` of both corners at the end of a solve of `file`.
