@@ -72,6 +72,7 @@ pub mod eigen;
 pub mod linear;
 pub mod linear_static;
 pub mod newton;
+pub mod path;
 
 pub use arclength::{
     solve_arc_length, ArcLengthError, ArcLengthOptions, EquilibriumPath, LimitPoint, PathPoint, StopReason,
@@ -91,3 +92,4 @@ pub use newton::{
     RoundOffPolicy, SolveControl, SolveError, SolveErrorKind, SolveReport, SolveWarning, StaticSolution,
     StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
 };
+pub use path::{solve_load_levels, LevelState, LevelsError, LoadSegment};
