@@ -18,7 +18,19 @@ use crate::system::{AssemblyTimings, SparsityPattern, StaticSystem, SystemError}
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
+
+/// Element mass matrices built so far in this process ([`Element::scalar_mass_matrix`]
+/// calls by [`crate::system::InertialSystem::mass_values`] and [`Model::momentum`]).
+static MASS_MATRICES_BUILT: AtomicUsize = AtomicUsize::new(0);
+
+/// How many element mass matrices models have built in this process: a static analysis
+/// builds none (issue 13: a static scene allocates no mass matrix), so the count stays
+/// unchanged across a static run.
+pub fn mass_matrices_built() -> usize {
+    MASS_MATRICES_BUILT.load(Ordering::Relaxed)
+}
 
 /// A global nodal vector: a functional at a node.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -617,6 +629,7 @@ impl crate::system::InertialSystem for Model {
             });
         }
         m_values.iter_mut().for_each(|x| *x = 0.0);
+        MASS_MATRICES_BUILT.fetch_add(self.elements.len(), Ordering::Relaxed);
         for (e, me) in self.elements.iter().enumerate() {
             let m = me.element.scalar_mass_matrix(density);
             let ns = me.coords.len() / 3;
@@ -660,6 +673,7 @@ impl Model {
     pub fn momentum(&self, density: f64, q: &[f64], q_dot: &[f64]) -> ([f64; 3], [f64; 3]) {
         let mut p = [0.0; 3];
         let mut l = [0.0; 3];
+        MASS_MATRICES_BUILT.fetch_add(self.elements.len(), Ordering::Relaxed);
         for (e, me) in self.elements.iter().enumerate() {
             let m = me.element.scalar_mass_matrix(density);
             let dofs = me.element.dofs();

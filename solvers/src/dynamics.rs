@@ -40,10 +40,38 @@
 //! longer shrinking while below `1e-8 ‖d_{n+1} − d_n‖`) is accepted only if its residual is at its round-off floor, and
 //! counted ([`DynamicSolution::round_off_limited_steps`]);
 //! otherwise the integration stops with an error naming the time.
+//!
+//! **Damping.** Mass-proportional (Rayleigh) damping `C = c_M M`, and strain-rate
+//! (Kelvin–Voigt) damping with the viscous stress proportional to the elastic one: the
+//! damping force is `η` times the rate of the internal force,
+//! `Q_d = η dQ_e/dt = η K(d) ḋ` with `K` the exact AD tangent (a directional derivative of
+//! `Q_e` along `ḋ`), evaluated at the α-instant with `K(d_{n+1−α_f}) v_{n+1−α_f}`. For a
+//! linear system this is stiffness-proportional damping `C = η K`, modal damping ratio
+//! `ζ = η ω / 2`. Its Newton tangent is `η γ/(β h) K` (the term `η ∂(K v)/∂d`, a third
+//! derivative of the energy, is left out: Newton then converges linearly at the rate
+//! `η ‖v‖` relative to the step, and the converged state is exact because the residual is).
+//!
+//! **Constraints** ([`integrate_constrained`], thesis Section 7.3; Bauchau, Bottasso and
+//! Cardona's scaled index-3 form, *Multibody System Dynamics* 2003/2007): equations
+//! `Φ(d, t) = 0` with multipliers `λ` enter as forces `Φ_dᵀ(d_{n+1}) λ` in the balance and as
+//! `Φ(d_{n+1}, t_{n+1}) = 0` at the end of the step. With the multiplier and the
+//! constraint rows scaled by `s = (1 − α_m)/((1 − α_f) β h²) · m̄` (`m̄` the mean diagonal of
+//! `M`: the size of the inertia block of `S`), `λ = (1 − α_f) s μ`, the Newton system is
+//! symmetric,
+//!
+//! ```text
+//! [ S + s Σ μ_i Φ_i,dd   s Φ_dᵀ ] [Δd]     [ R/(1 − α_f) ]
+//! [ s Φ_d                0      ] [Δμ] = − [ s Φ         ],
+//! ```
+//!
+//! and solved by the sparse `LDLᵀ` with the multipliers ordered after all displacements
+//! ([`SparseSymmetricSolver::new_saddle`]): an ordering that eliminated a multiplier first
+//! would meet its zero pivot. A step also requires `‖Φ‖∞ ≤ constraint_tolerance`.
 
 use crate::eigen::sparse_matvec;
 use crate::linear::{LinearSolverOptions, SparseSymmetricSolver};
-use ancf_core::system::InertialSystem;
+use ancf_core::constraint::ConstraintSet;
+use ancf_core::system::{InertialSystem, SparsityPattern};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::time::Instant;
@@ -61,6 +89,12 @@ pub struct DynamicsOptions {
     pub spectral_radius: f64,
     /// Mass-proportional (Rayleigh) damping `C = c_M M` [1/s] (default 0).
     pub mass_damping: f64,
+    /// Kelvin–Voigt (strain-rate) damping coefficient `η` [s]: damping force
+    /// `η K(d) ḋ` (default 0; see the module docs).
+    pub stiffness_damping: f64,
+    /// Largest accepted constraint violation `‖Φ‖∞` at the end of a step, in the units of
+    /// the constraint equations (m for positions) (default 1e-10).
+    pub constraint_tolerance: f64,
     /// Newton iterations per step before giving up (default 25).
     pub max_iterations: usize,
     /// Relative residual tolerance (default 1e-10).
@@ -76,6 +110,8 @@ impl Default for DynamicsOptions {
             end_time: 1.0,
             spectral_radius: 0.9,
             mass_damping: 0.0,
+            stiffness_damping: 0.0,
+            constraint_tolerance: 1e-10,
             max_iterations: 25,
             residual_tolerance: 1e-10,
             increment_tolerance: 1e-10,
@@ -102,6 +138,18 @@ impl DynamicsOptions {
             return Err(format!(
                 "mass_damping = {}: must be non-negative",
                 self.mass_damping
+            ));
+        }
+        if !(self.stiffness_damping.is_finite() && self.stiffness_damping >= 0.0) {
+            return Err(format!(
+                "stiffness_damping = {}: must be non-negative",
+                self.stiffness_damping
+            ));
+        }
+        if !(self.constraint_tolerance.is_finite() && self.constraint_tolerance > 0.0) {
+            return Err(format!(
+                "constraint_tolerance = {}: must be positive",
+                self.constraint_tolerance
             ));
         }
         if self.max_iterations == 0 {
@@ -179,13 +227,16 @@ pub struct StepEnergy {
     pub strain: f64,
     /// Work of the loads `∫ λ Q_f · dd` (trapezoidal per step).
     pub external_work: f64,
-    /// Energy dissipated by the damping `∫ vᵀ C v dt` (midpoint per step).
+    /// Energy dissipated by the damping `∫ vᵀ C v dt` (midpoint per step; Kelvin–Voigt
+    /// with `K` at the step's α-instant).
     pub dissipated: f64,
     /// `kinetic + strain − external_work + dissipated` (constant without numerical
     /// dissipation).
     pub total: f64,
     /// Newton iterations of the step (0 for the initial state).
     pub iterations: usize,
+    /// Constraint violation `‖Φ(d, t)‖∞` (0 without constraints).
+    pub constraint_violation: f64,
 }
 
 /// The outcome of [`integrate`].
@@ -212,6 +263,14 @@ pub struct DynamicSolution {
     pub round_off_limited_steps: usize,
     /// The largest relative residual of those steps.
     pub worst_round_off_residual: f64,
+    /// The Lagrange multipliers `λ` of the last step (the constraint forces are
+    /// `−Φ_dᵀ λ`; empty without constraints).
+    pub multipliers: Vec<f64>,
+    /// The largest constraint violation `‖Φ‖∞` over all states.
+    pub max_constraint_violation: f64,
+    /// Factorizations that fell back from `LDLᵀ` to `LU` (a collapsed pivot; 0 when the
+    /// `LDLᵀ`, also of the constrained saddle-point systems, was reliable).
+    pub lu_fallbacks: usize,
 }
 
 /// A step whose Newton correction is at round-off is accepted when its residual is within
@@ -277,6 +336,115 @@ pub fn integrate<S: InertialSystem>(
     options: &DynamicsOptions,
     observer: &mut dyn FnMut(&DynamicState, &StepEnergy) -> StepControl,
 ) -> Result<DynamicSolution, DynamicsError> {
+    integrate_constrained(
+        system,
+        &ConstraintSet::empty(),
+        density,
+        d0,
+        v0,
+        load_factor,
+        options,
+        observer,
+    )
+}
+
+/// The saddle-point matrix `[S + H, s Φ_dᵀ; s Φ_d, 0]` of a constrained step: its pattern
+/// (the tangent's, the constraint Hessians' pairs, the multiplier rows and their zero
+/// diagonal) and where each block's values go.
+struct Saddle {
+    pattern: SparsityPattern,
+    of_tangent: Vec<usize>,
+    of_jacobian: Vec<(usize, usize)>,
+    of_hessian: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl Saddle {
+    fn new(tangent: &SparsityPattern, constraints: &ConstraintSet) -> Self {
+        let n = tangent.n;
+        let total = n + constraints.n_equations();
+        let mut rows: Vec<Vec<usize>> = (0..total).map(|i| vec![i]).collect();
+        for (i, row) in rows.iter_mut().enumerate().take(n) {
+            row.extend_from_slice(&tangent.col_idx[tangent.row_ptr[i]..tangent.row_ptr[i + 1]]);
+        }
+        for &(i, j) in constraints.hessian_entries() {
+            rows[i].push(j);
+        }
+        for &(e, i) in constraints.jacobian_entries() {
+            rows[i].push(n + e);
+            rows[n + e].push(i);
+        }
+        let mut row_ptr = vec![0];
+        let mut col_idx = Vec::new();
+        for row in &mut rows {
+            row.sort_unstable();
+            row.dedup();
+            col_idx.extend_from_slice(row);
+            row_ptr.push(col_idx.len());
+        }
+        let pattern = SparsityPattern {
+            n: total,
+            row_ptr,
+            col_idx,
+        };
+        let at = |i: usize, j: usize| pattern.find(i, j).unwrap_or_else(|| unreachable!());
+        let of_tangent = (0..n)
+            .flat_map(|i| (tangent.row_ptr[i]..tangent.row_ptr[i + 1]).map(move |p| (i, p)))
+            .map(|(i, p)| at(i, tangent.col_idx[p]))
+            .collect();
+        let of_jacobian = constraints
+            .jacobian_entries()
+            .iter()
+            .map(|&(e, i)| (at(n + e, i), at(i, n + e)))
+            .collect();
+        let of_hessian = constraints.hessian_entries().iter().map(|&(i, j)| at(i, j)).collect();
+        let values = vec![0.0; pattern.nnz()];
+        Self {
+            pattern,
+            of_tangent,
+            of_jacobian,
+            of_hessian,
+            values,
+        }
+    }
+
+    /// The values for the block `a` (tangent pattern), Hessian values `h` and Jacobian
+    /// values `jac` scaled by `s`.
+    fn fill(&mut self, a: &[f64], h: &[f64], jac: &[f64], s: f64) {
+        self.values.iter_mut().for_each(|x| *x = 0.0);
+        for (&p, v) in self.of_tangent.iter().zip(a) {
+            self.values[p] += v;
+        }
+        for (&p, v) in self.of_hessian.iter().zip(h) {
+            self.values[p] += v;
+        }
+        for (&(p, q), v) in self.of_jacobian.iter().zip(jac) {
+            self.values[p] += s * v;
+            self.values[q] += s * v;
+        }
+    }
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// [`integrate`] with constraints `Φ(d, t) = 0` and their Lagrange multipliers (scaled
+/// index-3 generalized-α, see the module docs). The initial state must satisfy the
+/// constraints and their velocity form `Φ_d v0 = 0`; the initial acceleration solves
+/// `[M Φ_dᵀ; Φ_d 0] [a0; λ0] = [−C v0 − r; −v0ᵀ Φ_dd v0]` (prescribed accelerations at
+/// `t = 0` are not included).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_constrained<S: InertialSystem>(
+    system: &S,
+    constraints: &ConstraintSet,
+    density: f64,
+    d0: &[f64],
+    v0: &[f64],
+    load_factor: &dyn Fn(f64) -> f64,
+    options: &DynamicsOptions,
+    observer: &mut dyn FnMut(&DynamicState, &StepEnergy) -> StepControl,
+) -> Result<DynamicSolution, DynamicsError> {
     let start = Instant::now();
     let fail = |message: String, time: f64| DynamicsError { message, time };
     options.validate().map_err(|m| fail(m, 0.0))?;
@@ -309,13 +477,40 @@ pub fn integrate<S: InertialSystem>(
     system.residual(d0, 0.0, &mut r0).map_err(|e| sys_err(e, 0.0))?;
     system.residual(d0, 1.0, &mut r1).map_err(|e| sys_err(e, 0.0))?;
     let q_f: Vec<f64> = r0.iter().zip(&r1).map(|(a, b)| a - b).collect();
-    // Initial acceleration: M a0 = −C v0 − r(d0, λ(0)).
-    let mut solver = SparseSymmetricSolver::new(pattern, LinearSolverOptions::default())
-        .map_err(|e| fail(format!("the symbolic analysis: {e}"), 0.0))?;
-    solver
-        .factorize(&m)
-        .map_err(|e| fail(format!("factorizing the mass matrix: {e}"), 0.0))?;
-    let mut factorizations = 1;
+    // Initial acceleration: M a0 = −C v0 − r(d0, λ(0)) (with constraints, the saddle-point
+    // system of the module docs with M for S).
+    let m_c = constraints.n_equations();
+    let eta = options.stiffness_damping;
+    let mut saddle = (m_c > 0).then(|| Saddle::new(pattern, constraints));
+    let mut solver = match &saddle {
+        None => SparseSymmetricSolver::new(pattern, LinearSolverOptions::default()),
+        Some(sd) => SparseSymmetricSolver::new_saddle(&sd.pattern, LinearSolverOptions::default(), n),
+    }
+    .map_err(|e| fail(format!("the symbolic analysis: {e}"), 0.0))?;
+    let mut phi = vec![0.0; m_c];
+    let mut jac = vec![0.0; constraints.jacobian_entries().len()];
+    let mut hess = vec![0.0; constraints.hessian_entries().len()];
+    let mut mu = vec![0.0; m_c];
+    let mut lambda_c = vec![0.0; m_c];
+    let mut g = vec![0.0; n];
+    // The mass scale m̄ of the multiplier scaling: the mean diagonal of M.
+    let mass_scale = (0..n)
+        .map(|i| pattern.find(i, i).map_or(0.0, |p| m[p].abs()))
+        .sum::<f64>()
+        / n.max(1) as f64;
+    if m_c > 0 {
+        constraints.jacobian(d0, 0.0, &mut phi, &mut jac);
+        let violation = inf_norm(&phi);
+        if violation > options.constraint_tolerance {
+            return Err(fail(
+                format!(
+                    "the initial state violates the constraints: ‖Φ‖∞ = {violation:.3e} > constraint_tolerance = {:.3e}",
+                    options.constraint_tolerance
+                ),
+                0.0,
+            ));
+        }
+    }
     let lambda0 = load_factor(0.0);
     system
         .residual(d0, lambda0, &mut r0)
@@ -324,9 +519,41 @@ pub fn integrate<S: InertialSystem>(
     sparse_matvec(pattern, &m, v0, &mut mv);
     let rhs: Vec<f64> = r0.iter().zip(&mv).map(|(r, v)| -r - c_m * v).collect();
     let mut a0 = vec![0.0; n];
-    solver
-        .solve(&rhs, &mut a0)
-        .map_err(|e| fail(format!("the initial acceleration: {e}"), 0.0))?;
+    match saddle.as_mut() {
+        None => {
+            solver
+                .factorize(&m)
+                .map_err(|e| fail(format!("factorizing the mass matrix: {e}"), 0.0))?;
+            solver
+                .solve(&rhs, &mut a0)
+                .map_err(|e| fail(format!("the initial acceleration: {e}"), 0.0))?;
+        }
+        Some(sd) => {
+            let mut curvature = vec![0.0; m_c];
+            constraints.curvature(d0, v0, 0.0, &mut curvature);
+            sd.fill(&m, &hess, &jac, mass_scale);
+            solver.factorize(&sd.values).map_err(|e| {
+                fail(
+                    format!(
+                        "factorizing the mass matrix with the constraints {:?}: {e} (redundant or conflicting constraints?)",
+                        constraints.names()
+                    ),
+                    0.0,
+                )
+            })?;
+            let mut rhs_aug = rhs.clone();
+            rhs_aug.extend(curvature.iter().map(|c| -mass_scale * c));
+            let mut x = vec![0.0; n + m_c];
+            solver
+                .solve(&rhs_aug, &mut x)
+                .map_err(|e| fail(format!("the initial acceleration: {e}"), 0.0))?;
+            a0.copy_from_slice(&x[..n]);
+            for (l, x) in lambda_c.iter_mut().zip(&x[n..]) {
+                *l = mass_scale * x;
+            }
+        }
+    }
+    let mut factorizations = 1;
     let kinetic = |v: &[f64], mv: &mut Vec<f64>| {
         sparse_matvec(pattern, &m, v, mv);
         0.5 * dot(v, mv)
@@ -344,6 +571,8 @@ pub fn integrate<S: InertialSystem>(
         ..Default::default()
     };
     energy.total = energy.kinetic + energy.strain;
+    energy.constraint_violation = inf_norm(&phi);
+    let mut max_violation = energy.constraint_violation;
     let mut energies = vec![energy];
     let mut solution_iterations = 0;
     let steps = options.steps();
@@ -358,6 +587,9 @@ pub fn integrate<S: InertialSystem>(
             seconds_per_step: 0.0,
             round_off_limited_steps: 0,
             worst_round_off_residual: 0.0,
+            multipliers: lambda_c,
+            max_constraint_violation: max_violation,
+            lu_fallbacks: solver.stats().lu_fallbacks,
         });
     }
     let mut k = vec![0.0; pattern.nnz()];
@@ -367,11 +599,17 @@ pub fn integrate<S: InertialSystem>(
     let mut delta = vec![0.0; n];
     let mut d_mid = vec![0.0; n];
     let mut cv = vec![0.0; n];
+    let mut kv = vec![0.0; n];
     let mut steps_done = 0;
     let mut round_off_steps = 0;
     let mut worst_floor = 0.0f64;
     let mass_factor = (1.0 - ga.alpha_m) / ((1.0 - ga.alpha_f) * ga.beta * h * h);
     let damping_factor = ga.gamma / (ga.beta * h);
+    // The multiplier and constraint-row scale s (module docs) and the multipliers μ = λ/((1 − α_f) s).
+    let s_scale = mass_factor * mass_scale;
+    for (u, l) in mu.iter_mut().zip(&lambda_c) {
+        *u = l / ((1.0 - ga.alpha_f) * s_scale);
+    }
     for step in 0..steps {
         let t0 = state.time;
         let t1 = (step + 1) as f64 * h;
@@ -408,7 +646,32 @@ pub fn integrate<S: InertialSystem>(
             for i in 0..n {
                 res[i] = mv[i] + c_m * cv[i] + r[i];
             }
-            let scale = norm(&mv) + c_m * norm(&cv) + norm(&r) + lambda_mid.abs() * norm(&q_f);
+            // Kelvin–Voigt: η K(d_mid) v_mid.
+            let mut extra_norm = 0.0;
+            if eta > 0.0 {
+                sparse_matvec(pattern, &k, &v_mid, &mut kv);
+                for i in 0..n {
+                    res[i] += eta * kv[i];
+                }
+                extra_norm += eta * norm(&kv);
+            }
+            // Constraint forces Φ_dᵀ(d1) λ and the violation Φ(d1, t1).
+            let mut phi_ok = true;
+            if m_c > 0 {
+                constraints.jacobian(&d1, t1, &mut phi, &mut jac);
+                for (l, u) in lambda_c.iter_mut().zip(&mu) {
+                    *l = (1.0 - ga.alpha_f) * s_scale * u;
+                }
+                g.iter_mut().for_each(|x| *x = 0.0);
+                constraints.add_transpose_product(&jac, &lambda_c, &mut g);
+                for i in 0..n {
+                    res[i] += g[i];
+                }
+                extra_norm += norm(&g);
+                phi_ok = inf_norm(&phi) <= options.constraint_tolerance;
+            }
+            let scale =
+                norm(&mv) + c_m * norm(&cv) + norm(&r) + lambda_mid.abs() * norm(&q_f) + extra_norm;
             let res_norm = norm(&res);
             trace.push((res_norm / scale, last.1));
             let res_ok = res_norm <= options.residual_tolerance * scale || res_norm == 0.0;
@@ -418,41 +681,77 @@ pub fn integrate<S: InertialSystem>(
             let at_round_off =
                 last.1 <= 4.0 * f64::EPSILON * norm(&d1) || last.1 <= 1e-13 * last.0 || stagnant;
             let increment_ok = last.1 <= options.increment_tolerance * last.0 || at_round_off;
-            if res_ok && iterations > 0 && increment_ok {
+            if res_ok && iterations > 0 && increment_ok && phi_ok {
                 converged = true;
                 break;
             }
-            if iterations > 0 && at_round_off {
+            // With constraints or damping, a stiff body in slow motion (a pendulum at its
+            // turning point) has corrections at the round-off level of the linear solve,
+            // ε cond(S) ‖d‖, rather than of d: its residual is then tested against the
+            // round-off floor at every iteration, not only once the correction has reached
+            // the rounding level of d.
+            let check_floor = at_round_off || (!res_ok && (m_c > 0 || eta > 0.0));
+            if iterations > 0 && check_floor {
                 // The correction is at the round-off level of d: the residual cannot fall
                 // further. Accepted (and counted) only when it is at its round-off floor
                 // ε (‖|K| |d|‖ + ‖|M| |a|‖ + ‖|r|‖), never above.
                 let floor = f64::EPSILON
                     * (abs_matvec_norm(pattern, &k, &d_mid)
                         + abs_matvec_norm(pattern, &m, &a_mid)
-                        + norm(&r));
+                        + norm(&r)
+                        + extra_norm);
                 last_floor = (res_norm, floor, scale);
-                if res_norm <= ROUND_OFF_FACTOR * floor {
+                if res_norm <= ROUND_OFF_FACTOR * floor && phi_ok {
                     round_off_steps += 1;
                     worst_floor = worst_floor.max(res_norm / scale);
                     converged = true;
                     break;
                 }
             }
-            if res_norm == 0.0 {
+            if res_norm == 0.0 && phi_ok {
                 converged = true;
                 break;
             }
+            let stiffness_factor = 1.0 + eta * damping_factor;
             for (p, sv) in s.iter_mut().enumerate() {
-                *sv = k[p] + (mass_factor + c_m * damping_factor) * m[p];
+                *sv = stiffness_factor * k[p] + (mass_factor + c_m * damping_factor) * m[p];
             }
-            solver
-                .factorize(&s)
-                .map_err(|e| fail(format!("factorizing the effective tangent at t = {t1}: {e}"), t0))?;
+            let mut rhs: Vec<f64> = res.iter().map(|x| -x / (1.0 - ga.alpha_f)).collect();
+            match saddle.as_mut() {
+                None => {
+                    solver.factorize(&s).map_err(|e| {
+                        fail(format!("factorizing the effective tangent at t = {t1}: {e}"), t0)
+                    })?;
+                    solver.solve(&rhs, &mut delta).map_err(|e| {
+                        fail(format!("solving the effective system at t = {t1}: {e}"), t0)
+                    })?;
+                }
+                Some(sd) => {
+                    hess.iter_mut().for_each(|x| *x = 0.0);
+                    let weights: Vec<f64> = mu.iter().map(|u| s_scale * u).collect();
+                    constraints.add_weighted_hessian(&d1, t1, &weights, &mut hess);
+                    sd.fill(&s, &hess, &jac, s_scale);
+                    solver.factorize(&sd.values).map_err(|e| {
+                        fail(
+                            format!(
+                                "factorizing the constrained effective tangent at t = {t1}: {e} \
+                                 (redundant or conflicting constraints?)"
+                            ),
+                            t0,
+                        )
+                    })?;
+                    rhs.extend(phi.iter().map(|p| -s_scale * p));
+                    let mut x = vec![0.0; n + m_c];
+                    solver.solve(&rhs, &mut x).map_err(|e| {
+                        fail(format!("solving the constrained effective system at t = {t1}: {e}"), t0)
+                    })?;
+                    delta.copy_from_slice(&x[..n]);
+                    for (u, dx) in mu.iter_mut().zip(&x[n..]) {
+                        *u += dx;
+                    }
+                }
+            }
             factorizations += 1;
-            let rhs: Vec<f64> = res.iter().map(|x| -x / (1.0 - ga.alpha_f)).collect();
-            solver
-                .solve(&rhs, &mut delta)
-                .map_err(|e| fail(format!("solving the effective system at t = {t1}: {e}"), t0))?;
             for (d, x) in d1.iter_mut().zip(&delta) {
                 *d += x;
             }
@@ -468,7 +767,7 @@ pub fn integrate<S: InertialSystem>(
             if !last.1.is_finite() {
                 break;
             }
-            if last.1 == 0.0 && res_ok {
+            if last.1 == 0.0 && res_ok && phi_ok {
                 converged = true;
                 break;
             }
@@ -502,11 +801,21 @@ pub fn integrate<S: InertialSystem>(
         let dd: Vec<f64> = d1.iter().zip(d_n).map(|(a, b)| a - b).collect();
         let work = 0.5 * (lambda0 + lambda1) * dot(&q_f, &dd);
         let v_half: Vec<f64> = v1.iter().zip(v_n).map(|(a, b)| 0.5 * (a + b)).collect();
-        let dissipated = if c_m > 0.0 {
+        let mut dissipated = if c_m > 0.0 {
             2.0 * c_m * kinetic(&v_half, &mut mv) * h
         } else {
             0.0
         };
+        if eta > 0.0 {
+            // η v̄ᵀ K v̄ h with K of the last Newton iteration (the step's α-instant).
+            sparse_matvec(pattern, &k, &v_half, &mut kv);
+            dissipated += eta * dot(&v_half, &kv) * h;
+        }
+        let violation = if m_c > 0 { constraints.violation(&d1, t1) } else { 0.0 };
+        max_violation = max_violation.max(violation);
+        for (l, u) in lambda_c.iter_mut().zip(&mu) {
+            *l = (1.0 - ga.alpha_f) * s_scale * u;
+        }
         state = DynamicState {
             time: t1,
             displacement: d1,
@@ -522,6 +831,7 @@ pub fn integrate<S: InertialSystem>(
             dissipated: prev.dissipated + dissipated,
             total: 0.0,
             iterations,
+            constraint_violation: violation,
         };
         e.total = e.kinetic + e.strain - e.external_work + e.dissipated;
         energies.push(e);
@@ -541,5 +851,8 @@ pub fn integrate<S: InertialSystem>(
         seconds_per_step: seconds / steps_done.max(1) as f64,
         round_off_limited_steps: round_off_steps,
         worst_round_off_residual: worst_floor,
+        multipliers: lambda_c,
+        max_constraint_violation: max_violation,
+        lu_fallbacks: solver.stats().lu_fallbacks,
     })
 }

@@ -347,6 +347,71 @@ impl SparseSymmetricSolver {
     /// once. `LU`'s symbolic analysis is done lazily on the first fallback (or here, for
     /// [`LinearMethod::Lu`]).
     pub fn new(pattern: &SparsityPattern, options: LinearSolverOptions) -> Result<Self, LinearSolverError> {
+        Self::with_ordering(pattern, options, None)
+    }
+
+    /// A solver for a saddle-point matrix `[A Bᵀ; B 0]` whose last `pattern.n − n_leading`
+    /// unknowns (Lagrange multipliers, zero diagonal) are eliminated after all the leading
+    /// ones: the leading block gets the approximate-minimum-degree ordering, the trailing
+    /// unknowns follow in their order. `LDLᵀ` without pivoting then meets the
+    /// multipliers' pivots only in the Schur complement `−B A⁻¹ Bᵀ`, which is negative
+    /// definite when `A` is positive definite and `B` has full row rank; an ordering that
+    /// eliminated a multiplier first would meet its zero diagonal.
+    pub fn new_saddle(
+        pattern: &SparsityPattern,
+        options: LinearSolverOptions,
+        n_leading: usize,
+    ) -> Result<Self, LinearSolverError> {
+        validate_pattern(pattern)?;
+        if n_leading > pattern.n {
+            return Err(LinearSolverError::InvalidPattern(format!(
+                "{n_leading} leading unknowns of {}",
+                pattern.n
+            )));
+        }
+        // The leading block's pattern.
+        let mut row_ptr = vec![0usize];
+        let mut col_idx = Vec::new();
+        for i in 0..n_leading {
+            col_idx.extend(
+                pattern.col_idx[pattern.row_ptr[i]..pattern.row_ptr[i + 1]]
+                    .iter()
+                    .filter(|&&j| j < n_leading),
+            );
+            row_ptr.push(col_idx.len());
+        }
+        let mut perm = vec![0usize; pattern.n];
+        let mut perm_inv = vec![0usize; pattern.n];
+        if n_leading > 0 {
+            let a = SymbolicSparseColMatRef::new_checked(n_leading, n_leading, &row_ptr, None, &col_idx);
+            let mut buffer = MemBuffer::try_new(faer::sparse::linalg::amd::order_scratch::<usize>(
+                n_leading,
+                col_idx.len(),
+            ))
+            .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?;
+            faer::sparse::linalg::amd::order(
+                &mut perm[..n_leading],
+                &mut perm_inv[..n_leading],
+                a,
+                Default::default(),
+                MemStack::new(&mut buffer),
+            )
+            .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?;
+        }
+        for k in n_leading..pattern.n {
+            perm[k] = k;
+            perm_inv[k] = k;
+        }
+        Self::with_ordering(pattern, options, Some((perm, perm_inv)))
+    }
+
+    /// [`SparseSymmetricSolver::new`] with the `LDLᵀ` ordering given (forward and inverse
+    /// permutation) or, for `None`, approximate minimum degree.
+    fn with_ordering(
+        pattern: &SparsityPattern,
+        options: LinearSolverOptions,
+        ordering: Option<(Vec<usize>, Vec<usize>)>,
+    ) -> Result<Self, LinearSolverError> {
         let diag_pos = validate_pattern(pattern)?;
         let n = pattern.n;
         let mut this = Self {
@@ -386,7 +451,13 @@ impl SparseSymmetricSolver {
             };
             let sym = {
                 let a = this.symbolic_ref();
-                factorize_symbolic_cholesky(a, Side::Upper, SymmetricOrdering::Amd, params)
+                let ordering = match &ordering {
+                    None => SymmetricOrdering::Amd,
+                    Some((forward, inverse)) => {
+                        SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(forward, inverse, n))
+                    }
+                };
+                factorize_symbolic_cholesky(a, Side::Upper, ordering, params)
                     .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?
             };
             let par = this.par;
