@@ -253,6 +253,7 @@ pub fn scene_reference(registry: &Registry) -> String {
     section::<MaterialSpec>(&mut s, "`[material]`");
     section::<SupportSpec>(&mut s, "`[[support]]`");
     section::<LoadSpec>(&mut s, "`[[load]]`");
+    section::<crate::scene::ConstraintSpec>(&mut s, "`[[constraint]]`");
     section::<AnalysisSpec>(&mut s, "`[analysis]`");
     let _ = writeln!(
         s,

@@ -29,6 +29,9 @@ use std::time::Instant;
 use toml::Spanned;
 
 use crate::size::format_bytes;
+
+mod constraints;
+pub use constraints::{ConstraintSpec, CONSTRAINT_KINDS};
 pub use crate::size::{available_memory_bytes, SizeEstimate};
 
 /// A scene error: the file, the line (when known) and what is wrong.
@@ -447,6 +450,9 @@ pub struct Scene {
     /// `[[load]]`, any number, all scaled by the load factor.
     #[serde(default, rename = "load")]
     pub loads: Vec<LoadSpec>,
+    /// `[[constraint]]`, any number (dynamic analyses only).
+    #[serde(default, rename = "constraint")]
+    pub constraints: Vec<ConstraintSpec>,
     /// `[analysis]`.
     #[serde(default)]
     pub analysis: AnalysisSpec,
@@ -1257,13 +1263,46 @@ impl SceneFile {
             self.add_moment(&mut b, &mesh, &built_elements, i, node, moment)?;
         }
         let model = b.build().or_else(|m| self.err(0..0, m))?;
-        Ok(BuiltScene {
+        let built = BuiltScene {
             model,
             mesh,
             thickness: h,
             variant,
             surface,
-        })
+        };
+        self.check_constraints(&built)?;
+        Ok(built)
+    }
+
+    /// The `[[constraint]]`s are built once on the model (every field and node checked) and
+    /// refused outside dynamic analyses: the static, linear and eigen solvers have no
+    /// multipliers, and an `initial_state = "static"` solve would ignore them.
+    fn check_constraints(&self, built: &BuiltScene) -> Result<(), SceneError> {
+        let Some(first) = self.scene.constraints.first() else {
+            return Ok(());
+        };
+        let a = &self.scene.analysis;
+        let kind = a.kind.get_ref();
+        if kind != "dynamic" {
+            return self.err(
+                first.kind.span(),
+                format!(
+                    "[[constraint]] needs analysis.kind = \"dynamic\" (the {kind} analysis has no Lagrange \
+                     multipliers; fix coordinates with [[support]] instead)"
+                ),
+            );
+        }
+        if let Some(s) = a.initial_state.as_ref().filter(|s| s.get_ref() == "static") {
+            return self.err(
+                s.span(),
+                "initial_state = \"static\" cannot be combined with [[constraint]] (the static solve has no \
+                 multipliers): start from the reference state",
+            );
+        }
+        let constraints = self.constraints(built)?;
+        ancf_core::constraint::ConstraintSet::new(&built.model, constraints)
+            .map(|_| ())
+            .or_else(|m| self.err(first.kind.span(), m))
     }
 
     /// The supports, loads and output points of the scene on `mesh` (every name, kind,

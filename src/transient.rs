@@ -7,7 +7,8 @@ use crate::output::vtu::{write_pvd, write_vtu};
 use crate::run::{deformed_grid, peak_memory_bytes, text_hash, RunStatus, PROGRAM_VERSION};
 use crate::scene::{BuiltScene, SceneFile};
 use ancf_core::system::StaticSystem;
-use ancf_solvers::dynamics::{integrate, DynamicsOptions, StepControl, StepEnergy};
+use ancf_core::constraint::ConstraintSet;
+use ancf_solvers::dynamics::{integrate_constrained, DynamicsOptions, StepControl, StepEnergy};
 use ancf_solvers::solve_static;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -56,6 +57,10 @@ pub struct TransientResult {
     pub static_seconds: f64,
     /// VTU files written.
     pub vtu_files: usize,
+    /// The scene's `[[constraint]]`s (their names; empty without).
+    pub constraints: Vec<String>,
+    /// The largest constraint violation `‖Φ‖∞` over all states (0 without constraints).
+    pub max_constraint_violation: f64,
     /// What failed, if anything.
     pub error: Option<String>,
     /// Peak resident memory of the process [bytes], if available.
@@ -144,9 +149,24 @@ pub fn run_transient(
         seconds_per_step: 0.0,
         static_seconds: 0.0,
         vtu_files: 0,
+        constraints: Vec::new(),
+        max_constraint_violation: 0.0,
         error: None,
         peak_memory_bytes: None,
     };
+    let constraints = match file
+        .constraints(built)
+        .map_err(|e| e.to_string())
+        .and_then(|c| ConstraintSet::new(model, c))
+    {
+        Ok(c) => c,
+        Err(e) => {
+            result.status = RunStatus::Failed;
+            result.error = Some(e);
+            return result;
+        }
+    };
+    result.constraints = constraints.names();
     let (d0, v0, static_seconds) = match initial_state(file, built) {
         Ok(s) => s,
         Err(e) => {
@@ -232,7 +252,16 @@ pub fn run_transient(
             StepControl::Continue
         }
     };
-    let outcome = integrate(model, density, &d0, &v0, &load_factor, &options, &mut observer);
+    let outcome = integrate_constrained(
+        model,
+        &constraints,
+        density,
+        &d0,
+        &v0,
+        &load_factor,
+        &options,
+        &mut observer,
+    );
     match outcome {
         Ok(sol) => {
             result.steps = sol.steps;
@@ -242,6 +271,7 @@ pub fn run_transient(
             result.initial_energy = sol.energies.first().copied();
             result.final_energy = sol.energies.last().copied();
             result.seconds_per_step = sol.seconds_per_step;
+            result.max_constraint_violation = sol.max_constraint_violation;
             if sol.state.time < end * (1.0 - 1e-12) {
                 result.status = RunStatus::Interrupted;
             }

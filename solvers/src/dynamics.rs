@@ -687,10 +687,11 @@ pub fn integrate_constrained<S: InertialSystem>(
             }
             // With constraints or damping, a stiff body in slow motion (a pendulum at its
             // turning point) has corrections at the round-off level of the linear solve,
-            // ε cond(S) ‖d‖, rather than of d: its residual is then tested against the
-            // round-off floor at every iteration, not only once the correction has reached
+            // ε cond(S) ‖d‖, rather than of d, and a step of almost zero length, which the
+            // increment test measures against: an unconverged iteration's residual is then
+            // tested against the round-off floor, not only once the correction has reached
             // the rounding level of d.
-            let check_floor = at_round_off || (!res_ok && (m_c > 0 || eta > 0.0));
+            let check_floor = at_round_off || ((m_c > 0 || eta > 0.0) && !(res_ok && increment_ok));
             if iterations > 0 && check_floor {
                 // The correction is at the round-off level of d: the residual cannot fall
                 // further. Accepted (and counted) only when it is at its round-off floor

@@ -62,12 +62,17 @@ fn rotated_about_y(model: &Model, pivot: [f64; 3], theta: f64) -> Vec<f64> {
 
 /// Period from the zero crossings (linear interpolation) of a history `(t, x)`.
 fn period_from_crossings(history: &[(f64, f64)]) -> (f64, usize) {
+    period_from_crossings_min(history, 3)
+}
+
+/// [`period_from_crossings`] asserting at least `min` crossings.
+fn period_from_crossings_min(history: &[(f64, f64)], min: usize) -> (f64, usize) {
     let crossings: Vec<f64> = history
         .windows(2)
         .filter(|w| w[0].1 * w[1].1 < 0.0)
         .map(|w| w[0].0 - w[0].1 * (w[1].0 - w[0].0) / (w[1].1 - w[0].1))
         .collect();
-    assert!(crossings.len() >= 3, "{} zero crossings", crossings.len());
+    assert!(crossings.len() >= min, "{} zero crossings", crossings.len());
     let half_periods = (crossings.len() - 1) as f64;
     (
         2.0 * (crossings[crossings.len() - 1] - crossings[0]) / half_periods,
@@ -277,4 +282,38 @@ fn plate_on_a_rigid_link_keeps_the_link_length() {
     assert!(moved > 0.05, "the corner moved only {moved} m");
     assert!(worst_iterations <= 6, "{worst_iterations} iterations");
     assert_eq!(solution.lu_fallbacks, 0);
+}
+
+/// The bundled `scenes/pendulum.toml`: the plate released from the horizontal swings
+/// through the vertical and back with the large-amplitude period of the compound pendulum,
+/// `T = 4 √(I_O/(m g d)) K(sin(θ₀/2))` with `K(1/√2) = 1.854075` (complete elliptic
+/// integral of the first kind) for `θ₀ = 90°`: `T = 0.864612 s`, within 0.5 %; the tip's
+/// `x` crosses the hinge's at `T/4` and `3T/4`. `|Φ| ≤ 1e-8` at every step.
+#[test]
+fn bundled_pendulum_scene_has_the_large_amplitude_period() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/pendulum.toml");
+    let file = SceneFile::parse(&path, std::fs::read_to_string(&path).unwrap()).unwrap();
+    let built = file.build().unwrap();
+    let model = &built.model;
+    let constraints = ConstraintSet::new(model, file.constraints(&built).unwrap()).unwrap();
+    let options = file.scene.analysis.dynamic.clone().unwrap();
+    let d0 = model.initial_unknowns();
+    let v0 = vec![0.0; d0.len()];
+    let tip = unknown_of(model, built.mesh.points["east-mid"], 0);
+    let mut history = Vec::new();
+    let mut worst_phi = 0.0f64;
+    integrate_constrained(model, &constraints, RHO, &d0, &v0, &|_| 1.0, &options, &mut |s, _| {
+        history.push((s.time, s.displacement[tip]));
+        worst_phi = worst_phi.max(constraints.violation(&s.displacement, s.time));
+        StepControl::Continue
+    })
+    .unwrap();
+    let (measured, crossings) = period_from_crossings_min(&history, 2);
+    let t0 = 2.0 * std::f64::consts::PI * (2.0 * 0.2 / (3.0 * G)).sqrt();
+    let period = t0 * 2.0 / std::f64::consts::PI * 1.854_074_677_301_372;
+    let error = measured / period - 1.0;
+    eprintln!("large swing: T = {period:.6} s, measured {measured:.6} s ({crossings} crossings), error {error:+.3e}, max |Φ| = {worst_phi:.3e}");
+    assert_eq!(crossings, 2);
+    assert!(error.abs() < 5e-3, "period error {error:e}");
+    assert!(worst_phi <= 1e-8, "{worst_phi:e}");
 }
