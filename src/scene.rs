@@ -31,8 +31,8 @@ use toml::Spanned;
 use crate::size::format_bytes;
 
 mod constraints;
-pub use constraints::{ConstraintSpec, CONSTRAINT_KINDS};
 pub use crate::size::{available_memory_bytes, SizeEstimate};
+pub use constraints::{ConstraintSpec, CONSTRAINT_KINDS};
 
 /// A scene error: the file, the line (when known) and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
@@ -338,7 +338,8 @@ pub struct AnalysisSpec {
     pub prestress: bool,
     /// `kind = "dynamic"`: the integrator settings (see
     /// `ancf_solvers::dynamics::DynamicsOptions`: `time_step`, `end_time`,
-    /// `spectral_radius`, `mass_damping`, Newton tolerances).
+    /// `spectral_radius`, `mass_damping`, `stiffness_damping` (Kelvin–Voigt),
+    /// `constraint_tolerance`, Newton tolerances).
     #[serde(default)]
     pub dynamic: Option<DynamicsOptions>,
     /// `kind = "dynamic"`: the motion's start, `reference` (default) or `static` (the

@@ -6,8 +6,8 @@
 use crate::output::vtu::{write_pvd, write_vtu};
 use crate::run::{deformed_grid, peak_memory_bytes, text_hash, RunStatus, PROGRAM_VERSION};
 use crate::scene::{BuiltScene, SceneFile};
-use ancf_core::system::StaticSystem;
 use ancf_core::constraint::ConstraintSet;
+use ancf_core::system::StaticSystem;
 use ancf_solvers::dynamics::{integrate_constrained, DynamicsOptions, StepControl, StepEnergy};
 use ancf_solvers::solve_static;
 use serde::Serialize;

@@ -127,7 +127,10 @@ impl<T: ConstraintEquations> Constraint for T {
 /// The three global coordinates of the nodal vector `functional` at `node`.
 fn vector_coordinates(model: &Model, node: usize, functional: Functional) -> Result<[usize; 3], String> {
     if node >= model.n_nodes() {
-        return Err(format!("node {node} does not exist (the model has {} nodes)", model.n_nodes()));
+        return Err(format!(
+            "node {node} does not exist (the model has {} nodes)",
+            model.n_nodes()
+        ));
     }
     let v = model.vector_index(node, functional).ok_or_else(|| {
         format!(
@@ -232,7 +235,9 @@ impl RevoluteJoint {
         check_point("revolute joint axis", axis)?;
         let len = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
         if len == 0.0 || !len.is_finite() {
-            return Err(format!("revolute joint at node {node}: axis {axis:?} has no direction"));
+            return Err(format!(
+                "revolute joint at node {node}: axis {axis:?} has no direction"
+            ));
         }
         let a = [axis[0] / len, axis[1] / len, axis[2] / len];
         let mut coords = vector_coordinates(model, node, Functional::new(0, 0, 0))?.to_vec();
@@ -249,7 +254,10 @@ impl RevoluteJoint {
                 continue;
             }
             let v = vector_coordinates(model, node, f).map_err(|e| {
-                format!("revolute joint about {axis:?}: the axis has a component along {}, but {e}", functional_name(f))
+                format!(
+                    "revolute joint about {axis:?}: the axis has a component along {}, but {e}",
+                    functional_name(f)
+                )
             })?;
             slopes.push((k, a[k]));
             coords.extend_from_slice(&v);
@@ -336,7 +344,9 @@ impl Tie {
             ));
         }
         let q0 = model.reference_coordinates();
-        let scale = (0..3).map(|k| q0[ca[k]].abs().max(q0[cb[k]].abs())).fold(1.0, f64::max);
+        let scale = (0..3)
+            .map(|k| q0[ca[k]].abs().max(q0[cb[k]].abs()))
+            .fold(1.0, f64::max);
         if (0..3).any(|k| (q0[ca[k]] - q0[cb[k]]).abs() > 1e-12 * scale) {
             return Err(format!(
                 "tie of {} at node {node_a} to {} at node {node_b}: their reference values differ ({:?} and {:?})",
@@ -411,7 +421,9 @@ impl PrescribedMotion {
         motion: TimeFunction,
     ) -> Result<Self, String> {
         if component > 2 {
-            return Err(format!("prescribed motion: component {component} must be 0, 1 or 2"));
+            return Err(format!(
+                "prescribed motion: component {component} must be 0, 1 or 2"
+            ));
         }
         let coord = vector_coordinates(model, node, functional)?[component];
         Ok(Self {
@@ -465,7 +477,10 @@ impl DistanceToPoint {
         check_point("distance constraint point", point)?;
         let coords = vector_coordinates(model, node, Functional::new(0, 0, 0))?;
         let q0 = model.reference_coordinates();
-        let length = (0..3).map(|k| (q0[coords[k]] - point[k]).powi(2)).sum::<f64>().sqrt();
+        let length = (0..3)
+            .map(|k| (q0[coords[k]] - point[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         if length == 0.0 {
             return Err(format!("distance constraint at node {node}: the point is the node's reference position (zero length)"));
         }
@@ -490,8 +505,8 @@ impl ConstraintEquations for DistanceToPoint {
     }
     fn equations<D: Scalar>(&self, x: &[D], _t: f64, phi: &mut [D]) {
         let mut s = c::<D>(-self.length * self.length);
-        for a in 0..3 {
-            let d = x[a] - c::<D>(self.point[a]);
+        for (&xa, &pa) in x.iter().zip(&self.point) {
+            let d = xa - c::<D>(pa);
             s += d * d;
         }
         phi[0] = s / (2.0 * self.length);

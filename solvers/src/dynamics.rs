@@ -397,7 +397,11 @@ impl Saddle {
             .iter()
             .map(|&(e, i)| (at(n + e, i), at(i, n + e)))
             .collect();
-        let of_hessian = constraints.hessian_entries().iter().map(|&(i, j)| at(i, j)).collect();
+        let of_hessian = constraints
+            .hessian_entries()
+            .iter()
+            .map(|&(i, j)| at(i, j))
+            .collect();
         let values = vec![0.0; pattern.nnz()];
         Self {
             pattern,
@@ -670,8 +674,7 @@ pub fn integrate_constrained<S: InertialSystem>(
                 extra_norm += norm(&g);
                 phi_ok = inf_norm(&phi) <= options.constraint_tolerance;
             }
-            let scale =
-                norm(&mv) + c_m * norm(&cv) + norm(&r) + lambda_mid.abs() * norm(&q_f) + extra_norm;
+            let scale = norm(&mv) + c_m * norm(&cv) + norm(&r) + lambda_mid.abs() * norm(&q_f) + extra_norm;
             let res_norm = norm(&res);
             trace.push((res_norm / scale, last.1));
             let res_ok = res_norm <= options.residual_tolerance * scale || res_norm == 0.0;
@@ -723,9 +726,9 @@ pub fn integrate_constrained<S: InertialSystem>(
                     solver.factorize(&s).map_err(|e| {
                         fail(format!("factorizing the effective tangent at t = {t1}: {e}"), t0)
                     })?;
-                    solver.solve(&rhs, &mut delta).map_err(|e| {
-                        fail(format!("solving the effective system at t = {t1}: {e}"), t0)
-                    })?;
+                    solver
+                        .solve(&rhs, &mut delta)
+                        .map_err(|e| fail(format!("solving the effective system at t = {t1}: {e}"), t0))?;
                 }
                 Some(sd) => {
                     hess.iter_mut().for_each(|x| *x = 0.0);
@@ -744,7 +747,10 @@ pub fn integrate_constrained<S: InertialSystem>(
                     rhs.extend(phi.iter().map(|p| -s_scale * p));
                     let mut x = vec![0.0; n + m_c];
                     solver.solve(&rhs, &mut x).map_err(|e| {
-                        fail(format!("solving the constrained effective system at t = {t1}: {e}"), t0)
+                        fail(
+                            format!("solving the constrained effective system at t = {t1}: {e}"),
+                            t0,
+                        )
                     })?;
                     delta.copy_from_slice(&x[..n]);
                     for (u, dx) in mu.iter_mut().zip(&x[n..]) {
@@ -812,7 +818,11 @@ pub fn integrate_constrained<S: InertialSystem>(
             sparse_matvec(pattern, &k, &v_half, &mut kv);
             dissipated += eta * dot(&v_half, &kv) * h;
         }
-        let violation = if m_c > 0 { constraints.violation(&d1, t1) } else { 0.0 };
+        let violation = if m_c > 0 {
+            constraints.violation(&d1, t1)
+        } else {
+            0.0
+        };
         max_violation = max_violation.max(violation);
         for (l, u) in lambda_c.iter_mut().zip(&mu) {
             *l = (1.0 - ga.alpha_f) * s_scale * u;

@@ -11,13 +11,13 @@ use ancf_solvers::linear::{LinearMethod, LinearSolverOptions, SparseSymmetricSol
 fn saddle(n: usize, tied: &[usize]) -> (SparsityPattern, Vec<f64>) {
     let total = n + tied.len();
     let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); total];
-    for i in 0..n {
-        rows[i].push((i, 4.0 + i as f64 * 0.1));
+    for (i, row) in rows.iter_mut().enumerate().take(n) {
+        row.push((i, 4.0 + i as f64 * 0.1));
         if i > 0 {
-            rows[i].push((i - 1, -1.0));
+            row.push((i - 1, -1.0));
         }
         if i + 1 < n {
-            rows[i].push((i + 1, -1.0));
+            row.push((i + 1, -1.0));
         }
     }
     for (e, &i) in tied.iter().enumerate() {
@@ -54,7 +54,10 @@ fn multipliers_ordered_last_make_ldlt_reliable_on_saddle_points() {
     };
     // AMD puts the degree-1 multipliers first: a zero pivot.
     let mut amd = SparseSymmetricSolver::new(&pattern, ldlt_only.clone()).unwrap();
-    assert!(amd.factorize(&values).is_err(), "LDLᵀ under AMD should meet a zero pivot");
+    assert!(
+        amd.factorize(&values).is_err(),
+        "LDLᵀ under AMD should meet a zero pivot"
+    );
     let mut ordered = SparseSymmetricSolver::new_saddle(&pattern, ldlt_only, n).unwrap();
     ordered.factorize(&values).unwrap();
     // Inertia: n positive pivots (A), m negative (the Schur complement).
@@ -64,11 +67,11 @@ fn multipliers_ordered_last_make_ldlt_reliable_on_saddle_points() {
     ordered.solve(&b, &mut x).unwrap();
     // Residual of the full system.
     let mut worst = 0.0f64;
-    for i in 0..pattern.n {
+    for (i, bi) in b.iter().enumerate() {
         let ax: f64 = (pattern.row_ptr[i]..pattern.row_ptr[i + 1])
             .map(|p| values[p] * x[pattern.col_idx[p]])
             .sum();
-        worst = worst.max((ax - b[i]).abs());
+        worst = worst.max((ax - bi).abs());
     }
     assert!(worst < 1e-13, "residual {worst:e}");
     // The constraints hold: 2 x_i = b_{n+e}.

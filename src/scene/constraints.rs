@@ -115,7 +115,11 @@ impl SceneFile {
                     if c.point.is_some() && nodes.len() > 1 {
                         return self.err(
                             at_span,
-                            format!("{}: a point for {} nodes (give a single point)", field("point"), nodes.len()),
+                            format!(
+                                "{}: a point for {} nodes (give a single point)",
+                                field("point"),
+                                nodes.len()
+                            ),
                         );
                     }
                     for n in nodes {
@@ -129,7 +133,9 @@ impl SceneFile {
                         return self.err(at_span, format!("{} is required", field("axis")));
                     };
                     let p = c.point.unwrap_or(model.node_reference_position(n));
-                    out.push(wrap(RevoluteJoint::new(model, n, p, axis).map(|j| Box::new(j) as _))?);
+                    out.push(wrap(
+                        RevoluteJoint::new(model, n, p, axis).map(|j| Box::new(j) as _),
+                    )?);
                 }
                 "tie" => {
                     let a = self.point(mesh, &c.at, &field("at"))?;
@@ -151,13 +157,19 @@ impl SceneFile {
                         return self.err(at_span, format!("{} is required", field("component")));
                     };
                     let list = Spanned::new(comp.span(), vec![comp.get_ref().clone()]);
-                    let k = self.components(&list, &field("component"))?.iter().position(|&b| b).unwrap_or(0);
+                    let k = self
+                        .components(&list, &field("component"))?
+                        .iter()
+                        .position(|&b| b)
+                        .unwrap_or(0);
                     let v = c.velocity.unwrap_or(0.0);
                     if !v.is_finite() {
                         return self.err(at_span, format!("{} = {v} is not finite", field("velocity")));
                     }
                     let motion = Arc::new(move |t: f64| v * t);
-                    out.push(wrap(PrescribedMotion::new(model, n, f, k, motion).map(|j| Box::new(j) as _))?);
+                    out.push(wrap(
+                        PrescribedMotion::new(model, n, f, k, motion).map(|j| Box::new(j) as _),
+                    )?);
                 }
                 _ => {
                     let n = self.point(mesh, &c.at, &field("at"))?;

@@ -52,7 +52,11 @@ fn rotated_about_y(model: &Model, pivot: [f64; 3], theta: f64) -> Vec<f64> {
     let mut q = model.reference_coordinates().to_vec();
     let (c, s) = (theta.cos(), theta.sin());
     for (k, v) in model.nodal_vectors().iter().enumerate() {
-        let o = if v.functional == (0, 0, 0) { pivot } else { [0.0; 3] };
+        let o = if v.functional == (0, 0, 0) {
+            pivot
+        } else {
+            [0.0; 3]
+        };
         let (x, z) = (q[3 * k] - o[0], q[3 * k + 2] - o[2]);
         q[3 * k] = o[0] + c * x + s * z;
         q[3 * k + 2] = o[2] - s * x + c * z;
@@ -113,13 +117,22 @@ fn plate_on_a_revolute_joint_swings_as_a_compound_pendulum() {
     let z_ref = model.initial_unknowns()[tip];
     let mut history = Vec::new();
     let mut worst_phi = 0.0f64;
-    let solution = integrate_constrained(model, &constraints, RHO, &d0, &v0, &|_| 1.0, &options, &mut |s, e| {
-        history.push((s.time, s.displacement[tip] - z_ref));
-        worst_phi = worst_phi.max(e.constraint_violation);
-        // Recomputed from the state, not trusted from the integrator.
-        worst_phi = worst_phi.max(constraints.violation(&s.displacement, s.time));
-        StepControl::Continue
-    })
+    let solution = integrate_constrained(
+        model,
+        &constraints,
+        RHO,
+        &d0,
+        &v0,
+        &|_| 1.0,
+        &options,
+        &mut |s, e| {
+            history.push((s.time, s.displacement[tip] - z_ref));
+            worst_phi = worst_phi.max(e.constraint_violation);
+            // Recomputed from the state, not trusted from the integrator.
+            worst_phi = worst_phi.max(constraints.violation(&s.displacement, s.time));
+            StepControl::Continue
+        },
+    )
     .unwrap();
     let (measured, crossings) = period_from_crossings(&history);
     let error = measured / period - 1.0;
@@ -160,7 +173,8 @@ fn constraint_derivatives_match_finite_differences() {
         Box::new(RevoluteJoint::new(model, p["west-mid"], [0.0, 0.1, 0.0], [0.3, 1.0, 0.0]).unwrap()),
         Box::new(Tie::new(model, (p["ne"], f(1, 0, 0)), (p["se"], f(1, 0, 0))).unwrap()),
         Box::new(
-            PrescribedMotion::new(model, p["center"], f(0, 0, 0), 2, Arc::new(|t: f64| 0.01 * t * t)).unwrap(),
+            PrescribedMotion::new(model, p["center"], f(0, 0, 0), 2, Arc::new(|t: f64| 0.01 * t * t))
+                .unwrap(),
         ),
         Box::new(DistanceToPoint::new(model, p["ne"], [0.5, -0.3, 0.2]).unwrap()),
     ];
@@ -196,13 +210,23 @@ fn constraint_derivatives_match_finite_differences() {
             con.jacobian(&xm, t, &mut fm.clone(), &mut jm);
             for i in 0..m {
                 let fd = (fp[i] - fm[i]) / (2.0 * eps);
-                assert!((fd - jac[i * k + a]).abs() < 1e-8, "{}: dΦ{i}/dx{a}: AD {} FD {fd}", con.name(), jac[i * k + a]);
+                assert!(
+                    (fd - jac[i * k + a]).abs() < 1e-8,
+                    "{}: dΦ{i}/dx{a}: AD {} FD {fd}",
+                    con.name(),
+                    jac[i * k + a]
+                );
             }
             for b in 0..k {
                 let fd: f64 = (0..m)
                     .map(|i| weights[i] * (jp[i * k + b] - jm[i * k + b]) / (2.0 * eps))
                     .sum();
-                assert!((fd - hess[a * k + b]).abs() < 1e-7, "{}: H{a}{b}: AD {} FD {fd}", con.name(), hess[a * k + b]);
+                assert!(
+                    (fd - hess[a * k + b]).abs() < 1e-7,
+                    "{}: H{a}{b}: AD {} FD {fd}",
+                    con.name(),
+                    hess[a * k + b]
+                );
             }
         }
         if con.is_linear() {
@@ -221,7 +245,8 @@ fn constraint_derivatives_match_finite_differences() {
 /// whose position is fully supported, a tie between vectors with different references.
 #[test]
 fn bad_constraints_are_refused_with_the_cause() {
-    let text = "[geometry]\nkind = \"rectangle\"\nlx = 1.0\nly = 1.0\nthickness = 0.01\n[mesh]\nnx = 2\nny = 2\n\
+    let text =
+        "[geometry]\nkind = \"rectangle\"\nlx = 1.0\nly = 1.0\nthickness = 0.01\n[mesh]\nnx = 2\nny = 2\n\
                 [element]\nvariant = \"shell8\"\n[material]\nyoung = 2.1e11\npoisson = 0.3\ndensity = 7800\n\
                 [[support]]\nat = \"west\"\nkinds = [\"all\"]\n";
     let built = SceneFile::parse(Path::new("bad.toml"), text.to_string())
@@ -235,9 +260,16 @@ fn bad_constraints_are_refused_with_the_cause() {
     let sw = SphericalJoint::new(model, p["sw"], [0.0, 0.0, 0.0]).unwrap();
     let e = ConstraintSet::new(model, vec![Box::new(sw)]).unwrap_err();
     assert!(e.contains("fixed by supports"), "{e}");
-    let e = Tie::new(model, (p["ne"], Functional::new(0, 0, 0)), (p["se"], Functional::new(0, 0, 0))).unwrap_err();
+    let e = Tie::new(
+        model,
+        (p["ne"], Functional::new(0, 0, 0)),
+        (p["se"], Functional::new(0, 0, 0)),
+    )
+    .unwrap_err();
     assert!(e.contains("reference values differ"), "{e}");
-    assert!(SphericalJoint::new(model, 10_000, [0.0; 3]).unwrap_err().contains("does not exist"));
+    assert!(SphericalJoint::new(model, 10_000, [0.0; 3])
+        .unwrap_err()
+        .contains("does not exist"));
 }
 
 /// The nonlinear constraint in the dynamics: a plate hanging by a rigid link of length
@@ -263,11 +295,20 @@ fn plate_on_a_rigid_link_keeps_the_link_length() {
     };
     let mut worst_phi = 0.0f64;
     let mut worst_iterations = 0;
-    let solution = integrate_constrained(model, &constraints, RHO, &d0, &v0, &|_| 1.0, &options, &mut |s, e| {
-        worst_phi = worst_phi.max(constraints.violation(&s.displacement, s.time));
-        worst_iterations = worst_iterations.max(e.iterations);
-        StepControl::Continue
-    })
+    let solution = integrate_constrained(
+        model,
+        &constraints,
+        RHO,
+        &d0,
+        &v0,
+        &|_| 1.0,
+        &options,
+        &mut |s, e| {
+            worst_phi = worst_phi.max(constraints.violation(&s.displacement, s.time));
+            worst_iterations = worst_iterations.max(e.iterations);
+            StepControl::Continue
+        },
+    )
     .unwrap();
     let moved = (0..3)
         .map(|c| (solution.state.displacement[unknown_of(model, corner, c)] - r[c]).powi(2))
@@ -302,11 +343,20 @@ fn bundled_pendulum_scene_has_the_large_amplitude_period() {
     let tip = unknown_of(model, built.mesh.points["east-mid"], 0);
     let mut history = Vec::new();
     let mut worst_phi = 0.0f64;
-    integrate_constrained(model, &constraints, RHO, &d0, &v0, &|_| 1.0, &options, &mut |s, _| {
-        history.push((s.time, s.displacement[tip]));
-        worst_phi = worst_phi.max(constraints.violation(&s.displacement, s.time));
-        StepControl::Continue
-    })
+    integrate_constrained(
+        model,
+        &constraints,
+        RHO,
+        &d0,
+        &v0,
+        &|_| 1.0,
+        &options,
+        &mut |s, _| {
+            history.push((s.time, s.displacement[tip]));
+            worst_phi = worst_phi.max(constraints.violation(&s.displacement, s.time));
+            StepControl::Continue
+        },
+    )
     .unwrap();
     let (measured, crossings) = period_from_crossings_min(&history, 2);
     let t0 = 2.0 * std::f64::consts::PI * (2.0 * 0.2 / (3.0 * G)).sqrt();
@@ -316,4 +366,37 @@ fn bundled_pendulum_scene_has_the_large_amplitude_period() {
     assert_eq!(crossings, 2);
     assert!(error.abs() < 5e-3, "period error {error:e}");
     assert!(worst_phi <= 1e-8, "{worst_phi:e}");
+}
+
+/// `[[constraint]]` in a scene: refused outside dynamic analyses, with an
+/// `initial_state = "static"`, for an unknown kind or a field the kind does not use, each
+/// with the cause.
+#[test]
+fn scene_constraints_are_checked() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/pendulum.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let build = |t: String| {
+        SceneFile::parse(&path, t)
+            .unwrap()
+            .build()
+            .map(|_| ())
+            .unwrap_err()
+            .message
+    };
+    let e = build(text.replace("kind = \"dynamic\"", "kind = \"static\""));
+    assert!(e.contains("needs analysis.kind = \"dynamic\""), "{e}");
+    let e = build(text.replace(
+        "kind = \"dynamic\"",
+        "kind = \"dynamic\"\ninitial_state = \"static\"",
+    ));
+    assert!(e.contains("cannot be combined"), "{e}");
+    let e = build(text.replace("kind = \"revolute\"", "kind = \"hinge\""));
+    assert!(
+        e.contains("must be spherical, revolute, tie, prescribed, distance"),
+        "{e}"
+    );
+    let e = build(text.replace("kind = \"revolute\"", "kind = \"spherical\""));
+    assert!(e.contains("has no field axis"), "{e}");
+    let e = build(text.replace("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 0.0, 1.0]"));
+    assert!(e.contains("r_z"), "{e}");
 }

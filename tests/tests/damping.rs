@@ -47,17 +47,33 @@ fn decrement(alpha: f64, eta: f64, periods: f64) -> (f64, f64) {
          [element]\nvariant = \"shell8\"\nremedy = \"ri-membrane-shear\"\n[material]\nyoung = 2.1e11\npoisson = 0.3\n\
          density = {RHO}\n[[support]]\nat = \"west\"\nkinds = [\"all\"]\n"
     );
-    let built = SceneFile::parse(Path::new("damping.toml"), text).unwrap().build().unwrap();
+    let built = SceneFile::parse(Path::new("damping.toml"), text)
+        .unwrap()
+        .build()
+        .unwrap();
     let model = &built.model;
     let d_ref = model.initial_unknowns();
-    let mode = solve_eigen(model, &d_ref, 0.0, RHO, &EigenOptions { modes: 1, ..Default::default() })
-        .unwrap()
-        .modes
-        .remove(0);
+    let mode = solve_eigen(
+        model,
+        &d_ref,
+        0.0,
+        RHO,
+        &EigenOptions {
+            modes: 1,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .modes
+    .remove(0);
     let omega = 2.0 * std::f64::consts::PI * mode.frequency;
     let tip = unknown_of(model, built.mesh.points["ne"], 2);
     let scale = 1e-5 / mode.shape[tip];
-    let d0: Vec<f64> = d_ref.iter().zip(&mode.shape).map(|(d, p)| d + scale * p).collect();
+    let d0: Vec<f64> = d_ref
+        .iter()
+        .zip(&mode.shape)
+        .map(|(d, p)| d + scale * p)
+        .collect();
     let v0 = vec![0.0; d0.len()];
     let options = DynamicsOptions {
         time_step: 2.0 * std::f64::consts::PI / (omega * 400.0),
@@ -108,11 +124,17 @@ fn kelvin_voigt_damping_gives_the_predicted_decrement() {
     let eta = 2.0 * zeta / omega;
     let (delta, _) = decrement(0.0, eta, 5.2);
     let error = delta / predicted(zeta) - 1.0;
-    eprintln!("Kelvin–Voigt η = {eta:.4e} s: δ = {delta:.6}, predicted {:.6}, error {error:+.3e}", predicted(zeta));
+    eprintln!(
+        "Kelvin–Voigt η = {eta:.4e} s: δ = {delta:.6}, predicted {:.6}, error {error:+.3e}",
+        predicted(zeta)
+    );
     assert!(error.abs() < 0.01, "decrement error {error:e}");
     // Without damping the amplitude stays (the decrement measures the damping, not the integrator).
     let (undamped, _) = decrement(0.0, 0.0, 3.2);
-    assert!(undamped.abs() < 1e-3 * predicted(zeta), "undamped decrement {undamped:e}");
+    assert!(
+        undamped.abs() < 1e-3 * predicted(zeta),
+        "undamped decrement {undamped:e}"
+    );
 }
 
 /// Mass-proportional damping `α = 2ζω₁` for `ζ = 0.02`: `δ = 2πζ/√(1 − ζ²)` within 1 %.
@@ -123,6 +145,9 @@ fn mass_proportional_damping_gives_the_predicted_decrement() {
     let alpha = 2.0 * zeta * omega;
     let (delta, _) = decrement(alpha, 0.0, 5.2);
     let error = delta / predicted(zeta) - 1.0;
-    eprintln!("mass damping α = {alpha:.4e} 1/s: δ = {delta:.6}, predicted {:.6}, error {error:+.3e}", predicted(zeta));
+    eprintln!(
+        "mass damping α = {alpha:.4e} 1/s: δ = {delta:.6}, predicted {:.6}, error {error:+.3e}",
+        predicted(zeta)
+    );
     assert!(error.abs() < 0.01, "decrement error {error:e}");
 }

@@ -14,7 +14,9 @@ fn static_scenes_build_no_mass_matrix() {
     let mut names: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml") && !p.to_string_lossy().ends_with(".study.toml"))
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "toml") && !p.to_string_lossy().ends_with(".study.toml")
+        })
         .collect();
     names.sort();
     let mut static_runs = 0;
@@ -34,7 +36,11 @@ fn static_scenes_build_no_mass_matrix() {
             "{}: the static run built mass matrices",
             path.display()
         );
-        assert!(matches!(result.status, RunStatus::Converged), "{}", path.display());
+        assert!(
+            matches!(result.status, RunStatus::Converged),
+            "{}",
+            path.display()
+        );
         static_runs += 1;
         eprintln!("{}: {kind}, no mass matrix", path.display());
     }
