@@ -383,7 +383,11 @@ fn scene_constraints_are_checked() {
             .unwrap_err()
             .message
     };
-    let e = build(text.replace("kind = \"dynamic\"", "kind = \"static\""));
+    let static_text = format!(
+        "{}[analysis]\nkind = \"static\"\n",
+        &text[..text.find("[analysis]").unwrap()]
+    );
+    let e = build(static_text);
     assert!(e.contains("needs analysis.kind = \"dynamic\""), "{e}");
     let e = build(text.replace(
         "kind = \"dynamic\"",
