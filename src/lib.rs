@@ -12,6 +12,7 @@ pub mod reference;
 pub mod run;
 pub mod scene;
 pub mod size;
+pub mod stress_output;
 pub mod study;
 pub mod transient;
 

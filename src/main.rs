@@ -356,10 +356,15 @@ fn run(
     write_json(&out.join("result.json"), &result)?;
     let t_out = Instant::now();
     let mut vtu_error = None;
+    // Strain and stress recovery, only when requested (checked when the scene was read).
+    let stress = ancf::stress_output::recover_requested(&file, &built, &q, &mut result);
     if file.scene.output.vtu {
         // Checked to lie in 1 … MAX_RESAMPLE when the scene was built.
         let m = *file.scene.output.resample.get_ref();
-        let grid = deformed_grid(&built, &q, m);
+        let mut grid = deformed_grid(&built, &q, m);
+        if let Some((request, recoveries)) = &stress {
+            ancf::stress_output::add_to_grid(&mut grid, request, recoveries, m);
+        }
         if let Err(e) = ancf::output::vtu::write_vtu(&out.join("deformed.vtu"), &grid) {
             let msg = format!("writing {}: {e}", out.join("deformed.vtu").display());
             result.warnings.push(RunWarning {

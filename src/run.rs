@@ -104,6 +104,10 @@ pub struct RunResult {
     pub timings: RunTimings,
     /// Peak resident memory of the process [bytes] (Linux `VmHWM`), if available.
     pub peak_memory_bytes: Option<u64>,
+    /// The strain and stress output (`[output] fields`): maxima with their location;
+    /// absent when no strain or stress field is requested (none is then computed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stress: Option<crate::stress_output::StressSummary>,
 }
 
 impl RunResult {
@@ -653,6 +657,7 @@ pub fn solve_cancellable(
             output: 0.0,
         },
         peak_memory_bytes: peak_memory_bytes(),
+        stress: None,
     };
     (result, q)
 }

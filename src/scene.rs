@@ -404,6 +404,44 @@ pub struct OutputSpec {
     /// default 6).
     #[serde(default = "default_resample")]
     pub resample: Spanned<usize>,
+    /// Fields written to the `.vtu` and summarized in `result.json` (maxima with their
+    /// location): `displacement` (always written) and any of `green_lagrange`, `pk2`,
+    /// `cauchy`, `von_mises`, `energy_density` (at the `surfaces`, and the layers) and
+    /// `section_forces` (`N, M, Q` per unit length); default `["displacement"]`: no strain
+    /// or stress is computed unless requested (static and linear runs).
+    #[serde(default = "default_fields")]
+    pub fields: Vec<Spanned<String>>,
+    /// Through-thickness stations of the strain and stress fields: any of `top`,
+    /// `middle`, `bottom` (default all three).
+    #[serde(default = "default_surfaces")]
+    pub surfaces: Vec<Spanned<String>>,
+    /// Also write the strain and stress fields at the middle of each layer (`layer0` at
+    /// the bottom, …; default `false`).
+    #[serde(default)]
+    pub layers: bool,
+}
+
+fn default_fields() -> Vec<Spanned<String>> {
+    vec![Spanned::new(0..0, "displacement".to_string())]
+}
+fn default_surfaces() -> Vec<Spanned<String>> {
+    ["top", "middle", "bottom"]
+        .iter()
+        .map(|s| Spanned::new(0..0, s.to_string()))
+        .collect()
+}
+
+impl OutputSpec {
+    /// The stress output requested by `fields`, `surfaces` and `layers` (`None`: only
+    /// displacements).
+    pub fn stress_request(&self) -> Result<Option<crate::stress_output::StressRequest>, String> {
+        let names = |v: &[Spanned<String>]| v.iter().map(|s| s.get_ref().clone()).collect::<Vec<_>>();
+        crate::stress_output::StressRequest::from_output(
+            &names(&self.fields),
+            &names(&self.surfaces),
+            self.layers,
+        )
+    }
 }
 
 fn default_points() -> Vec<Spanned<String>> {
@@ -422,6 +460,9 @@ impl Default for OutputSpec {
             points: default_points(),
             vtu: true,
             resample: default_resample(),
+            fields: default_fields(),
+            surfaces: default_surfaces(),
+            layers: false,
         }
     }
 }
@@ -1172,6 +1213,33 @@ impl SceneFile {
             return self.err(
                 r.span(),
                 format!("output.resample = {m}: must be between 1 and {MAX_RESAMPLE} subdivisions per element edge"),
+            );
+        }
+        let output = &self.scene.output;
+        if let Err(e) = output.stress_request() {
+            // the span of the offending name, else of the key
+            let span = output
+                .fields
+                .iter()
+                .chain(&output.surfaces)
+                .find(|s| e.contains(&format!("\"{}\"", s.get_ref())))
+                .map(|s| s.span())
+                .or_else(|| output.surfaces.first().map(|s| s.span()))
+                .unwrap_or(0..0);
+            return self.err(span, e);
+        }
+        let kind = self.scene.analysis.kind.get_ref();
+        if !matches!(kind.as_str(), "static" | "linear") && matches!(output.stress_request(), Ok(Some(_))) {
+            let span = output
+                .fields
+                .iter()
+                .find(|f| f.get_ref() != "displacement")
+                .map_or(0..0, |f| f.span());
+            return self.err(
+                span,
+                format!(
+                    "output.fields: strain and stress fields are written by static and linear runs, not kind = \"{kind}\""
+                ),
             );
         }
         Ok(())

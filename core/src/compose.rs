@@ -58,6 +58,7 @@
 use crate::element::EnergyModel;
 use crate::interpolation::Interpolation;
 use crate::scalar::Scalar;
+use crate::stress::{ElementRecovery, RecoveryContext};
 use nalgebra::Vector3;
 use std::fmt;
 
@@ -77,6 +78,13 @@ pub trait Composite: Send + Sync + Clone + fmt::Debug + 'static {
     type Parts;
     /// The parts whose energies sum to the model's.
     fn parts(&self) -> &Self::Parts;
+    /// Strain and stress recovery of the whole model, when its parts together define the
+    /// strains (e.g. an assumed shear strain of one term replacing the compatible one of
+    /// another); `None` (the default) leaves it to the first part that supports it.
+    fn recover_parts(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+        let _ = (ctx, q);
+        None
+    }
 }
 
 /// Every method of [`EnergyModel`] for a collection of models: the sum over the parts
@@ -104,6 +112,10 @@ macro_rules! compose_model {
             }
             fn add_force_tangent_pointwise(&$self_, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
                 $parts.fold(0.0, |w, t| w + t.add_force_tangent_pointwise(q, f, k))
+            }
+            /// The first part that supports recovery.
+            fn recover(&$self_, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+                $parts.find_map(|t| t.recover(ctx, q))
             }
         }
     };
@@ -158,6 +170,12 @@ impl<I: Interpolation, A: EnergyModel<I>, B: EnergyModel<I>> EnergyModel<I> for 
             Self::Right(b) => b.add_force_tangent_pointwise(q, f, k),
         }
     }
+    fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+        match self {
+            Self::Left(a) => a.recover(ctx, q),
+            Self::Right(b) => b.recover(ctx, q),
+        }
+    }
 }
 
 // A named model: the energy of its parts (the one forwarding of the trait's methods).
@@ -182,5 +200,11 @@ where
     }
     fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         self.parts().add_force_tangent_pointwise(q, f, k)
+    }
+    /// The model's own recovery ([`Composite::recover_parts`]), else that of the first part
+    /// that supports it.
+    fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+        self.recover_parts(ctx, q)
+            .or_else(|| self.parts().recover(ctx, q))
     }
 }

@@ -125,4 +125,26 @@ pub trait Density<const N: usize>: Send + Sync + Clone + std::fmt::Debug + 'stat
 
     /// The energy per unit reference measure as a function of the (enhanced) invariants.
     fn density<D: Scalar>(&self, args: &[D; N], point: &Self::Point) -> D;
+
+    /// Strain and stress recovery ([`crate::stress`]): the local Green–Lagrange strain, the
+    /// second Piola–Kirchhoff stress conjugate to it (from this density by AD) and the
+    /// energy per unit volume at the arguments `args` the energy is evaluated on (assumed
+    /// and enhanced strains included), at the thickness coordinate `zeta` (for an area
+    /// density, the station through the thickness; a volume density is prepared at its own
+    /// point and ignores it). `None` (the default) if the density does not support it.
+    fn local_state(
+        &self,
+        args: &[f64; N],
+        point: &Self::Point,
+        zeta: f64,
+    ) -> Option<crate::stress::LocalState> {
+        let _ = (args, point, zeta);
+        None
+    }
+
+    /// The layer interfaces in `ζ`, from −1 to 1 (`[−1, 1]` for one layer), for the
+    /// through-thickness stations and integration of [`crate::stress`].
+    fn layer_interfaces(&self) -> Vec<f64> {
+        vec![-1.0, 1.0]
+    }
 }

@@ -11,6 +11,7 @@ use crate::eas::EasTerm;
 use crate::interpolation::{shape_derivatives, Interpolation, NodalDof};
 use crate::quadrature::{gauss_legendre, CellRule};
 use crate::scalar::Scalar;
+use crate::stress::{ElementRecovery, RecoveryContext};
 use crate::term::{as_vectors, mirror_upper_blocks, reference_measure, Term};
 use nalgebra::Vector3;
 use num_dual::HyperDual64;
@@ -137,6 +138,18 @@ pub trait Element: Send + Sync {
         let _ = (q, v, w);
         None
     }
+    /// Strain and stress recovery at coordinates `q` ([`crate::stress`]): Green–Lagrange
+    /// strain, second Piola–Kirchhoff stress, deformation gradient and energy density at the
+    /// in-plane integration points and requested stations, and section forces. `None` for
+    /// elements whose energy does not support it.
+    fn recover(
+        &self,
+        q: &[f64],
+        request: &crate::stress::RecoveryRequest,
+    ) -> Option<Result<crate::stress::ElementRecovery, ElementError>> {
+        let _ = (q, request);
+        None
+    }
 }
 
 /// Energy and directional derivatives at one state ([`Element::oracle_directional`]).
@@ -170,6 +183,12 @@ pub trait EnergyModel<I: Interpolation>: Send + Sync + Clone + fmt::Debug + 'sta
     /// [`EnergyModel::add_force_tangent_upper`] point by point (see
     /// [`EnergyModel::add_force_pointwise`]).
     fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64;
+    /// Strain and stress recovery of the model at `q` ([`crate::stress`]); `None` (the
+    /// default) if the model does not support it.
+    fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+        let _ = (ctx, q);
+        None
+    }
 }
 
 impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EnergyModel<I>
@@ -193,6 +212,16 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EnergyMo
     fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         EasTerm::add_force_tangent_pointwise(self, q, f, k)
     }
+    /// The enhanced strains at the condensed parameters `α*(q)` included (thesis eq. 18.58).
+    fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+        let alpha = match self.condensed_parameters(q) {
+            Ok(a) => a,
+            Err(e) => return Some(Err(e)),
+        };
+        let term = self.term();
+        let inplane = crate::stress::inplane_points(&term.rule().points);
+        crate::stress::recover_density::<I, Den, N>(term.density(), &inplane, ctx, q, &alpha, None)
+    }
 }
 
 impl<I: Interpolation, Den: Density<N>, const N: usize> EnergyModel<I> for Term<I, Den, N> {
@@ -213,6 +242,10 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> EnergyModel<I> for Term<
     }
     fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         Term::add_force_tangent_pointwise(self, q, f, k)
+    }
+    fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+        let inplane = crate::stress::inplane_points(&self.rule().points);
+        crate::stress::recover_density::<I, Den, N>(self.density(), &inplane, ctx, q, &[], None)
     }
 }
 
@@ -236,6 +269,10 @@ macro_rules! tuple_model {
             }
             fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
                 0.0 $(+ self.$i.add_force_tangent_pointwise(q, f, k))+
+            }
+            /// The first part that supports recovery.
+            fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+                None $(.or_else(|| self.$i.recover(ctx, q)))+
             }
         }
     };
@@ -413,6 +450,37 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
             }
         }
         m
+    }
+    fn recover(
+        &self,
+        q: &[f64],
+        request: &crate::stress::RecoveryRequest,
+    ) -> Option<Result<ElementRecovery, ElementError>> {
+        if q.len() != self.q0.len() {
+            return Some(Err(ElementError {
+                message: format!(
+                    "{}: recovery needs {} coordinates, got {}",
+                    self.name,
+                    self.q0.len(),
+                    q.len()
+                ),
+            }));
+        }
+        if let Err(e) = check_finite("coordinates", &self.name, q) {
+            return Some(Err(e));
+        }
+        let half_at = |xi: [f64; 3]| self.half_at(xi);
+        let ctx = RecoveryContext {
+            request,
+            half_at: &half_at,
+            q0: &self.q0,
+        };
+        let name = &self.name;
+        self.model.recover(&ctx, q).map(|r| {
+            r.map_err(|e| ElementError {
+                message: format!("{name}: stress recovery: {e}"),
+            })
+        })
     }
     fn oracle_directional(&self, q: &[f64], v: &[f64], w: &[f64]) -> Option<Directional> {
         let n = 3 * I::N_SHAPE;

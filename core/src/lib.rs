@@ -33,6 +33,7 @@ pub mod quadrature;
 pub mod scalar;
 pub mod scratch;
 pub mod smalldual;
+pub mod stress;
 pub mod surfaces;
 pub mod system;
 pub mod term;

@@ -58,6 +58,7 @@ use ancf_core::material::Elastic;
 use ancf_core::nalgebra::{Matrix3, Vector3};
 use ancf_core::quadrature::{gauss_legendre, CellRule};
 use ancf_core::scalar::Scalar;
+use ancf_core::stress::{energy_gradient, stress_of_tensor_gradient, LocalState};
 use ancf_core::term::{as_vectors, Term};
 use serde::{Deserialize, Serialize};
 
@@ -738,6 +739,23 @@ impl Density<6> for Continuum {
                     + e[2] * e[2] * (0.5 * m.young)
             }
         }
+    }
+
+    /// The local Green–Lagrange strain `E = args − T C₀` the energy is written in (with the
+    /// ANS tyings and the enhanced strains `G α` of the options: the assumed and enhanced
+    /// strain is reported) and `S = ∂ψ/∂E` of this density by AD (any law, any layer).
+    fn local_state(&self, args: &[f64; 6], p: &ContinuumPoint, _zeta: f64) -> Option<LocalState> {
+        let (psi, d) = energy_gradient(|a| self.density(a, p), *args);
+        Some(LocalState {
+            strain: std::array::from_fn(|k| args[k] - p.c0[k]),
+            stress: stress_of_tensor_gradient(d),
+            energy_density: psi,
+            layer: p.layer,
+        })
+    }
+
+    fn layer_interfaces(&self) -> Vec<f64> {
+        self.material.interfaces()
     }
 }
 

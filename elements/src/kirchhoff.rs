@@ -24,6 +24,7 @@ use ancf_core::invariant::{Invariants, Primitive};
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::Vector3;
 use ancf_core::scalar::Scalar;
+use ancf_core::stress::{energy_gradient, LocalState};
 use serde::{Deserialize, Serialize};
 
 /// How the curvature of the midsurface is measured.
@@ -125,6 +126,20 @@ pub fn plane_stress_energy<D: Scalar>(v: [D; 3], m: &Elastic) -> D {
         * (0.5 * m.plane_stress_modulus())
 }
 
+/// The state of plane stress at the in-plane strain `e = [E₁₁, E₂₂, 2E₁₂]`: `S = ∂W/∂e` of
+/// [`plane_stress_energy`] by AD, `E₃₃ = −ν/(1−ν) (E₁₁ + E₂₂)` (`S₃₃ = 0`), no transverse
+/// shear.
+pub fn plane_stress_state(e: [f64; 3], m: &Elastic) -> LocalState {
+    let (psi, s) = energy_gradient(|a| plane_stress_energy(*a, m), e);
+    let nu = m.poisson;
+    LocalState {
+        strain: [e[0], e[1], -nu / (1.0 - nu) * (e[0] + e[1]), 0.5 * e[2], 0.0, 0.0],
+        stress: [s[0], s[1], 0.0, s[2], 0.0, 0.0],
+        energy_density: psi,
+        layer: 0,
+    }
+}
+
 impl Kirchhoff {
     fn prepare_point(&self, g0: &[Vector3<f64>]) -> Result<KirchhoffPoint, String> {
         let frame = SurfaceFrame::new(&g0[0], &g0[1])?;
@@ -196,6 +211,19 @@ impl Density<6> for Kirchhoff {
             psi += plane_stress_energy(kappa, &self.material) * (h * h * h / 12.0);
         }
         psi
+    }
+
+    /// The Kirchhoff strain at `z = ζ h/2`, `E_αβ(z) = ε_αβ − z κ_αβ` (eq. 6.20–6.21; both
+    /// parts whatever [`Parts`] the term integrates), the plane-stress stress `S = ∂W/∂E`
+    /// of the energy density `W` of eq. 6.18–6.19 by AD, `S₃₃ = S_α3 = 0`, and the thickness
+    /// strain of plane stress `E₃₃ = −ν/(1−ν) (E₁₁ + E₂₂)`.
+    fn local_state(&self, inv: &[f64; 6], p: &KirchhoffPoint, zeta: f64) -> Option<LocalState> {
+        let metric = [inv[0], inv[1], inv[2]];
+        let eps = membrane_strain(metric, p);
+        let kappa = curvature_change(metric, [inv[3], inv[4], inv[5]], self.curvature, p);
+        let z = 0.5 * zeta * self.thickness;
+        let e: [f64; 3] = std::array::from_fn(|k| eps[k] - z * kappa[k]);
+        Some(plane_stress_state(e, &self.material))
     }
 }
 

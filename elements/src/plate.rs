@@ -116,6 +116,18 @@ impl<I: Interpolation> EnergyModel<I> for KirchhoffModel<I> {
             }
         }
     }
+    /// At the points of the bending rule: the bending term's density reads the membrane
+    /// strain and the curvature from its invariants ([`Kirchhoff`]'s `local_state`).
+    fn recover(
+        &self,
+        ctx: &ancf_core::stress::RecoveryContext<'_>,
+        q: &[f64],
+    ) -> Option<Result<ancf_core::stress::ElementRecovery, String>> {
+        match self {
+            Self::Combined(t) => t.recover(ctx, q),
+            Self::Split(_, b) => b.recover(ctx, q),
+        }
+    }
 }
 
 /// A thin gradient-deficient plate element.

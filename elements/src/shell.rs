@@ -47,6 +47,10 @@ use ancf_core::material::Elastic;
 use ancf_core::nalgebra::{Matrix2, Vector3};
 use ancf_core::quadrature::{gauss_legendre, CellRule};
 use ancf_core::scalar::Scalar;
+use ancf_core::stress::energy_gradient;
+use ancf_core::stress::{
+    arguments_at, inplane_points, recover_density, ElementRecovery, LocalState, RecoveryContext,
+};
 use ancf_core::term::Term;
 use serde::{Deserialize, Serialize};
 
@@ -292,6 +296,29 @@ impl Density<9> for ShellMidplane {
             psi += plane_stress_energy([e(6), e(7), e(8) * 2.0], m) * (h * h * h / 12.0);
         }
         psi
+    }
+
+    /// The strains of eq. 17.51–17.54 from the arguments (all of them, whatever
+    /// [`ShellParts`] the term integrates) at `z = ζ h/2`: in-plane `E_αβ(z) = E_αβ − z K_αβ`,
+    /// `2E_α3 = γ_α`, `E₃₃ = ε_zz`; the stresses of the decoupled law of eq. 17.49/17.55 by AD
+    /// of its parts: plane stress `S_αβ`, `S_α3 = G c γ_α` (constant through the thickness, as
+    /// the energy assumes), `S₃₃ = E ε_zz`.
+    fn local_state(&self, args: &[f64; 9], p: &ShellPoint, zeta: f64) -> Option<LocalState> {
+        let e: [f64; 9] = std::array::from_fn(|k| args[k] - p.strain0[k]);
+        let z = 0.5 * zeta * self.thickness;
+        let m = &self.material;
+        let inplane = [e[0] - z * e[6], e[1] - z * e[7], 2.0 * (e[2] - z * e[8])];
+        let mut state = crate::kirchhoff::plane_stress_state(inplane, m);
+        let (shear_psi, tau) = energy_gradient(|g| shear_energy(*g, m), [e[3], e[4]]);
+        let ezz = e[5];
+        state.strain[2] = ezz;
+        state.strain[4] = 0.5 * e[3];
+        state.strain[5] = 0.5 * e[4];
+        state.stress[2] = m.young * ezz;
+        state.stress[4] = tau[0];
+        state.stress[5] = tau[1];
+        state.energy_density += shear_psi + 0.5 * m.young * ezz * ezz;
+        Some(state)
     }
 }
 
@@ -727,6 +754,32 @@ impl<I: Interpolation> Composite for ShellModel<I> {
     type Parts = ShellTerms<I>;
     fn parts(&self) -> &ShellTerms<I> {
         &self.terms
+    }
+
+    /// The strains of the midplane term with the bending part (the full rule, whose points
+    /// are reported), with the assumed strains of the remedy terms in place of the
+    /// compatible ones: the MITC transverse shear of [`AnsShear`] and the thickness strain of
+    /// [`AnsThickness`] (the strains the energy integrates); reduced-rule remedies change
+    /// the quadrature, not the strain field.
+    fn recover_parts(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
+        let (midplane, ans_shear, ans_thickness) = &self.terms;
+        let term = midplane.iter().find(|t| t.density().parts.bending)?;
+        let inplane = inplane_points(&term.rule().points);
+        let adjust = |xi: [f64; 3], p: &ShellPoint, args: &mut [f64; 9]| -> Result<(), String> {
+            let half = (ctx.half_at)(xi);
+            if let Some(a) = ans_shear {
+                let (ap, g) = arguments_at::<I, AnsShear, 2>(a.density(), xi, half, ctx.q0, q, &[])?;
+                let gamma = ap.frame.vector([g[0] - ap.gamma0[0], g[1] - ap.gamma0[1]]);
+                args[3] = p.strain0[3] + gamma[0] / ap.rz0;
+                args[4] = p.strain0[4] + gamma[1] / ap.rz0;
+            }
+            if let Some(t) = ans_thickness {
+                let (tp, c) = arguments_at::<I, AnsThickness, 1>(t.density(), xi, half, ctx.q0, q, &[])?;
+                args[5] = p.strain0[5] + (c[0] - tp.rzz0) * 0.5 / tp.rzz0;
+            }
+            Ok(())
+        };
+        recover_density::<I, ShellMidplane, 9>(term.density(), &inplane, ctx, q, &[], Some(&adjust))
     }
 }
 

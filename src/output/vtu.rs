@@ -31,6 +31,12 @@ pub struct VtuGrid {
     pub point_scalars: Vec<(String, Vec<f64>)>,
     /// Named scalar cell data, e.g. `"element"`.
     pub cell_scalars: Vec<(String, Vec<f64>)>,
+    /// Named point data of any number of components `(name, components, values)`, values
+    /// point-major (`points × components`): symmetric tensors as six components in
+    /// ParaView's order `XX, YY, ZZ, XY, YZ, XZ`, section forces, … Filled after the patches.
+    pub point_arrays: Vec<(String, usize, Vec<f64>)>,
+    /// Named cell data of any number of components (as [`VtuGrid::point_arrays`]).
+    pub cell_arrays: Vec<(String, usize, Vec<f64>)>,
 }
 
 fn invalid(msg: String) -> io::Error {
@@ -55,6 +61,8 @@ impl VtuGrid {
             point_vectors: named(point_vectors),
             point_scalars: named(point_scalars),
             cell_scalars: named(cell_scalars),
+            point_arrays: Vec::new(),
+            cell_arrays: Vec::new(),
         }
     }
 
@@ -90,9 +98,15 @@ impl VtuGrid {
             .point_vectors
             .iter()
             .map(|(n, _)| n)
-            .chain(self.point_scalars.iter().map(|(n, _)| n));
+            .chain(self.point_scalars.iter().map(|(n, _)| n))
+            .chain(self.point_arrays.iter().map(|(n, _, _)| n));
         check_names("point data", point_names)?;
-        check_names("cell data", self.cell_scalars.iter().map(|(n, _)| n))?;
+        let cell_names = self
+            .cell_scalars
+            .iter()
+            .map(|(n, _)| n)
+            .chain(self.cell_arrays.iter().map(|(n, _, _)| n));
+        check_names("cell data", cell_names)?;
         Ok(())
     }
 
@@ -115,6 +129,16 @@ impl VtuGrid {
                     "point scalar array \"{name}\" has {} entries, grid has {np} points",
                     v.len()
                 )));
+            }
+        }
+        for (what, arrays, count) in [("point", &self.point_arrays, np), ("cell", &self.cell_arrays, nc)] {
+            for (name, ncomp, v) in arrays {
+                if *ncomp == 0 || v.len() != ncomp * count {
+                    return Err(invalid(format!(
+                        "{what} array \"{name}\" has {} values of {ncomp} components, grid has {count} {what}s",
+                        v.len()
+                    )));
+                }
             }
         }
         for (name, v) in &self.cell_scalars {
@@ -399,6 +423,9 @@ fn render<S: Sink>(grid: &VtuGrid, s: &mut S) {
     for (name, v) in &grid.point_scalars {
         float_array(s, Some(name), 1, v.iter().copied(), v.len());
     }
+    for (name, ncomp, v) in &grid.point_arrays {
+        float_array(s, Some(name), *ncomp, v.iter().copied(), v.len());
+    }
     s.push_str("      </PointData>\n");
 
     // CellData
@@ -409,6 +436,9 @@ fn render<S: Sink>(grid: &VtuGrid, s: &mut S) {
     s.push_str(">\n");
     for (name, v) in &grid.cell_scalars {
         float_array(s, Some(name), 1, v.iter().copied(), v.len());
+    }
+    for (name, ncomp, v) in &grid.cell_arrays {
+        float_array(s, Some(name), *ncomp, v.iter().copied(), v.len());
     }
     s.push_str("      </CellData>\n");
 
