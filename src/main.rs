@@ -1,8 +1,8 @@
 //! The `ancf` command-line tool: `run`, `check`, `study`, `variants`, `init` and `reference`.
 
 use ancf::run::{
-    default_out_dir, deformed_grid, preflight, prepare_output_dir, solve_cancellable, text_hash, RunResult,
-    RunStatus, RunWarning, PROGRAM_VERSION, UNITS_NOTE,
+    default_out_dir, preflight, prepare_output_dir, solve_cancellable, text_hash, RunResult, RunStatus,
+    RunWarning, PROGRAM_VERSION, UNITS_NOTE,
 };
 use ancf::scene::SceneFile;
 use ancf::study;
@@ -361,10 +361,7 @@ fn run(
     if file.scene.output.vtu {
         // Checked to lie in 1 … MAX_RESAMPLE when the scene was built.
         let m = *file.scene.output.resample.get_ref();
-        let mut grid = deformed_grid(&built, &q, m);
-        if let Some((request, recoveries)) = &stress {
-            ancf::stress_output::add_to_grid(&mut grid, request, recoveries, m);
-        }
+        let grid = ancf::stress_output::output_grid(&built, &q, m, stress.as_ref());
         if let Err(e) = ancf::output::vtu::write_vtu(&out.join("deformed.vtu"), &grid) {
             let msg = format!("writing {}: {e}", out.join("deformed.vtu").display());
             result.warnings.push(RunWarning {

@@ -430,3 +430,19 @@ pub fn recover_requested(
         }
     }
 }
+
+/// The `.vtu` grid of a static or linear run: the deformed shape of
+/// [`crate::run::deformed_grid`] (`m` cells per element edge) with the requested strain and
+/// stress arrays ([`add_to_grid`]) when `stress` holds a recovery.
+pub fn output_grid(
+    built: &crate::scene::BuiltScene,
+    q: &[f64],
+    m: usize,
+    stress: Option<&(StressRequest, Vec<ElementRecovery>)>,
+) -> VtuGrid {
+    let mut grid = crate::run::deformed_grid(built, q, m);
+    if let Some((request, recoveries)) = stress {
+        add_to_grid(&mut grid, request, recoveries, m);
+    }
+    grid
+}
