@@ -302,5 +302,6 @@ pub fn scene_reference(registry: &Registry) -> String {
     }
     let _ = writeln!(s, "```\n");
     section::<OutputSpec>(&mut s, "`[output]`");
+    let _ = writeln!(s, "{}", crate::stress_output::REFERENCE);
     s
 }

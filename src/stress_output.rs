@@ -26,6 +26,47 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
+/// The section of `docs/scenes.md` on the strain and stress output.
+pub const REFERENCE: &str = "### Strain and stress fields
+
+`fields` names what a static or linear run writes besides the displacements; nothing else is computed \
+(a run without strain or stress fields never enters the recovery). Example (`scenes/cantilever-strip-stress.toml`):
+
+```toml
+[output]
+fields = [\"displacement\", \"green_lagrange\", \"pk2\", \"cauchy\", \"von_mises\", \"section_forces\", \"energy_density\"]
+surfaces = [\"top\", \"middle\", \"bottom\"]
+layers = true
+```
+
+Values are recovered at the element's in-plane Gauss points and at each station through the thickness: the \
+`surfaces` (`ζ = −1, 0, 1`; at an interface the layer below) and, with `layers = true`, the middle of each layer \
+(`layer0` at the bottom). The strain is the one the element's energy is written in, from the same arguments the \
+energy is evaluated on, and the stress is conjugate to it, `S = ∂ψ/∂E` by AD of the same density \
+(`ancf_core::stress`):
+
+| energy | Green–Lagrange strain reported | second Piola–Kirchhoff stress |
+|---|---|---|
+| thin plate (Kirchhoff, eq. 6.18–6.21) | `E_αβ(z) = ε_αβ − z κ_αβ`, `z = ζ h/2`; `E₃₃ = −ν/(1−ν)(E₁₁+E₂₂)` | plane stress, `S_i3 = 0` |
+| midplane shell (eq. 17.49–17.54) | `E_αβ(z) = E_αβ − z K_αβ`, `2E_α3 = γ_α`, `E₃₃ = ε_zz`; with `ans-shear` the MITC shear, with `thickness_ans` the assumed `ε_zz` | plane stress in the layer, `S_α3 = G (5/6) γ_α`, `S₃₃ = E ε_zz` (the decoupled law of eq. 17.55) |
+| continuum | the local strain of the 3-D field at the station, with the ANS tyings and the enhanced strains `G α` (condensed `α`) of the options | the law of each layer (SVK, decoupled, orthotropic) |
+
+Reduced-integration remedies change the quadrature, not the strain field. Tensors are in the local frame of the \
+reference (`e₁` along the element's `x` lines, `e₃` the normal: the global axes for a flat mesh in the \
+`xy`-plane). The Cauchy stress is `σ = F S Fᵀ / det F` with the deformation gradient of the element's position \
+field (for thin plates of the midsurface with the unit normal as director); von Mises is of `σ`. Section forces \
+per unit reference length are `N_αβ = ∫ S_αβ dz`, `M_αβ = ∫ z S_αβ dz`, `Q_α = ∫ S_α3 dz` (three Gauss points \
+per layer; `Q = 0` for thin plates, whose energy has no transverse shear strain). The energy density is per unit \
+reference volume.
+
+The `.vtu` gets point data resampled on each element patch like the displacements (the Lagrange polynomial \
+through the in-plane Gauss points) and cell data (the element's mean): `green_lagrange_<station>`, \
+`pk2_<station>`, `cauchy_<station>` (six components in ParaView's symmetric-tensor order `XX, YY, ZZ, XY, YZ, \
+XZ`), `von_mises_<station>`, `energy_density_<station>`, `section_N` (`N₁₁, N₂₂, N₁₂`), `section_M` and \
+`section_Q` (`Q₁, Q₂`). `result.json` gets a `stress` section: the maximum of each field (largest absolute \
+component for tensors) with its element, `(ξ, η, ζ)`, station, layer and reference position.
+";
+
 /// The names `[output] fields` accepts.
 pub const FIELDS: [&str; 7] = [
     "displacement",
@@ -195,7 +236,8 @@ pub struct Extreme {
     pub station: String,
     /// The layer of the point.
     pub layer: usize,
-    /// The point in the reference configuration.
+    /// The point in the reference configuration (for section forces, that of the first
+    /// material point recovered at the same in-plane point; null if none was).
     pub reference_position: [f64; 3],
 }
 
@@ -277,16 +319,13 @@ pub fn summarize(request: &StressRequest, recoveries: &[ElementRecovery], second
             offer("section_forces", x, SECTION_COMPONENTS[k], at);
         }
     }
-    // The reference position of a section-force maximum: the element's midsurface point
-    // is not stored with the section forces; report the material point below it if any.
+    // The reference position of a section-force maximum: that of a material point at the
+    // same in-plane point (written as null when no station was recovered).
     if let Some(m) = maxima.get_mut("section_forces") {
         let r = &recoveries[m.element];
-        m.reference_position = r
-            .points
-            .iter()
-            .find(|p| p.xi[0] == m.xi[0] && p.xi[1] == m.xi[1])
-            .map(|p| p.reference_position)
-            .unwrap_or([0.0; 3]);
+        if let Some(p) = r.points.iter().find(|p| p.xi[0] == m.xi[0] && p.xi[1] == m.xi[1]) {
+            m.reference_position = p.reference_position;
+        }
     }
     StressSummary {
         note: "tensors in the local frame of the reference (e1 along the element's x lines, e3 the normal; \

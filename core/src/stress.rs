@@ -301,21 +301,24 @@ pub fn arguments_at<I: Interpolation, Den: Density<N>, const N: usize>(
 ) -> Result<(Den::Point, [f64; N]), String> {
     let q0v = as_vectors(q0);
     let qv = as_vectors(q);
-    let at_point = shape_derivatives::<I, f64>(xi, half);
     let kinematics = density.kinematics();
     let mut g0 = Vec::with_capacity(kinematics.len());
     let mut g = Vec::with_capacity(kinematics.len());
+    // the shape functions of each distinct site, evaluated once (tying points carry several
+    // kinematic vectors)
+    let mut sites: Vec<([f64; 3], crate::interpolation::ShapeDerivatives<f64>)> = Vec::new();
     for kv in &kinematics {
         let site = kv.site.resolve(xi);
-        let b = if site == xi {
-            at_point.derivative(kv.derivative).to_vec()
-        } else {
-            shape_derivatives::<I, f64>(site, half)
-                .derivative(kv.derivative)
-                .to_vec()
+        let k = match sites.iter().position(|(x, _)| *x == site) {
+            Some(k) => k,
+            None => {
+                sites.push((site, shape_derivatives::<I, f64>(site, half)));
+                sites.len() - 1
+            }
         };
-        g0.push(gather(&b, &q0v));
-        g.push(gather(&b, &qv));
+        let b = sites[k].1.derivative(kv.derivative);
+        g0.push(gather(b, &q0v));
+        g.push(gather(b, &qv));
     }
     let prepared = density.prepare(xi, &g0)?;
     if prepared.invariants.len() != N {
@@ -407,7 +410,6 @@ fn geometry<I: Interpolation>(
 /// ([`arguments_at`], with the enhanced parameters `alpha` and the optional `adjust`), the
 /// density's [`Density::local_state`] and the element's deformation gradient. `None` if the
 /// density does not support recovery.
-#[allow(clippy::too_many_arguments)]
 pub fn recover_density<I: Interpolation, Den: Density<N>, const N: usize>(
     density: &Den,
     inplane: &[[f64; 2]],

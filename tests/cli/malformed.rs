@@ -258,6 +258,32 @@ const CASES: &[Case] = &[
         Some("resample = 65"),
     ),
     case(
+        "output-field",
+        &[(
+            "resample = 6",
+            "resample = 6\nfields = [\"displacement\", \"stress\"]",
+        )],
+        &[
+            "output.fields",
+            "unknown field \"stress\"",
+            "green_lagrange, pk2, cauchy",
+        ],
+        Some("fields = "),
+    ),
+    case(
+        "output-surface",
+        &[(
+            "resample = 6",
+            "resample = 6\nfields = [\"pk2\"]\nsurfaces = [\"upper\"]",
+        )],
+        &[
+            "output.surfaces",
+            "unknown surface \"upper\"",
+            "top, middle, bottom",
+        ],
+        Some("surfaces = "),
+    ),
+    case(
         "output-point",
         &[("points = [\"center\"]", "points = [\"centre\"]")],
         &["output.points = \"centre\"", "no point of that name"],

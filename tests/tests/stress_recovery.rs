@@ -82,6 +82,7 @@ fn strip_scene(variant: &str, options: &str, four_node: bool) -> SceneFile {
          [[support]]\nat = \"west\"\nkinds = [\"all\"]\n\n\
          {loads}\
          [analysis]\nkind = \"static\"\n\n\
+         [analysis.newton]\nresidual_tolerance = 1e-4\nincrement_tolerance = 1e-10\n\n\
          [output]\npoints = []\nvtu = false\nfields = [\"pk2\", \"section_forces\"]\n"
     );
     SceneFile::parse(Path::new("strip-stress.toml"), text).expect("valid scene")
