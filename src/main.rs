@@ -1,8 +1,8 @@
 //! The `ancf` command-line tool: `run`, `check`, `study`, `variants`, `init` and `reference`.
 
 use ancf::run::{
-    default_out_dir, deformed_grid, preflight, prepare_output_dir, solve_cancellable, text_hash, RunResult,
-    RunStatus, RunWarning, PROGRAM_VERSION, UNITS_NOTE,
+    default_out_dir, preflight, prepare_output_dir, solve_cancellable, text_hash, RunResult, RunStatus,
+    RunWarning, PROGRAM_VERSION, UNITS_NOTE,
 };
 use ancf::scene::SceneFile;
 use ancf::study;
@@ -356,10 +356,12 @@ fn run(
     write_json(&out.join("result.json"), &result)?;
     let t_out = Instant::now();
     let mut vtu_error = None;
+    // Strain and stress recovery, only when requested (checked when the scene was read).
+    let stress = ancf::stress_output::recover_requested(&file, &built, &q, &mut result);
     if file.scene.output.vtu {
         // Checked to lie in 1 … MAX_RESAMPLE when the scene was built.
         let m = *file.scene.output.resample.get_ref();
-        let grid = deformed_grid(&built, &q, m);
+        let grid = ancf::stress_output::output_grid(&built, &q, m, stress.as_ref());
         if let Err(e) = ancf::output::vtu::write_vtu(&out.join("deformed.vtu"), &grid) {
             let msg = format!("writing {}: {e}", out.join("deformed.vtu").display());
             result.warnings.push(RunWarning {
