@@ -29,6 +29,7 @@ use std::time::Instant;
 use toml::Spanned;
 
 use crate::size::format_bytes;
+use ancf_core::congruence::CongruenceClasses;
 pub use crate::size::{available_memory_bytes, SizeEstimate};
 
 /// A scene error: the file, the line (when known) and what is wrong.
@@ -1184,6 +1185,18 @@ impl SceneFile {
         registry: &Registry,
         max_memory: Option<u64>,
     ) -> Result<BuiltScene, SceneError> {
+        self.build_sharing(registry, max_memory, true)
+    }
+
+    /// [`SceneFile::build_limited`], with the elements of a flat mesh of uniform
+    /// thickness shared between translates (`share`, [`ancf_core::congruence`]) or each
+    /// built on its own (for tests of the sharing).
+    pub fn build_sharing(
+        &self,
+        registry: &Registry,
+        max_memory: Option<u64>,
+        share: bool,
+    ) -> Result<BuiltScene, SceneError> {
         let v = self.validate(registry)?;
         if let Some(limit) = max_memory {
             let estimate = self.estimate_validated(&v, registry)?;
@@ -1208,6 +1221,7 @@ impl SceneFile {
         let moments = self.apply_supports_and_loads(&mesh, &v, &mut b)?;
         // Elements last: every name and option above is checked before any is built.
         let mut built_elements: Vec<(&'static [ancf_core::interpolation::NodalDof], Vec<f64>)> = Vec::new();
+        let mut classes = CongruenceClasses::new();
         for (e, quad) in mesh.quads.iter().enumerate() {
             mesh.check_layout(e, variant.nodes(), 1e-9)
                 .or_else(|m| self.err(self.variant_span(), m))?;
@@ -1245,9 +1259,17 @@ impl SceneFile {
                 material,
                 section: v.section.as_ref(),
             };
-            let element = variant
-                .build(&reference, options, registry)
-                .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))?;
+            let build = || {
+                variant
+                    .build(&reference, options, registry)
+                    .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))
+            };
+            // A flat element of uniform thickness is its corners up to a translation.
+            let element = if share && surface.is_none() && v.taper.is_none() {
+                classes.element(&corners, build)?
+            } else {
+                build()?
+            };
             if !moments.is_empty() {
                 built_elements.push((element.dofs(), element.reference_coordinates().to_vec()));
             }

@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 pub mod arguments;
 pub mod compose;
+pub mod congruence;
 pub mod density;
 pub mod eas;
 pub mod element;

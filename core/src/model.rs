@@ -5,7 +5,8 @@
 //! nodal vector when they declare the same functional at the same node; their reference
 //! values must agree (checked on build). Fixed and prescribed coordinates are eliminated:
 //! the unknowns are the remaining coordinates, numbered in node order. The tangent's
-//! sparsity pattern is built once.
+//! sparsity pattern is built once, when first asked for (a model that is only checked, or
+//! only evaluated for forces, never holds it).
 //!
 //! Assembly evaluates elements in parallel (rayon) in batches, then scatters each batch
 //! sequentially in element order, so the result is bit-identical for any thread count.
@@ -18,6 +19,7 @@ use crate::system::{AssemblyTimings, SparsityPattern, StaticSystem, SystemError}
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// A global nodal vector: a functional at a node.
@@ -282,7 +284,6 @@ impl ModelBuilder {
                 }
             }
         }
-        let pattern = build_pattern(&elements, &unknown_of, &coord_of_unknown, n_coords);
         let load_norm = f_ext
             .iter()
             .zip(&unknown_of)
@@ -300,7 +301,7 @@ impl ModelBuilder {
             coord_of_unknown,
             f_ext,
             f_dead,
-            pattern,
+            pattern: OnceLock::new(),
             load_norm,
         })
     }
@@ -357,7 +358,8 @@ pub struct Model {
     coord_of_unknown: Vec<usize>,
     f_ext: Vec<f64>,
     f_dead: Vec<f64>,
-    pattern: SparsityPattern,
+    /// The tangent's pattern, built on first use ([`Model::pattern`]).
+    pattern: OnceLock<SparsityPattern>,
     load_norm: f64,
 }
 
@@ -471,6 +473,7 @@ impl Model {
             k.iter_mut().for_each(|x| *x = 0.0);
         }
         let want_k = k_values.is_some();
+        let pattern = want_k.then(|| self.pattern());
         let mut timings = AssemblyTimings::default();
         let threads = rayon::current_num_threads().max(1) as f64;
         // One buffer for a whole batch, reused: per element its coordinates, forces and
@@ -522,8 +525,9 @@ impl Model {
                     }
                     r[ua] += fe[a];
                     if let Some(k) = k_values.as_deref_mut() {
-                        let base = self.pattern.row_ptr[ua];
-                        let row = &self.pattern.col_idx[base..self.pattern.row_ptr[ua + 1]];
+                        let pattern = pattern.unwrap_or_else(|| unreachable!("built when k is asked for"));
+                        let base = pattern.row_ptr[ua];
+                        let row = &pattern.col_idx[base..pattern.row_ptr[ua + 1]];
                         for (b, cb) in me.coords.iter().enumerate() {
                             let ub = self.unknown_of[*cb];
                             if ub == usize::MAX {
@@ -570,7 +574,10 @@ impl Model {
     /// Approximate bytes held by the model (element data excluded), for memory reports.
     pub fn heap_bytes(&self) -> usize {
         8 * (self.q_ref.len() * 4 + self.unknown_of.len() + self.coord_of_unknown.len())
-            + 8 * (self.pattern.col_idx.len() + self.pattern.row_ptr.len())
+            + self
+                .pattern
+                .get()
+                .map_or(0, |p| 8 * (p.col_idx.len() + p.row_ptr.len()))
             + self.elements.iter().map(|e| 8 * e.coords.len()).sum::<usize>()
     }
 }
@@ -580,7 +587,14 @@ impl StaticSystem for Model {
         self.coord_of_unknown.len()
     }
     fn pattern(&self) -> &SparsityPattern {
-        &self.pattern
+        self.pattern.get_or_init(|| {
+            build_pattern(
+                &self.elements,
+                &self.unknown_of,
+                &self.coord_of_unknown,
+                self.q_ref.len(),
+            )
+        })
     }
     fn initial_unknowns(&self) -> Vec<f64> {
         self.coord_of_unknown.iter().map(|c| self.q_ref[*c]).collect()
@@ -641,7 +655,7 @@ impl crate::system::InertialSystem for Model {
                             continue;
                         }
                         // The pattern holds every pair of an element's unknowns.
-                        let pos = self.pattern.find(ui, uj).unwrap_or_else(|| unreachable!());
+                        let pos = self.pattern().find(ui, uj).unwrap_or_else(|| unreachable!());
                         m_values[pos] += m[i * ns + j];
                     }
                 }
