@@ -1493,12 +1493,18 @@ impl SceneFile {
         let t = Instant::now();
         let _ = element.force_and_tangent(&q, &mut f, &mut k);
         let assembly_seconds = t.elapsed().as_secs_f64();
+        // The flat meshes of uniform thickness share congruent elements (see
+        // `build_sharing`): one class on a uniform rectangle, at most one per area of the
+        // four-area mesh.
+        let shared_classes = (v.shape.surface.is_none() && v.taper.is_none())
+            .then_some(if v.shape.aspect_ratio.is_some() { 4 } else { 1 });
         Ok(SizeEstimate::new(
             (nx, ny),
             v.variant.nodes(),
             v.variant.functionals().len(),
             n,
             bytes,
+            shared_classes,
             (build_seconds, assembly_seconds),
         ))
     }

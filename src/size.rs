@@ -1,7 +1,7 @@
 //! The size of a scene's model, estimated before anything large is built: node and
 //! coordinate counts from the element counts and the variant's node layout, the bytes one
 //! element keeps (measured by building one, [`crate::alloc::measure_heap`]), the tangent's
-//! nonzeros and a nested-dissection bound for the factor, and the time to build and to
+//! nonzeros and the factor's fill (calibrated against the symbolic analysis), and the time to build and to
 //! assemble from one element's timings.
 
 use std::fmt;
@@ -21,12 +21,20 @@ pub struct SizeEstimate {
     /// Whether `element_bytes` was measured (else the bound `16 n_e²` of an element with
     /// `n_e` coordinates).
     pub element_bytes_measured: bool,
-    /// Elements and their coordinate maps.
+    /// The number of distinct elements built when congruent elements share one
+    /// ([`ancf_core::congruence`]: translates on a flat mesh of uniform thickness), `None`
+    /// when every element is built on its own.
+    pub shared_classes: Option<usize>,
+    /// Elements (each built one, or its share of its class and its own `q₀`), their
+    /// coordinate maps, the mesh, and the model's per-coordinate arrays.
     pub model_bytes: u64,
     /// The sparse tangent (upper triangle, values and column indices) and the global vectors.
     pub matrix_bytes: u64,
-    /// The LDLᵀ factor: `4 d² N log₂ N` entries for `N` nodes with `d` coordinates each (the
-    /// nested-dissection fill of a grid, George 1973), 8 bytes each.
+    /// The LDLᵀ factor: `0.225 d² N (log₂ N)²` entries for `N` nodes with `d` coordinates
+    /// each, 8 bytes each: the storage of faer's symbolic analysis after the AMD ordering,
+    /// fitted on the B1 plate (thin48-c1, 16² to 128² elements: 0.204, 0.220, 0.227, 0.225
+    /// times `d² N (log₂ N)²`; `tests/tests/scale_memory.rs` keeps it within a factor of two).
+    /// An ordering with nested-dissection fill would grow as `d² N log₂ N` (George 1973).
     pub factor_bytes: u64,
     /// The sum of the three.
     pub total_bytes: u64,
@@ -38,13 +46,16 @@ pub struct SizeEstimate {
 
 impl SizeEstimate {
     /// The estimate for `nx × ny` elements of a variant with `layout` nodes and
-    /// `functionals` nodal vectors per node, given one element's measurements.
+    /// `functionals` nodal vectors per node, given one element's measurements;
+    /// `shared_classes` as in [`SizeEstimate::shared_classes`] (the build time then counts
+    /// one build per class).
     pub fn new(
         (nx, ny): (usize, usize),
         layout: &[[f64; 3]],
         functionals: usize,
         element_coordinates: usize,
         element_bytes: Option<usize>,
+        shared_classes: Option<usize>,
         (build_seconds, assembly_seconds): (f64, f64),
     ) -> Self {
         let elements = nx * ny;
@@ -56,13 +67,22 @@ impl SizeEstimate {
             None => (16 * element_coordinates * element_coordinates, false),
         };
         let e = elements as u64;
-        let model_bytes = e * (element_bytes as u64 + 8 * element_coordinates as u64 + 64);
+        let n_e = element_coordinates as u64;
+        // Per element: its coordinate map (8 n_e), the mesh's quad and node lists and the
+        // boxed element (≈ 96); its own element or, shared, its q₀ (8 n_e) and its
+        // class's share. Per coordinate: the model's reference and fixed values, loads,
+        // unknown maps and nodal vectors (≈ 56); per node its positions (40).
+        let built = match shared_classes {
+            Some(classes) => e * (16 * n_e + 96) + classes.min(elements) as u64 * element_bytes as u64,
+            None => e * (element_bytes as u64 + 8 * n_e + 96),
+        };
+        let model_bytes = built + 56 * coordinates as u64 + 40 * nodes as u64;
         // A corner node couples to the coordinates of its 2 × 2 patch of elements.
         let row = (node_count(2.min(nx), 2.min(ny), layout) * per_node) as u64;
         let c = coordinates as u64;
         let matrix_bytes = 16 * c * row / 2 + 8 * 8 * c;
         let n = nodes as f64;
-        let factor_entries = 4.0 * (per_node * per_node) as f64 * n * n.log2().max(1.0);
+        let factor_entries = 0.225 * (per_node * per_node) as f64 * n * n.log2().max(1.0).powi(2);
         let factor_bytes = (8.0 * factor_entries) as u64;
         Self {
             elements,
@@ -70,11 +90,12 @@ impl SizeEstimate {
             coordinates,
             element_bytes,
             element_bytes_measured,
+            shared_classes,
             model_bytes,
             matrix_bytes,
             factor_bytes,
             total_bytes: model_bytes + matrix_bytes + factor_bytes,
-            build_seconds: build_seconds * elements as f64,
+            build_seconds: build_seconds * shared_classes.unwrap_or(elements).min(elements) as f64,
             assembly_seconds: assembly_seconds * elements as f64,
         }
     }
@@ -84,7 +105,7 @@ impl fmt::Display for SizeEstimate {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} elements, {} nodes, ≤ {} unknowns; memory ≈ {} (elements {} at {} each{}, \
+            "{} elements, {} nodes, ≤ {} unknowns; memory ≈ {} (elements {} at {} each{}{}, \
              tangent {}, factor {}); building ≈ {}, element evaluation ≈ {} per Newton iteration \
              (one thread)",
             self.elements,
@@ -97,6 +118,11 @@ impl fmt::Display for SizeEstimate {
                 ""
             } else {
                 ", bound"
+            },
+            match self.shared_classes {
+                Some(1) => ", one built and shared by all".to_string(),
+                Some(c) => format!(", ≤ {c} built and shared by their translates"),
+                None => String::new(),
             },
             format_bytes(self.matrix_bytes),
             format_bytes(self.factor_bytes),

@@ -18,7 +18,6 @@ use crate::interpolation::Functional;
 use crate::system::{AssemblyTimings, SparsityPattern, StaticSystem, SystemError};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use std::collections::BTreeMap;
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -120,7 +119,8 @@ impl ModelBuilder {
     pub fn build(self) -> Result<Model, String> {
         let n_nodes = self.nodes.len();
         // Nodal vectors used by the elements, numbered in (node, functional) order.
-        let mut vector_set: BTreeMap<NodalVector, usize> = BTreeMap::new();
+        let mut vectors: Vec<NodalVector> =
+            Vec::with_capacity(self.elements.iter().map(|(el, _)| el.dofs().len()).sum());
         for (e, (el, nodes)) in self.elements.iter().enumerate() {
             if nodes.len() != el.n_nodes() {
                 return Err(format!(
@@ -138,33 +138,41 @@ impl ModelBuilder {
                     ));
                 }
                 let f = d.functional;
-                vector_set.insert(
-                    NodalVector {
-                        node,
-                        functional: (f.dx, f.dy, f.dz),
-                    },
-                    0,
-                );
+                vectors.push(NodalVector {
+                    node,
+                    functional: (f.dx, f.dy, f.dz),
+                });
             }
         }
-        let vectors: Vec<NodalVector> = vector_set.keys().copied().collect();
-        for (k, v) in vectors.iter().enumerate() {
-            vector_set.insert(*v, k);
+        vectors.sort_unstable();
+        vectors.dedup();
+        vectors.shrink_to_fit();
+        // The vectors of node `n` are `vectors[node_start[n]..node_start[n + 1]]`.
+        let mut node_start = vec![0usize; n_nodes + 1];
+        for v in &vectors {
+            node_start[v.node + 1] += 1;
         }
+        for n in 0..n_nodes {
+            node_start[n + 1] += node_start[n];
+        }
+        let index_of = |node: usize, f: Functional| -> Option<usize> {
+            let (start, end) = (node_start[node], node_start[node + 1]);
+            vectors[start..end]
+                .iter()
+                .position(|v| v.functional == (f.dx, f.dy, f.dz))
+                .map(|k| start + k)
+        };
         let n_coords = 3 * vectors.len();
         // Reference coordinates, checked for agreement between elements.
         let mut q_ref = vec![f64::NAN; n_coords];
         let mut owner = vec![usize::MAX; vectors.len()];
         let mut elements = Vec::with_capacity(self.elements.len());
         for (e, (el, nodes)) in self.elements.into_iter().enumerate() {
-            let q0 = el.reference_coordinates().to_vec();
+            let q0 = el.reference_coordinates();
             let mut coords = Vec::with_capacity(el.n_dof());
             for (k, d) in el.dofs().iter().enumerate() {
                 let f = d.functional;
-                let v = vector_set[&NodalVector {
-                    node: nodes[d.node],
-                    functional: (f.dx, f.dy, f.dz),
-                }];
+                let v = index_of(nodes[d.node], f).unwrap_or_else(|| unreachable!("every element vector is numbered"));
                 let scale = q0[3 * k..3 * k + 3].iter().fold(1.0f64, |m, x| m.max(x.abs()));
                 for a in 0..3 {
                     let c = 3 * v + a;
@@ -197,13 +205,7 @@ impl ModelBuilder {
                     "{what}: node {node} does not exist (the model has {n_nodes} nodes)"
                 ));
             }
-            vector_set
-                .get(&NodalVector {
-                    node,
-                    functional: (f.dx, f.dy, f.dz),
-                })
-                .copied()
-                .ok_or_else(|| {
+            index_of(node, f).ok_or_else(|| {
                     let kinds: Vec<String> = vectors
                         .iter()
                         .filter(|v| v.node == node)

@@ -436,6 +436,13 @@ impl SparseSymmetricSolver {
         &self.collapsed_unknowns
     }
 
+    /// Entries of the `LDLᵀ` factor's storage after the fill-reducing ordering (faer's
+    /// symbolic analysis, so exact before any numeric factorization); `None` without an
+    /// `LDLᵀ` analysis ([`LinearMethod::Lu`]).
+    pub fn factor_entries(&self) -> Option<usize> {
+        self.ldlt_symbolic.as_ref().map(|s| s.len_val())
+    }
+
     /// Whether the symbolic `LDLᵀ` analysis chose faer's supernodal (blocked) variant
     /// rather than the simplicial one (`false` for [`LinearMethod::Lu`]).
     pub fn is_supernodal(&self) -> bool {
