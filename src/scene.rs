@@ -29,8 +29,8 @@ use std::time::Instant;
 use toml::Spanned;
 
 use crate::size::format_bytes;
-use ancf_core::congruence::CongruenceClasses;
 pub use crate::size::{available_memory_bytes, SizeEstimate};
+use ancf_core::congruence::CongruenceClasses;
 
 /// A scene error: the file, the line (when known) and what is wrong.
 #[derive(Clone, Debug, PartialEq)]

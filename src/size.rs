@@ -28,7 +28,10 @@ pub struct SizeEstimate {
     /// Elements (each built one, or its share of its class and its own `q₀`), their
     /// coordinate maps, the mesh, and the model's per-coordinate arrays.
     pub model_bytes: u64,
-    /// The sparse tangent (upper triangle, values and column indices) and the global vectors.
+    /// The sparse tangent: the model's full pattern and values (16 bytes per nonzero) and the
+    /// solver's upper triangle (16 bytes per stored entry), and the global vectors. (On the
+    /// 288 × 288 plate the estimate's total is 8.1 GB against 10.0 GB measured peak resident
+    /// memory of a solve.)
     pub matrix_bytes: u64,
     /// The LDLᵀ factor: `0.225 d² N (log₂ N)²` entries for `N` nodes with `d` coordinates
     /// each, 8 bytes each: the storage of faer's symbolic analysis after the AMD ordering,
@@ -80,7 +83,7 @@ impl SizeEstimate {
         // A corner node couples to the coordinates of its 2 × 2 patch of elements.
         let row = (node_count(2.min(nx), 2.min(ny), layout) * per_node) as u64;
         let c = coordinates as u64;
-        let matrix_bytes = 16 * c * row / 2 + 8 * 8 * c;
+        let matrix_bytes = 16 * c * row + 16 * c * row / 2 + 8 * 8 * c;
         let n = nodes as f64;
         let factor_entries = 0.225 * (per_node * per_node) as f64 * n * n.log2().max(1.0).powi(2);
         let factor_bytes = (8.0 * factor_entries) as u64;
@@ -105,7 +108,7 @@ impl fmt::Display for SizeEstimate {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} elements, {} nodes, ≤ {} unknowns; memory ≈ {} (elements {} at {} each{}{}, \
+            "{} elements, {} nodes, ≤ {} unknowns; memory ≈ {} (elements {} {}{}, \
              tangent {}, factor {}); building ≈ {}, element evaluation ≈ {} per Newton iteration \
              (one thread)",
             self.elements,
@@ -113,16 +116,21 @@ impl fmt::Display for SizeEstimate {
             self.coordinates,
             format_bytes(self.total_bytes),
             format_bytes(self.model_bytes),
-            format_bytes(self.element_bytes as u64),
+            match self.shared_classes {
+                Some(1) => format!(
+                    "with one element of {} built and shared by all",
+                    format_bytes(self.element_bytes as u64)
+                ),
+                Some(c) => format!(
+                    "with ≤ {c} elements of {} built and shared by their translates",
+                    format_bytes(self.element_bytes as u64)
+                ),
+                None => format!("at {} each", format_bytes(self.element_bytes as u64)),
+            },
             if self.element_bytes_measured {
                 ""
             } else {
                 ", bound"
-            },
-            match self.shared_classes {
-                Some(1) => ", one built and shared by all".to_string(),
-                Some(c) => format!(", ≤ {c} built and shared by their translates"),
-                None => String::new(),
             },
             format_bytes(self.matrix_bytes),
             format_bytes(self.factor_bytes),

@@ -138,10 +138,7 @@ impl CongruenceClasses {
     ) -> Result<Box<dyn Element>, E> {
         let origin = corners.first().copied().unwrap_or_else(Vector3::zeros);
         let quantum = *self.quantum.get_or_insert_with(|| {
-            let diameter = corners
-                .iter()
-                .map(|c| (c - origin).norm())
-                .fold(0.0f64, f64::max);
+            let diameter = corners.iter().map(|c| (c - origin).norm()).fold(0.0f64, f64::max);
             RELATIVE_QUANTUM * diameter.max(f64::MIN_POSITIVE)
         });
         self.key.clear();

@@ -172,7 +172,8 @@ impl ModelBuilder {
             let mut coords = Vec::with_capacity(el.n_dof());
             for (k, d) in el.dofs().iter().enumerate() {
                 let f = d.functional;
-                let v = index_of(nodes[d.node], f).unwrap_or_else(|| unreachable!("every element vector is numbered"));
+                let v = index_of(nodes[d.node], f)
+                    .unwrap_or_else(|| unreachable!("every element vector is numbered"));
                 let scale = q0[3 * k..3 * k + 3].iter().fold(1.0f64, |m, x| m.max(x.abs()));
                 for a in 0..3 {
                     let c = 3 * v + a;
@@ -206,17 +207,17 @@ impl ModelBuilder {
                 ));
             }
             index_of(node, f).ok_or_else(|| {
-                    let kinds: Vec<String> = vectors
-                        .iter()
-                        .filter(|v| v.node == node)
-                        .map(|v| v.functional().name())
-                        .collect();
-                    format!(
-                        "{what}: node {node} has no coordinate {} (its elements use {})",
-                        f.name(),
-                        kinds.join(", ")
-                    )
-                })
+                let kinds: Vec<String> = vectors
+                    .iter()
+                    .filter(|v| v.node == node)
+                    .map(|v| v.functional().name())
+                    .collect();
+                format!(
+                    "{what}: node {node} has no coordinate {} (its elements use {})",
+                    f.name(),
+                    kinds.join(", ")
+                )
+            })
         };
         // Fixed and prescribed coordinates.
         let mut fixed = vec![false; n_coords];

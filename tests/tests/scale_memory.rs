@@ -24,7 +24,10 @@ fn ss_plate(n: usize, lx: f64) -> SceneFile {
         .replace("ny = 16", &format!("ny = {n}"))
         .replace("lx = 1.0", &format!("lx = {lx:?}"))
         .replace("ly = 1.0", &format!("ly = {lx:?}"));
-    assert!(text.contains(&format!("nx = {n}")), "the template's mesh line changed");
+    assert!(
+        text.contains(&format!("nx = {n}")),
+        "the template's mesh line changed"
+    );
     SceneFile::parse(Path::new("ss-plate.toml"), text).expect("the scene parses")
 }
 
@@ -51,6 +54,7 @@ fn a_structured_mesh_keeps_at_most_3_kb_per_element() {
     assert!(per_element <= 3072.0, "{per_element:.0} bytes per element");
     let (_, unshared) = built_bytes(&ss_plate(8, 1.0), false);
     let unshared_per_element = unshared as f64 / 64.0;
+    eprintln!("bytes per element: shared {per_element:.0}, built one by one {unshared_per_element:.0}");
     assert!(
         unshared_per_element > 4.0 * per_element,
         "elements built one by one keep {unshared_per_element:.0} bytes each, shared {per_element:.0}"
@@ -87,9 +91,10 @@ fn max_abs(v: &[f64]) -> f64 {
 /// a binary fraction (`1/12`: the corners' differences vary in their last bits from
 /// element to element, and so do the reference tables each element computes from its
 /// absolute coordinates). The two models are the same energy up to that rounding: their
-/// reference coordinates agree to a few ulps, their tangents and residuals to `1e-11` of
+/// reference coordinates agree to a few ulps, their tangents and residuals to `1e-12` of
 /// their largest entry (a reference-geometry perturbation of `δ ≈ 1e-15` relative enters
-/// the membrane strain `(g·g − g₀·g₀)/2` amplified by `|g|²/|ε|` ≲ 1e4 at this state).
+/// the membrane strain `(g·g − g₀·g₀)/2` amplified by `|g|²/|ε|` ≲ 1e3 at this state;
+/// measured 6e-14 for the residual and 6e-15 for the tangent).
 #[test]
 fn shared_elements_agree_with_elements_built_one_by_one() {
     let file = ss_plate(12, 1.0);
@@ -99,22 +104,41 @@ fn shared_elements_agree_with_elements_built_one_by_one() {
     assert_eq!(ms.n_unknowns(), m1.n_unknowns());
     let (q_s, q_1) = (ms.reference_coordinates(), m1.reference_coordinates());
     for (a, b) in q_s.iter().zip(q_1) {
-        assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(1.0), "{a} vs {b}");
+        assert!(
+            (a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(1.0),
+            "{a} vs {b}"
+        );
     }
     let u = deformed(m1);
     let (r_s, k_s) = evaluate(ms, &u);
     let (r_1, k_1) = evaluate(m1, &u);
     let (rs, ks) = (max_abs(&r_1), max_abs(&k_1));
-    let dr = r_s.iter().zip(&r_1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let dk = k_s.iter().zip(&k_1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    assert!(dr <= 1e-11 * rs, "residual differs by {dr:.3e} of {rs:.3e}");
-    assert!(dk <= 1e-11 * ks, "tangent differs by {dk:.3e} of {ks:.3e}");
+    let dr = r_s
+        .iter()
+        .zip(&r_1)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let dk = k_s
+        .iter()
+        .zip(&k_1)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    eprintln!("shared vs one by one: residual {dr:.3e} of {rs:.3e}, tangent {dk:.3e} of {ks:.3e}");
+    assert!(dr <= 1e-12 * rs, "residual differs by {dr:.3e} of {rs:.3e}");
+    assert!(dk <= 1e-12 * ks, "tangent differs by {dk:.3e} of {ks:.3e}");
     // Not trivially equal: the states are loaded and the comparison would see a change of
     // the geometry (a plate 1e-9 longer).
     let (longer, _) = built_bytes(&ss_plate(12, 1.0 + 1e-9), true);
     let (r_l, _) = evaluate(&longer.model, &u);
-    let dl = r_l.iter().zip(&r_1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    assert!(dl > 1e3 * dr.max(1e-300), "a 1e-9 longer plate changes the residual by only {dl:.3e}");
+    let dl = r_l
+        .iter()
+        .zip(&r_1)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        dl > 1e3 * dr.max(1e-300),
+        "a 1e-9 longer plate changes the residual by only {dl:.3e}"
+    );
 }
 
 /// The size estimate against what is built: the element bytes it predicts for a shared
