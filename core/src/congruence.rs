@@ -32,6 +32,8 @@ const RELATIVE_QUANTUM: f64 = 1.0 / (1u64 << 40) as f64;
 /// One element shared by a class of translates, with its element loads computed once.
 struct Shared {
     element: Box<dyn Element>,
+    /// The first corner of the element that was built.
+    origin: Vector3<f64>,
     /// `Q_f` of each distinct load asked for so far (the model builder asks per element).
     loads: Mutex<Vec<(ElementLoad, Arc<[f64]>)>>,
 }
@@ -104,8 +106,8 @@ impl Element for CongruentElement {
 pub struct CongruenceClasses {
     /// The quantum of the key (set by the first element).
     quantum: Option<f64>,
-    /// Key → the shared element and the first corner of the element that built it.
-    classes: HashMap<Box<[i64]>, (Arc<Shared>, Vector3<f64>)>,
+    /// Key → the shared element of the class.
+    classes: HashMap<Box<[i64]>, Arc<Shared>>,
     /// The key of the element being looked up (reused).
     key: Vec<i64>,
 }
@@ -147,8 +149,8 @@ impl CongruenceClasses {
                 self.key.push((x / quantum).round() as i64);
             }
         }
-        if let Some((shared, first)) = self.classes.get(self.key.as_slice()) {
-            let shift = origin - first;
+        if let Some(shared) = self.classes.get(self.key.as_slice()) {
+            let shift = origin - shared.origin;
             let element = &shared.element;
             let mut q0: Box<[f64]> = element.reference_coordinates().into();
             for (k, d) in element.dofs().iter().enumerate() {
@@ -167,10 +169,11 @@ impl CongruenceClasses {
         let q0: Box<[f64]> = element.reference_coordinates().into();
         let shared = Arc::new(Shared {
             element,
+            origin,
             loads: Mutex::new(Vec::new()),
         });
         self.classes
-            .insert(self.key.as_slice().into(), (Arc::clone(&shared), origin));
+            .insert(self.key.as_slice().into(), Arc::clone(&shared));
         Ok(Box::new(CongruentElement { shared, q0 }))
     }
 }
