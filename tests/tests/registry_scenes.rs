@@ -6,13 +6,30 @@ use ancf_tests::scenes::{scene_with, solve_scene};
 
 /// B1 (thesis Section 9) as bundled: the registry, the layout mesher and the geometry-map
 /// builder reproduce the centre deflection bit for bit (−1.2463965375470777e-3 m at
-/// 283f900, printed by `ancf run scenes/ss-plate.toml` into `out/ss-plate/result.json`).
+/// 283f900, printed by `ancf run scenes/ss-plate.toml` into `out/ss-plate/result.json`)
+/// when every element is built on its own. Built as `ancf run` builds it, the congruent
+/// elements share the first element's integration-point tables
+/// (`ancf_core::congruence`), which differ from those each element computed from its own
+/// absolute coordinates in the last bits: the deflection then agrees to `1e-12` relative
+/// (measured 2.3e-13).
 #[test]
 fn ss_plate_centre_deflection_is_unchanged_to_the_bit() {
-    let r = solve_scene(&scene_with("ss-plate.toml", &[]));
+    let file = scene_with("ss-plate.toml", &[]);
+    let registry = ancf::elements::registry::Registry::standard();
+    let built = file
+        .build_sharing(&registry, None, false)
+        .expect("the scene builds");
+    let r = ancf::run::solve(&file, &built, 0.0, None).0;
     assert!(r.converged);
     let w = r.points["center"].displacement[2];
     assert_eq!(w.to_bits(), (-0.0012463965375470777f64).to_bits(), "w = {w:e}");
+    let shared = solve_scene(&file);
+    assert!(shared.converged);
+    let ws = shared.points["center"].displacement[2];
+    assert!(
+        (ws / w - 1.0).abs() <= 1e-12,
+        "shared: w = {ws:e}, one by one {w:e}"
+    );
 }
 
 /// The cubic shells on the B5 thin small-deflection cantilever (thesis Table 4; reference
