@@ -33,6 +33,7 @@ use crate::size::format_bytes;
 mod constraints;
 pub use crate::size::{available_memory_bytes, SizeEstimate};
 pub use constraints::{ConstraintSpec, CONSTRAINT_KINDS};
+use ancf_core::congruence::CongruenceClasses;
 
 /// A scene error: the file, the line (when known) and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
@@ -1283,6 +1284,18 @@ impl SceneFile {
         registry: &Registry,
         max_memory: Option<u64>,
     ) -> Result<BuiltScene, SceneError> {
+        self.build_sharing(registry, max_memory, true)
+    }
+
+    /// [`SceneFile::build_limited`], with the elements of a flat mesh of uniform
+    /// thickness shared between translates (`share`, [`ancf_core::congruence`]) or each
+    /// built on its own (for tests of the sharing).
+    pub fn build_sharing(
+        &self,
+        registry: &Registry,
+        max_memory: Option<u64>,
+        share: bool,
+    ) -> Result<BuiltScene, SceneError> {
         let v = self.validate(registry)?;
         if let Some(limit) = max_memory {
             let estimate = self.estimate_validated(&v, registry)?;
@@ -1308,6 +1321,7 @@ impl SceneFile {
         let mut edge_loads: Vec<(Vec<(usize, Functional)>, ancf_core::moments::EdgeMoment)> = Vec::new();
         // Elements last: every name and option above is checked before any is built.
         let mut built_elements: Vec<(&'static [ancf_core::interpolation::NodalDof], Vec<f64>)> = Vec::new();
+        let mut classes = CongruenceClasses::new();
         for (e, quad) in mesh.quads.iter().enumerate() {
             mesh.check_layout(e, variant.nodes(), 1e-9)
                 .or_else(|m| self.err(self.variant_span(), m))?;
@@ -1345,9 +1359,17 @@ impl SceneFile {
                 material,
                 section: v.section.as_ref(),
             };
-            let element = variant
-                .build(&reference, options, registry)
-                .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))?;
+            let build = || {
+                variant
+                    .build(&reference, options, registry)
+                    .or_else(|m| self.err(self.variant_span(), format!("element {e}: {m}")))
+            };
+            // A flat element of uniform thickness is its corners up to a translation.
+            let element = if share && surface.is_none() && v.taper.is_none() {
+                classes.element(&corners, build)?
+            } else {
+                build()?
+            };
             if !moments.is_empty() {
                 built_elements.push((element.dofs(), element.reference_coordinates().to_vec()));
             }
@@ -1652,12 +1674,18 @@ impl SceneFile {
         let t = Instant::now();
         let _ = element.force_and_tangent(&q, &mut f, &mut k);
         let assembly_seconds = t.elapsed().as_secs_f64();
+        // The flat meshes of uniform thickness share congruent elements (see
+        // `build_sharing`): one class on a uniform rectangle, at most one per area of the
+        // four-area mesh.
+        let shared_classes = (v.shape.surface.is_none() && v.taper.is_none())
+            .then_some(if v.shape.aspect_ratio.is_some() { 4 } else { 1 });
         Ok(SizeEstimate::new(
             (nx, ny),
             v.variant.nodes(),
             v.variant.functionals().len(),
             n,
             bytes,
+            shared_classes,
             (build_seconds, assembly_seconds),
         ))
     }

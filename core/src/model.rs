@@ -5,7 +5,8 @@
 //! nodal vector when they declare the same functional at the same node; their reference
 //! values must agree (checked on build). Fixed and prescribed coordinates are eliminated:
 //! the unknowns are the remaining coordinates, numbered in node order. The tangent's
-//! sparsity pattern is built once.
+//! sparsity pattern is built once, when first asked for (a model that is only checked, or
+//! only evaluated for forces, never holds it).
 //!
 //! Assembly evaluates elements in parallel (rayon) in batches, then scatters each batch
 //! sequentially in element order, so the result is bit-identical for any thread count.
@@ -18,8 +19,8 @@ use crate::load::ConfigurationLoad;
 use crate::system::{AssemblyTimings, SparsityPattern, StaticSystem, SystemError};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Element mass matrices built so far in this process ([`Element::scalar_mass_matrix`]
@@ -152,7 +153,8 @@ impl ModelBuilder {
     pub fn build(self) -> Result<Model, String> {
         let n_nodes = self.nodes.len();
         // Nodal vectors used by the elements, numbered in (node, functional) order.
-        let mut vector_set: BTreeMap<NodalVector, usize> = BTreeMap::new();
+        let mut vectors: Vec<NodalVector> =
+            Vec::with_capacity(self.elements.iter().map(|(el, _)| el.dofs().len()).sum());
         for (e, (el, nodes)) in self.elements.iter().enumerate() {
             if nodes.len() != el.n_nodes() {
                 return Err(format!(
@@ -170,33 +172,42 @@ impl ModelBuilder {
                     ));
                 }
                 let f = d.functional;
-                vector_set.insert(
-                    NodalVector {
-                        node,
-                        functional: (f.dx, f.dy, f.dz),
-                    },
-                    0,
-                );
+                vectors.push(NodalVector {
+                    node,
+                    functional: (f.dx, f.dy, f.dz),
+                });
             }
         }
-        let vectors: Vec<NodalVector> = vector_set.keys().copied().collect();
-        for (k, v) in vectors.iter().enumerate() {
-            vector_set.insert(*v, k);
+        vectors.sort_unstable();
+        vectors.dedup();
+        vectors.shrink_to_fit();
+        // The vectors of node `n` are `vectors[node_start[n]..node_start[n + 1]]`.
+        let mut node_start = vec![0usize; n_nodes + 1];
+        for v in &vectors {
+            node_start[v.node + 1] += 1;
         }
+        for n in 0..n_nodes {
+            node_start[n + 1] += node_start[n];
+        }
+        let index_of = |node: usize, f: Functional| -> Option<usize> {
+            let (start, end) = (node_start[node], node_start[node + 1]);
+            vectors[start..end]
+                .iter()
+                .position(|v| v.functional == (f.dx, f.dy, f.dz))
+                .map(|k| start + k)
+        };
         let n_coords = 3 * vectors.len();
         // Reference coordinates, checked for agreement between elements.
         let mut q_ref = vec![f64::NAN; n_coords];
         let mut owner = vec![usize::MAX; vectors.len()];
         let mut elements = Vec::with_capacity(self.elements.len());
         for (e, (el, nodes)) in self.elements.into_iter().enumerate() {
-            let q0 = el.reference_coordinates().to_vec();
+            let q0 = el.reference_coordinates();
             let mut coords = Vec::with_capacity(el.n_dof());
             for (k, d) in el.dofs().iter().enumerate() {
                 let f = d.functional;
-                let v = vector_set[&NodalVector {
-                    node: nodes[d.node],
-                    functional: (f.dx, f.dy, f.dz),
-                }];
+                let v = index_of(nodes[d.node], f)
+                    .unwrap_or_else(|| unreachable!("every element vector is numbered"));
                 let scale = q0[3 * k..3 * k + 3].iter().fold(1.0f64, |m, x| m.max(x.abs()));
                 for a in 0..3 {
                     let c = 3 * v + a;
@@ -229,24 +240,18 @@ impl ModelBuilder {
                     "{what}: node {node} does not exist (the model has {n_nodes} nodes)"
                 ));
             }
-            vector_set
-                .get(&NodalVector {
-                    node,
-                    functional: (f.dx, f.dy, f.dz),
-                })
-                .copied()
-                .ok_or_else(|| {
-                    let kinds: Vec<String> = vectors
-                        .iter()
-                        .filter(|v| v.node == node)
-                        .map(|v| v.functional().name())
-                        .collect();
-                    format!(
-                        "{what}: node {node} has no coordinate {} (its elements use {})",
-                        f.name(),
-                        kinds.join(", ")
-                    )
-                })
+            index_of(node, f).ok_or_else(|| {
+                let kinds: Vec<String> = vectors
+                    .iter()
+                    .filter(|v| v.node == node)
+                    .map(|v| v.functional().name())
+                    .collect();
+                format!(
+                    "{what}: node {node} has no coordinate {} (its elements use {})",
+                    f.name(),
+                    kinds.join(", ")
+                )
+            })
         };
         // Fixed and prescribed coordinates.
         let mut fixed = vec![false; n_coords];
@@ -348,12 +353,6 @@ impl ModelBuilder {
             }
             loads.push(ModelLoad { load, coords });
         }
-        let cliques: Vec<&[usize]> = elements
-            .iter()
-            .map(|me| me.coords.as_slice())
-            .chain(loads.iter().map(|l| l.coords.as_slice()))
-            .collect();
-        let pattern = build_pattern(&cliques, &unknown_of, &coord_of_unknown, n_coords);
         let load_norm = f_ref
             .iter()
             .zip(&unknown_of)
@@ -372,7 +371,7 @@ impl ModelBuilder {
             f_ext,
             f_dead,
             loads,
-            pattern,
+            pattern: OnceLock::new(),
             load_norm,
         })
     }
@@ -431,7 +430,8 @@ pub struct Model {
     f_ext: Vec<f64>,
     f_dead: Vec<f64>,
     loads: Vec<ModelLoad>,
-    pattern: SparsityPattern,
+    /// The tangent's pattern, built on first use ([`Model::pattern`]).
+    pattern: OnceLock<SparsityPattern>,
     load_norm: f64,
 }
 
@@ -602,6 +602,7 @@ impl Model {
             k.iter_mut().for_each(|x| *x = 0.0);
         }
         let want_k = k_values.is_some();
+        let pattern = want_k.then(|| self.pattern());
         let mut timings = AssemblyTimings::default();
         let threads = rayon::current_num_threads().max(1) as f64;
         // One buffer for a whole batch, reused: per element its coordinates, forces and
@@ -653,8 +654,9 @@ impl Model {
                     }
                     r[ua] += fe[a];
                     if let Some(k) = k_values.as_deref_mut() {
-                        let base = self.pattern.row_ptr[ua];
-                        let row = &self.pattern.col_idx[base..self.pattern.row_ptr[ua + 1]];
+                        let pattern = pattern.unwrap_or_else(|| unreachable!("built when k is asked for"));
+                        let base = pattern.row_ptr[ua];
+                        let row = &pattern.col_idx[base..pattern.row_ptr[ua + 1]];
                         for (b, cb) in me.coords.iter().enumerate() {
                             let ub = self.unknown_of[*cb];
                             if ub == usize::MAX {
@@ -745,7 +747,7 @@ impl Model {
                             continue;
                         }
                         // The pattern holds every pair of a load's unknowns.
-                        let pos = self.pattern.find(ua, ub).unwrap_or_else(|| unreachable!());
+                        let pos = self.pattern().find(ua, ub).unwrap_or_else(|| unreachable!());
                         k[pos] -= lambda * j[a * n + b];
                     }
                 }
@@ -774,7 +776,10 @@ impl Model {
     /// Approximate bytes held by the model (element data excluded), for memory reports.
     pub fn heap_bytes(&self) -> usize {
         8 * (self.q_ref.len() * 4 + self.unknown_of.len() + self.coord_of_unknown.len())
-            + 8 * (self.pattern.col_idx.len() + self.pattern.row_ptr.len())
+            + self
+                .pattern
+                .get()
+                .map_or(0, |p| 8 * (p.col_idx.len() + p.row_ptr.len()))
             + self.elements.iter().map(|e| 8 * e.coords.len()).sum::<usize>()
     }
 }
@@ -784,7 +789,15 @@ impl StaticSystem for Model {
         self.coord_of_unknown.len()
     }
     fn pattern(&self) -> &SparsityPattern {
-        &self.pattern
+        self.pattern.get_or_init(|| {
+            let cliques: Vec<&[usize]> = self
+                .elements
+                .iter()
+                .map(|me| me.coords.as_slice())
+                .chain(self.loads.iter().map(|l| l.coords.as_slice()))
+                .collect();
+            build_pattern(&cliques, &self.unknown_of, &self.coord_of_unknown, self.q_ref.len())
+        })
     }
     fn initial_unknowns(&self) -> Vec<f64> {
         self.coord_of_unknown.iter().map(|c| self.q_ref[*c]).collect()
@@ -849,7 +862,7 @@ impl crate::system::InertialSystem for Model {
                             continue;
                         }
                         // The pattern holds every pair of an element's unknowns.
-                        let pos = self.pattern.find(ui, uj).unwrap_or_else(|| unreachable!());
+                        let pos = self.pattern().find(ui, uj).unwrap_or_else(|| unreachable!());
                         m_values[pos] += m[i * ns + j];
                     }
                 }
