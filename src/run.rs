@@ -4,6 +4,7 @@ use crate::output::vtu::VtuGrid;
 use crate::scene::{BuiltScene, SceneFile};
 use ancf_core::interpolation::Functional;
 use ancf_core::model::Model;
+use ancf_core::nalgebra::Vector3;
 use ancf_core::system::StaticSystem;
 use ancf_solvers::{
     solve_linear, solve_static_controlled, LinearSolverError, LinearStaticError, LinearStaticReport,
@@ -194,14 +195,21 @@ pub fn coordinate_name(model: &Model, c: usize) -> String {
         return format!("coordinate {c}");
     };
     let p = model.node_reference_position(v.node);
+    let component = match model.vector_frame(c / 3) {
+        Some(frame) => format!(
+            "local component {} (along {:?})",
+            c % 3 + 1,
+            frame.axes()[c % 3].as_slice()
+        ),
+        None => format!("component {}", ["x", "y", "z"][c % 3]),
+    };
     format!(
-        "node {} at ({}, {}, {}), {}, component {}",
+        "node {} at ({}, {}, {}), {}, {component}",
         v.node,
         p[0],
         p[1],
         p[2],
         v.functional().name(),
-        ["x", "y", "z"][c % 3]
     )
 }
 
@@ -301,8 +309,26 @@ impl<'a> RigidMotions<'a> {
         })
     }
 
-    /// The motion of global coordinate `coord` per unit of each of the six motions.
+    /// The motion of global coordinate `coord` per unit of each of the six motions (of its
+    /// local component where the nodal vector has a frame).
     fn row(&self, coord: usize) -> [f64; 6] {
+        let (k, a) = (coord / 3, coord % 3);
+        if let Some(frame) = self.model.vector_frame(k) {
+            let axis = frame.axes()[a];
+            let mut row = [0.0; 6];
+            for b in 0..3 {
+                let global = self.global_row(3 * k + b);
+                for (r, g) in row.iter_mut().zip(global) {
+                    *r += axis[b] * g;
+                }
+            }
+            return row;
+        }
+        self.global_row(coord)
+    }
+
+    /// The motion of global component `coord % 3` of nodal vector `coord / 3`.
+    fn global_row(&self, coord: usize) -> [f64; 6] {
         let (k, a) = (coord / 3, coord % 3);
         let q0 = self.model.reference_coordinates();
         let position = self.model.nodal_vectors()[k].functional == (0, 0, 0);
@@ -605,11 +631,12 @@ pub fn solve_cancellable(
     if let Ok(res) = model.global_residual(&q, lambda) {
         for (k, v) in model.nodal_vectors().iter().enumerate() {
             if v.functional() == Functional::new(0, 0, 0) {
+                // Equilibrium Q_int = F_ext + R: the support exerts R = Q_int − F_ext along
+                // the directions it fixes.
+                let g = Vector3::new(res[3 * k], res[3 * k + 1], res[3 * k + 2]);
+                let held = model.fixed_part(k, g);
                 for (a, r) in reaction.iter_mut().enumerate() {
-                    if model.is_fixed(3 * k + a) {
-                        // Equilibrium Q_int = F_ext + R: the support exerts R = Q_int − F_ext.
-                        *r += res[3 * k + a];
-                    }
+                    *r += held[a];
                 }
             }
         }

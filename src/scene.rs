@@ -9,6 +9,7 @@ use ancf_core::element::{Edge, ElementLoad};
 use ancf_core::geometry::{BilinearQuad, ReferenceMap, TaperedQuad};
 use ancf_core::interpolation::Functional;
 use ancf_core::laminate::{Layer, Orthotropic, Section};
+use ancf_core::local_supports::LocalFrame;
 use ancf_core::material::Elastic;
 use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
@@ -265,7 +266,9 @@ impl LayerSpec {
     }
 }
 
-/// A support: coordinate kinds fixed on a node set or point.
+/// A support: coordinate kinds fixed on a node set or point, in global components, in a
+/// local orthonormal `frame` (skew rollers, rigid diaphragms in oblique planes), or as a
+/// symmetry plane of unit `normal` through the nodes (`ancf_core::local_supports`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct SupportSpec {
@@ -273,9 +276,20 @@ pub struct SupportSpec {
     pub at: Spanned<String>,
     /// Coordinate kinds: `r`, `r_x`, `r_y`, `r_xy`, `r_z`, ... or `all`.
     pub kinds: Spanned<Vec<String>>,
-    /// Components `x`, `y`, `z` (default all three).
+    /// Components `x`, `y`, `z` (default all three); with `frame`, `x`, `y`, `z` name the
+    /// frame's first, second and third axis.
     #[serde(default)]
     pub components: Option<Spanned<Vec<String>>>,
+    /// A local orthonormal frame, its three axes as rows `[[a1], [a2], [a3]]`: the
+    /// `components` are fixed along these axes (at their reference values).
+    #[serde(default)]
+    pub frame: Option<Spanned<[[f64; 3]; 3]>>,
+    /// A symmetry plane through the nodes with this normal `[nx, ny, nz]` (any length):
+    /// each nodal vector of `kinds` keeps its normal component where it lies in the plane
+    /// (`r`, slopes along the plane, directors) and its in-plane components where it
+    /// crosses it (the slope across the plane); no `components`. Not for dynamic analyses.
+    #[serde(default)]
+    pub normal: Option<Spanned<[f64; 3]>>,
 }
 
 /// A load, scaled by the load factor: `kind = "point"` (`force` at the point `at`),
@@ -1283,9 +1297,63 @@ impl SceneFile {
                 None => [true; 3],
                 Some(c) => self.components(c, &format!("support[{i}].components"))?,
             };
-            for &n in &nodes {
-                for f in &kinds {
-                    b.fix(n, *f, comps);
+            let local = s
+                .frame
+                .as_ref()
+                .map(|f| f.span())
+                .or(s.normal.as_ref().map(|n| n.span()));
+            if let Some(span) = local.filter(|_| self.scene.analysis.kind.get_ref() == "dynamic") {
+                return self.err(
+                    span,
+                    format!(
+                        "support[{i}]: supports in a local frame (frame, normal) are not available for                          dynamic analyses yet (the initial velocities and momenta are global components)"
+                    ),
+                );
+            }
+            match (&s.frame, &s.normal) {
+                (Some(_), Some(n)) => {
+                    return self.err(n.span(), format!("support[{i}]: give frame or normal, not both"));
+                }
+                (None, Some(normal)) => {
+                    if let Some(c) = &s.components {
+                        return self.err(
+                            c.span(),
+                            format!(
+                                "support[{i}].components does not apply to a symmetry plane (normal): the                                  plane decides which components each nodal vector keeps"
+                            ),
+                        );
+                    }
+                    let n = Vector3::from(*normal.get_ref());
+                    if !(n.iter().all(|x| x.is_finite()) && n.norm() > 0.0) {
+                        return self.err(
+                            normal.span(),
+                            format!(
+                                "support[{i}].normal = {:?} must be a non-zero vector",
+                                normal.get_ref()
+                            ),
+                        );
+                    }
+                    for &node in &nodes {
+                        for f in &kinds {
+                            b.symmetry_plane(node, *f, n);
+                        }
+                    }
+                }
+                (Some(frame), None) => {
+                    let fr = LocalFrame::new(*frame.get_ref())
+                        .or_else(|m| self.err(frame.span(), format!("support[{i}].frame: {m}")))?;
+                    for &node in &nodes {
+                        for f in &kinds {
+                            b.fix_in_frame(node, *f, &fr, comps);
+                        }
+                    }
+                }
+                (None, None) => {
+                    for &n in &nodes {
+                        for f in &kinds {
+                            b.fix(n, *f, comps);
+                        }
+                    }
                 }
             }
         }

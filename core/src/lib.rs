@@ -21,6 +21,7 @@ pub mod kernels;
 pub mod laminate;
 pub mod lanes;
 pub mod linalg;
+pub mod local_supports;
 pub mod material;
 pub mod mesh;
 pub mod model;

@@ -7,6 +7,12 @@
 //! the unknowns are the remaining coordinates, numbered in node order. The tangent's
 //! sparsity pattern is built once.
 //!
+//! Supports in a local frame (symmetry planes, skew rollers, rigid diaphragms;
+//! [`crate::local_supports`]) change the unknowns of the nodal vectors they hold: such a
+//! vector's three coordinates `3v + a` are its components `t_v = R q_v` in its frame `R`
+//! ([`Model::vector_frame`]), fixed or free like any other, and its element forces and
+//! tangent blocks are carried over exactly (`R f`, `R K Rᵀ`) when they are scattered.
+//!
 //! Assembly evaluates elements in parallel (rayon) in batches, then scatters each batch
 //! sequentially in element order, so the result is bit-identical for any thread count.
 //! A model holds no mass matrix, velocities or accelerations: a static analysis needs
@@ -14,6 +20,9 @@
 
 use crate::element::{Element, ElementLoad};
 use crate::interpolation::Functional;
+use crate::local_supports::{
+    reduce_constraints, symmetry_directions, DirectionConstraint, LocalFrame, ReducedConstraints,
+};
 use crate::system::{AssemblyTimings, SparsityPattern, StaticSystem, SystemError};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -40,7 +49,39 @@ struct ModelElement {
     element: Box<dyn Element>,
     /// Global coordinate index of each element coordinate.
     coords: Vec<usize>,
+    /// The element's nodal vectors (index `k`: coordinates `3k..3k + 3`) whose unknowns are
+    /// components in a local frame (empty for most elements).
+    frames: Vec<(usize, LocalFrame)>,
 }
+
+/// Carry an element's forces (and tangent, `n × n` row-major) from global components to
+/// the local components of its nodal vectors with a frame: `f_k ← R f_k`, `K ← T K Tᵀ` with
+/// `T` block-diagonal (`R` at those vectors, `I` elsewhere).
+fn to_local_components(frames: &[(usize, LocalFrame)], n: usize, f: &mut [f64], k: Option<&mut [f64]>) {
+    let local = |fr: &LocalFrame, x: [f64; 3]| fr.to_local(&Vector3::from(x));
+    for (v, fr) in frames {
+        let t = local(fr, [f[3 * v], f[3 * v + 1], f[3 * v + 2]]);
+        f[3 * v..3 * v + 3].copy_from_slice(t.as_slice());
+    }
+    if let Some(k) = k {
+        for (v, fr) in frames {
+            for j in 0..n {
+                let t = local(fr, [0, 1, 2].map(|a| k[(3 * v + a) * n + j]));
+                for a in 0..3 {
+                    k[(3 * v + a) * n + j] = t[a];
+                }
+            }
+            for i in 0..n {
+                let row = &mut k[i * n + 3 * v..i * n + 3 * v + 3];
+                let t = local(fr, [row[0], row[1], row[2]]);
+                row.copy_from_slice(t.as_slice());
+            }
+        }
+    }
+}
+
+/// A constraint `direction · q_v` at (node, functional), at the reference value where `None`.
+type LocalConstraint = (usize, Functional, Vector3<f64>, Option<f64>);
 
 /// Builds a [`Model`].
 #[derive(Default)]
@@ -49,6 +90,9 @@ pub struct ModelBuilder {
     elements: Vec<(Box<dyn Element>, Vec<usize>)>,
     fixed: Vec<(usize, Functional, [bool; 3])>,
     prescribed: Vec<(usize, Functional, usize, f64)>,
+    /// `direction · q_v` fixed (at the reference value where `None`).
+    local_constraints: Vec<LocalConstraint>,
+    symmetry_planes: Vec<(usize, Functional, Vector3<f64>)>,
     nodal_forces: Vec<(usize, Functional, Vector3<f64>)>,
     element_loads: Vec<(usize, ElementLoad)>,
     dead_element_loads: Vec<(usize, ElementLoad)>,
@@ -80,6 +124,47 @@ impl ModelBuilder {
     /// Prescribe one component of a nodal vector (its value, not a displacement).
     pub fn prescribe(&mut self, node: usize, functional: Functional, component: usize, value: f64) {
         self.prescribed.push((node, functional, component, value));
+    }
+
+    /// Fix components of a nodal vector in a local frame at their reference values: the
+    /// components along the frame's axes `a` with `components[a]` (a skew roller, a rigid
+    /// diaphragm in a plane that is not a coordinate plane; [`crate::local_supports`]).
+    pub fn fix_in_frame(
+        &mut self,
+        node: usize,
+        functional: Functional,
+        frame: &LocalFrame,
+        components: [bool; 3],
+    ) {
+        for (axis, _) in frame.axes().iter().zip(components).filter(|(_, c)| *c) {
+            self.local_constraints.push((node, functional, *axis, None));
+        }
+    }
+
+    /// Prescribe the component along axis `component` of a local frame of a nodal vector
+    /// (its value, not a displacement).
+    pub fn prescribe_in_frame(
+        &mut self,
+        node: usize,
+        functional: Functional,
+        frame: &LocalFrame,
+        component: usize,
+        value: f64,
+    ) {
+        let axis = frame
+            .axes()
+            .get(component)
+            .copied()
+            .unwrap_or(Vector3::new(f64::NAN, 0.0, 0.0));
+        self.local_constraints.push((node, functional, axis, Some(value)));
+    }
+
+    /// Hold a nodal vector as a symmetry plane of unit normal `normal` through the node
+    /// asks ([`crate::local_supports::symmetry_directions`]): its normal component when it
+    /// lies in the plane (`r`, slopes along the plane, a director in it), its in-plane
+    /// components when it crosses the plane (the slope across it), at their reference values.
+    pub fn symmetry_plane(&mut self, node: usize, functional: Functional, normal: Vector3<f64>) {
+        self.symmetry_planes.push((node, functional, normal));
     }
 
     /// Whether a support added so far fixes component `component` of a nodal vector.
@@ -187,7 +272,11 @@ impl ModelBuilder {
                     owner[v] = e;
                 }
             }
-            elements.push(ModelElement { element: el, coords });
+            elements.push(ModelElement {
+                element: el,
+                coords,
+                frames: Vec::new(),
+            });
         }
         let find_vector = |node: usize, f: Functional, what: &str| -> Result<usize, String> {
             if node >= n_nodes {
@@ -235,6 +324,23 @@ impl ModelBuilder {
             fixed[3 * v + comp] = true;
             values[3 * v + comp] = *value;
         }
+        let vector_frames = Self::local_frames(
+            (&self.local_constraints, &self.symmetry_planes),
+            &vectors,
+            &q_ref,
+            &find_vector,
+            (&mut fixed, &mut values),
+        )?;
+        if !vector_frames.is_empty() {
+            for me in &mut elements {
+                for k in 0..me.coords.len() / 3 {
+                    let v = me.coords[3 * k] / 3;
+                    if let Ok(i) = vector_frames.binary_search_by_key(&v, |(w, _)| *w) {
+                        me.frames.push((k, vector_frames[i].1));
+                    }
+                }
+            }
+        }
         let mut unknown_of = vec![usize::MAX; n_coords];
         let mut coord_of_unknown = Vec::new();
         for c in 0..n_coords {
@@ -255,9 +361,13 @@ impl ModelBuilder {
                 ));
             }
             let mut on_free = false;
+            let local = match vector_frames.binary_search_by_key(&v, |(w, _)| *w) {
+                Ok(i) => vector_frames[i].1.to_local(force),
+                Err(_) => *force,
+            };
             for a in 0..3 {
                 f_ext[3 * v + a] += force[a];
-                on_free |= force[a] != 0.0 && !fixed[3 * v + a];
+                on_free |= local[a] != 0.0 && !fixed[3 * v + a];
             }
             if !on_free && force.norm() > 0.0 {
                 return Err(format!(
@@ -283,13 +393,14 @@ impl ModelBuilder {
             }
         }
         let pattern = build_pattern(&elements, &unknown_of, &coord_of_unknown, n_coords);
-        let load_norm = f_ext
-            .iter()
-            .zip(&unknown_of)
-            .filter(|(_, u)| **u != usize::MAX)
-            .map(|(f, _)| f * f)
-            .sum::<f64>()
-            .sqrt();
+        // The loads on the unknowns (local components where a vector has a frame).
+        let on_unknowns = |f: &[f64]| -> Vec<f64> {
+            let mut t = f.to_vec();
+            to_local_in_place(&vector_frames, &mut t);
+            coord_of_unknown.iter().map(|c| t[*c]).collect()
+        };
+        let (load_unknowns, dead_unknowns) = (on_unknowns(&f_ext), on_unknowns(&f_dead));
+        let load_norm = load_unknowns.iter().map(|f| f * f).sum::<f64>().sqrt();
         Ok(Model {
             nodes: self.nodes,
             elements,
@@ -300,9 +411,95 @@ impl ModelBuilder {
             coord_of_unknown,
             f_ext,
             f_dead,
+            load_unknowns,
+            dead_unknowns,
+            vector_frames,
             pattern,
             load_norm,
         })
+    }
+
+    /// The local frames of the nodal vectors held by [`ModelBuilder::fix_in_frame`],
+    /// [`ModelBuilder::prescribe_in_frame`] or [`ModelBuilder::symmetry_plane`]: every
+    /// constraint on such a vector (its global supports included) reduced to an orthonormal
+    /// set ([`reduce_constraints`]); `fixed` and `values` are updated (local components where
+    /// a frame results). Sorted by vector.
+    fn local_frames(
+        (local_constraints, symmetry_planes): (&[LocalConstraint], &[(usize, Functional, Vector3<f64>)]),
+        vectors: &[NodalVector],
+        q_ref: &[f64],
+        find_vector: &dyn Fn(usize, Functional, &str) -> Result<usize, String>,
+        (fixed, values): (&mut [bool], &mut [f64]),
+    ) -> Result<Vec<(usize, LocalFrame)>, String> {
+        let reference = |v: usize| Vector3::new(q_ref[3 * v], q_ref[3 * v + 1], q_ref[3 * v + 2]);
+        let mut local: BTreeMap<usize, Vec<DirectionConstraint>> = BTreeMap::new();
+        for (node, f, direction, value) in local_constraints {
+            let v = find_vector(*node, *f, "support in a local frame")?;
+            if !(direction.iter().all(|x| x.is_finite()) && value.is_none_or(f64::is_finite)) {
+                return Err(format!(
+                    "support in a local frame at node {node}, {}: the component or its value is invalid",
+                    f.name()
+                ));
+            }
+            let value = value.unwrap_or_else(|| direction.dot(&reference(v)));
+            local.entry(v).or_default().push(DirectionConstraint {
+                direction: *direction,
+                value,
+            });
+        }
+        for (node, f, normal) in symmetry_planes {
+            let v = find_vector(*node, *f, "symmetry plane")?;
+            let start = vectors.partition_point(|w| w.node < *node);
+            let end = vectors.partition_point(|w| w.node <= *node);
+            let at_node: Vec<(Functional, Vector3<f64>)> = (start..end)
+                .map(|w| (vectors[w].functional(), reference(w)))
+                .collect();
+            let directions = symmetry_directions(*f, &at_node, normal)
+                .map_err(|m| format!("symmetry plane at node {node}: {m}"))?;
+            local.entry(v).or_default().extend(directions);
+        }
+        let mut frames = Vec::new();
+        for (v, list) in local {
+            let mut all: Vec<DirectionConstraint> = (0..3)
+                .filter(|&a| fixed[3 * v + a])
+                .map(|a| {
+                    let mut e = Vector3::zeros();
+                    e[a] = 1.0;
+                    DirectionConstraint {
+                        direction: e,
+                        value: values[3 * v + a],
+                    }
+                })
+                .collect();
+            all.extend(list);
+            let g = reference(v);
+            let name = || format!("node {}, {}", vectors[v].node, vectors[v].functional().name());
+            match reduce_constraints(&all, g.norm()).map_err(|m| format!("{}: {m}", name()))? {
+                ReducedConstraints::Global(held) => {
+                    for (a, x) in held.iter().enumerate() {
+                        fixed[3 * v + a] = x.is_some();
+                        values[3 * v + a] = x.unwrap_or(g[a]);
+                    }
+                }
+                ReducedConstraints::Frame { frame, fixed: beta } => {
+                    let t = frame.to_local(&g);
+                    for a in 0..3 {
+                        fixed[3 * v + a] = a < beta.len();
+                        values[3 * v + a] = beta.get(a).copied().unwrap_or(t[a]);
+                    }
+                    frames.push((v, frame));
+                }
+            }
+        }
+        Ok(frames)
+    }
+}
+
+/// Global coordinates → local components at the vectors with a frame, in place.
+fn to_local_in_place(frames: &[(usize, LocalFrame)], q: &mut [f64]) {
+    for (v, fr) in frames {
+        let t = fr.to_local(&Vector3::new(q[3 * v], q[3 * v + 1], q[3 * v + 2]));
+        q[3 * v..3 * v + 3].copy_from_slice(t.as_slice());
     }
 }
 
@@ -357,6 +554,11 @@ pub struct Model {
     coord_of_unknown: Vec<usize>,
     f_ext: Vec<f64>,
     f_dead: Vec<f64>,
+    /// `f_ext` and `f_dead` on the unknowns (local components at vectors with a frame).
+    load_unknowns: Vec<f64>,
+    dead_unknowns: Vec<f64>,
+    /// The nodal vectors whose coordinates are local components, sorted by vector.
+    vector_frames: Vec<(usize, LocalFrame)>,
     pattern: SparsityPattern,
     load_norm: f64,
 }
@@ -410,7 +612,38 @@ impl Model {
         for (k, c) in self.coord_of_unknown.iter().enumerate() {
             q[*c] = u[k];
         }
+        for (v, fr) in &self.vector_frames {
+            let g = fr.to_global(&Vector3::new(q[3 * v], q[3 * v + 1], q[3 * v + 2]));
+            q[3 * v..3 * v + 3].copy_from_slice(g.as_slice());
+        }
         q
+    }
+
+    /// The local frame of nodal vector `v` when its coordinates (and unknowns) are its
+    /// components in that frame (supports in a local frame, symmetry planes), else `None`.
+    pub fn vector_frame(&self, v: usize) -> Option<&LocalFrame> {
+        self.vector_frames
+            .binary_search_by_key(&v, |(w, _)| *w)
+            .ok()
+            .map(|i| &self.vector_frames[i].1)
+    }
+
+    /// The part of a vector `g` (global components) at nodal vector `v` along the directions
+    /// the supports fix there, in global components: e.g. the reaction of the supports from
+    /// the residual of [`Model::global_residual`].
+    pub fn fixed_part(&self, v: usize, g: Vector3<f64>) -> Vector3<f64> {
+        match self.vector_frame(v) {
+            None => Vector3::from_fn(|a, _| if self.is_fixed(3 * v + a) { g[a] } else { 0.0 }),
+            Some(fr) => {
+                let mut t = fr.to_local(&g);
+                for a in 0..3 {
+                    if !self.is_fixed(3 * v + a) {
+                        t[a] = 0.0;
+                    }
+                }
+                fr.to_global(&t)
+            }
+        }
     }
 
     /// The element coordinates of element `e` from global coordinates.
@@ -430,7 +663,8 @@ impl Model {
         self.coord_of_unknown.get(i).copied()
     }
 
-    /// Whether a global coordinate is fixed or prescribed.
+    /// Whether a global coordinate is fixed or prescribed (for a nodal vector with a local
+    /// frame, [`Model::vector_frame`], coordinate `3v + a` is its local component `a`).
     pub fn is_fixed(&self, coord: usize) -> bool {
         self.unknown_of[coord] == usize::MAX
     }
@@ -500,6 +734,10 @@ impl Model {
                     } else {
                         me.element.internal_force(&qe[..n], &mut fe[..n])
                     };
+                    if !me.frames.is_empty() {
+                        let k = if want_k { Some(&mut ke[..n * n]) } else { None };
+                        to_local_components(&me.frames, n, fe, k);
+                    }
                     res.map(|_| t.elapsed().as_secs_f64()).map_err(|err| SystemError {
                         message: format!("element {e} ({}): {err}", me.element.name()),
                     })
@@ -539,8 +777,8 @@ impl Model {
             timings.element_seconds += batch_wall.min(element_cpu / threads).max(0.0);
             timings.scatter_seconds += t1.elapsed().as_secs_f64();
         }
-        for (k, c) in self.coord_of_unknown.iter().enumerate() {
-            r[k] -= lambda * self.f_ext[*c] + self.f_dead[*c];
+        for ((rk, f), d) in r.iter_mut().zip(&self.load_unknowns).zip(&self.dead_unknowns) {
+            *rk -= lambda * f + d;
         }
         if let Some((i, _)) = r.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(SystemError {
@@ -583,7 +821,12 @@ impl StaticSystem for Model {
         &self.pattern
     }
     fn initial_unknowns(&self) -> Vec<f64> {
-        self.coord_of_unknown.iter().map(|c| self.q_ref[*c]).collect()
+        if self.vector_frames.is_empty() {
+            return self.coord_of_unknown.iter().map(|c| self.q_ref[*c]).collect();
+        }
+        let mut t = self.q_ref.clone();
+        to_local_in_place(&self.vector_frames, &mut t);
+        self.coord_of_unknown.iter().map(|c| t[*c]).collect()
     }
     fn residual(&self, u: &[f64], lambda: f64, r: &mut [f64]) -> Result<(), SystemError> {
         self.assemble(u, lambda, r, None).map(|_| ())
@@ -620,6 +863,30 @@ impl crate::system::InertialSystem for Model {
         for (e, me) in self.elements.iter().enumerate() {
             let m = me.element.scalar_mass_matrix(density);
             let ns = me.coords.len() / 3;
+            if !me.frames.is_empty() && m.len() == ns * ns {
+                // m ⊗ I₃ carried to the local components, then scattered whole.
+                let n = 3 * ns;
+                let mut full = vec![0.0; n * n];
+                for i in 0..ns {
+                    for j in 0..ns {
+                        for a in 0..3 {
+                            full[(3 * i + a) * n + 3 * j + a] = m[i * ns + j];
+                        }
+                    }
+                }
+                to_local_components(&me.frames, n, &mut vec![0.0; n], Some(&mut full));
+                for (a, ca) in me.coords.iter().enumerate() {
+                    let ua = self.unknown_of[*ca];
+                    for (b, cb) in me.coords.iter().enumerate() {
+                        let ub = self.unknown_of[*cb];
+                        if ua != usize::MAX && ub != usize::MAX && full[a * n + b] != 0.0 {
+                            let pos = self.pattern.find(ua, ub).unwrap_or_else(|| unreachable!());
+                            m_values[pos] += full[a * n + b];
+                        }
+                    }
+                }
+                continue;
+            }
             if m.len() != ns * ns || m.iter().any(|x| !x.is_finite()) {
                 return Err(SystemError {
                     message: format!(
