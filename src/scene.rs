@@ -32,6 +32,8 @@ use toml::Spanned;
 use crate::size::format_bytes;
 pub use crate::size::{available_memory_bytes, SizeEstimate};
 
+mod gmsh_scene;
+
 /// A scene error: the file, the line (when known) and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneError {
@@ -61,7 +63,10 @@ impl std::error::Error for SceneError {}
 /// from the `z` axis; edges `axial-start`, `axial-end`, `arc-start`, `arc-end`) or `sphere`
 /// (`u` the longitude, `v` the latitude; edges `lon-start`, `lon-end`, `lat-start`,
 /// `lat-end`). `mesh.nx` counts elements along `u`, `mesh.ny` along `v`; corner points are
-/// named by two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node.
+/// named by two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node. Or
+/// `gmsh`: a mesh read from `file` (MSH 4.1 ASCII, 4-, 8- or 9-node quadrilaterals for the
+/// shell variants of as many nodes; physical groups are the node sets, single-node groups
+/// also points; directors are the midsurface normals averaged at shared nodes; no `[mesh]`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct GeometrySpec {
@@ -110,6 +115,12 @@ pub struct GeometrySpec {
     /// `sphere`: last latitude [degrees] (below 90).
     #[serde(default)]
     pub latitude_end: Option<Spanned<f64>>,
+    /// `gmsh`: the mesh file (MSH 4.1 ASCII with 4-, 8- or 9-node quadrilaterals; a path
+    /// relative to the scene file). Its physical groups name the node sets; shell directors
+    /// are the unit normals of the interpolated midsurface averaged at shared nodes; no
+    /// `[mesh]` section.
+    #[serde(default)]
+    pub file: Option<Spanned<String>>,
 }
 
 /// The structured mesh: element counts; the nodes of each element come from the variant's
@@ -440,6 +451,15 @@ impl Default for OutputSpec {
     }
 }
 
+/// `[mesh]` left out: element counts of zero at no position (an error except for meshes
+/// read from a file).
+fn no_mesh() -> MeshSpec {
+    MeshSpec {
+        nx: Spanned::new(0..0, 0),
+        ny: Spanned::new(0..0, 0),
+    }
+}
+
 /// A scene file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
@@ -449,7 +469,8 @@ pub struct Scene {
     pub title: Option<String>,
     /// `[geometry]`: the reference surface.
     pub geometry: GeometrySpec,
-    /// `[mesh]`: the element counts.
+    /// `[mesh]`: the element counts (not with `geometry.kind = "gmsh"`).
+    #[serde(default = "no_mesh")]
     pub mesh: MeshSpec,
     /// `[element]`: `variant` and the options of its family.
     pub element: ElementSpec,
@@ -698,6 +719,18 @@ impl SceneFile {
 
     /// The validated numbers of `[geometry]` and `[mesh]`, without building the mesh.
     pub fn mesh_shape(&self) -> Result<MeshShape, SceneError> {
+        if self.scene.mesh.nx.span() == (0..0) && *self.scene.mesh.nx.get_ref() == 0 {
+            let kind = self.scene.geometry.kind.get_ref();
+            return self.err(
+                0..0,
+                if kind == "gmsh" {
+                    "geometry.kind = \"gmsh\" has no structured mesh (its elements come from geometry.file)"
+                        .to_string()
+                } else {
+                    format!("geometry.kind = \"{kind}\" needs a [mesh] section (nx, ny)")
+                },
+            );
+        }
         let nx = *self.scene.mesh.nx.get_ref();
         let ny = *self.scene.mesh.ny.get_ref();
         for (n, s, f) in [
@@ -728,7 +761,7 @@ impl SceneFile {
                 g.kind.span(),
                 format!(
                     "geometry.kind = \"{}\": must be \"rectangle\", \"four-area\", \"annulus\", \
-                     \"cylinder\" or \"sphere\"",
+                     \"cylinder\", \"sphere\" or \"gmsh\"",
                     g.kind.get_ref()
                 ),
             );
@@ -1198,6 +1231,10 @@ impl SceneFile {
         registry: &Registry,
         max_memory: Option<u64>,
     ) -> Result<BuiltScene, SceneError> {
+        if self.is_gmsh() {
+            let built = self.build_gmsh(registry)?;
+            return Ok(built);
+        }
         let v = self.validate(registry)?;
         if let Some(limit) = max_memory {
             let estimate = self.estimate_validated(&v, registry)?;
@@ -1491,6 +1528,9 @@ impl SceneFile {
     /// The size estimate of the model (see [`SizeEstimate`]), after every cheap check and
     /// without building the mesh: one element of the mesh's size is built and evaluated.
     pub fn estimate(&self, registry: &Registry) -> Result<SizeEstimate, SceneError> {
+        if self.is_gmsh() {
+            return self.estimate_gmsh(registry);
+        }
         let v = self.validate(registry)?;
         self.estimate_validated(&v, registry)
     }

@@ -17,6 +17,7 @@ pub mod gaps;
 pub mod geometry;
 pub mod interpolation;
 pub mod invariant;
+pub mod isoparametric;
 pub mod kernels;
 pub mod laminate;
 pub mod lanes;
