@@ -135,16 +135,17 @@ pub fn midsurface_normal(nodes: &[Vector3<f64>], xi: f64, eta: f64) -> Vector3<f
 /// (`elements[e]`: global node indices in [`node_parameters`] order). Errors name an element
 /// whose midsurface is degenerate at a node (normal shorter than `1e-12` of its squared
 /// size) and a node where neighbours are oriented oppositely (their normals at the node
-/// make more than 90°: reorient the mesh).
+/// make more than 90°: reorient the mesh); `name(e)` names element `e` in them.
 pub fn averaged_directors(
     positions: &[Vector3<f64>],
     elements: &[Vec<usize>],
+    name: &dyn Fn(usize) -> String,
 ) -> Result<Vec<Vector3<f64>>, String> {
     let mut sum = vec![Vector3::zeros(); positions.len()];
     let mut first: Vec<Option<(usize, Vector3<f64>)>> = vec![None; positions.len()];
     for (e, nodes) in elements.iter().enumerate() {
         let params =
-            node_parameters(nodes.len()).ok_or_else(|| format!("element {e} has {} nodes", nodes.len()))?;
+            node_parameters(nodes.len()).ok_or_else(|| format!("{} has {} nodes", name(e), nodes.len()))?;
         let x: Vec<Vector3<f64>> = nodes.iter().map(|&n| positions[n]).collect();
         let size = (x[2] - x[0]).norm().max((x[3] - x[1]).norm());
         for (k, p) in params.iter().enumerate() {
@@ -152,9 +153,9 @@ pub fn averaged_directors(
             let len = m.norm();
             if !(len > 1e-12 * size * size) {
                 return Err(format!(
-                    "element {e} is degenerate at its node {k} (normal {:e} against a size {size:e}): its \
-                     nodes coincide, lie on a line or fold the element over",
-                    len
+                    "{} is degenerate at its node {k} (normal {len:e} against a size {size:e}): its nodes \
+                     coincide, lie on a line or fold the element over",
+                    name(e)
                 ));
             }
             let unit = m / len;
@@ -163,8 +164,10 @@ pub fn averaged_directors(
                 None => first[node] = Some((e, unit)),
                 Some((other, u)) if u.dot(&unit) < 0.0 => {
                     return Err(format!(
-                        "elements {other} and {e} are oriented oppositely at node {node} (their normals \
-                         make {:.0}°): orient the mesh consistently (e.g. Gmsh's ReorientMesh)",
+                        "{} and {} are oriented oppositely at node {node} (their normals make {:.0}°): \
+                         orient the mesh consistently (e.g. Gmsh's ReorientMesh)",
+                        name(other),
+                        name(e),
                         u.dot(&unit).clamp(-1.0, 1.0).acos().to_degrees()
                     ))
                 }
@@ -224,17 +227,21 @@ mod tests {
             vec![3, 4, 7, 6],
             vec![4, 5, 8, 7],
         ];
-        let d = averaged_directors(&positions, &elements).unwrap();
+        let d = averaged_directors(&positions, &elements, &|e| format!("element {e}")).unwrap();
         for (k, p) in positions.iter().enumerate() {
             assert!((d[k] - normal(p.x, p.y)).norm() < 1e-14, "node {k}");
         }
         let flipped = vec![vec![0, 1, 4, 3], vec![1, 4, 5, 2]];
-        assert!(averaged_directors(&positions, &flipped)
-            .unwrap_err()
-            .contains("oriented oppositely"));
+        assert!(
+            averaged_directors(&positions, &flipped, &|e| format!("element {e}"))
+                .unwrap_err()
+                .contains("oriented oppositely")
+        );
         let degenerate = vec![vec![0, 1, 2, 1]];
-        assert!(averaged_directors(&positions, &degenerate)
-            .unwrap_err()
-            .contains("degenerate"));
+        assert!(
+            averaged_directors(&positions, &degenerate, &|e| format!("element {e}"))
+                .unwrap_err()
+                .contains("degenerate")
+        );
     }
 }

@@ -117,12 +117,10 @@ impl SceneFile {
         };
         let positions: Vec<Vector3<f64>> = msh.nodes.iter().map(|p| Vector3::from(*p)).collect();
         let element_nodes: Vec<Vec<usize>> = msh.quads.iter().map(|(_, q)| q.clone()).collect();
-        let directors = averaged_directors(&positions, &element_nodes).or_else(|m| {
-            self.err(
-                file.span(),
-                format!("{what}: {m} (elements counted from 0 in the file's order of quadrilaterals)"),
-            )
-        })?;
+        let directors = averaged_directors(&positions, &element_nodes, &|e| {
+            format!("Gmsh element {}", msh.quads[e].0)
+        })
+        .or_else(|m| self.err(file.span(), format!("{what}: {m}")))?;
         let mut mesh = QuadMesh {
             nodes: msh.nodes.iter().map(|p| [p[0], p[1]]).collect(),
             quads: msh.quads.iter().map(|(_, q)| [q[0], q[1], q[2], q[3]]).collect(),
