@@ -314,8 +314,8 @@ pub fn write_structured(point: &dyn Fn(f64, f64) -> [f64; 3], nu: usize, nv: usi
     // Nodes on the (2 nu + 1) × (2 nv + 1) half-step grid; 4-node meshes use every other.
     let (gu, gv) = (2 * nu + 1, 2 * nv + 1);
     let used = |i: usize, j: usize| match order {
-        4 => i % 2 == 0 && j % 2 == 0,
-        8 => i % 2 == 0 || j % 2 == 0,
+        4 => i.is_multiple_of(2) && j.is_multiple_of(2),
+        8 => i.is_multiple_of(2) || j.is_multiple_of(2),
         _ => true,
     };
     let mut tag = BTreeMap::new();

@@ -101,10 +101,8 @@ impl Geometry for IsoparametricShell {
         let mut w = [D::zero(); 9];
         shape_functions(n, xi[0], xi[1], &mut w[..n]);
         let mut x = Vector3::new(D::zero(), D::zero(), D::zero());
-        for k in 0..n {
-            x += (self.nodes[k].map(D::from)
-                + self.directors[k].map(D::from) * (xi[2] * self.half_thickness))
-                * w[k];
+        for ((p, d), wk) in self.nodes.iter().zip(&self.directors).zip(&w[..n]) {
+            x += (p.map(D::from) + d.map(D::from) * (xi[2] * self.half_thickness)) * *wk;
         }
         x
     }
@@ -151,7 +149,7 @@ pub fn averaged_directors(
         for (k, p) in params.iter().enumerate() {
             let m = midsurface_normal(&x, p[0], p[1]);
             let len = m.norm();
-            if !(len > 1e-12 * size * size) {
+            if len.is_nan() || len <= 1e-12 * size * size {
                 return Err(format!(
                     "{} is degenerate at its node {k} (normal {len:e} against a size {size:e}): its nodes \
                      coincide, lie on a line or fold the element over",

@@ -83,6 +83,9 @@ fn to_local_components(frames: &[(usize, LocalFrame)], n: usize, f: &mut [f64], 
 /// A constraint `direction · q_v` at (node, functional), at the reference value where `None`.
 type LocalConstraint = (usize, Functional, Vector3<f64>, Option<f64>);
 
+/// A symmetry plane's unit normal at (node, functional).
+type SymmetryPlane = (usize, Functional, Vector3<f64>);
+
 /// Builds a [`Model`].
 #[derive(Default)]
 pub struct ModelBuilder {
@@ -92,7 +95,7 @@ pub struct ModelBuilder {
     prescribed: Vec<(usize, Functional, usize, f64)>,
     /// `direction · q_v` fixed (at the reference value where `None`).
     local_constraints: Vec<LocalConstraint>,
-    symmetry_planes: Vec<(usize, Functional, Vector3<f64>)>,
+    symmetry_planes: Vec<SymmetryPlane>,
     nodal_forces: Vec<(usize, Functional, Vector3<f64>)>,
     element_loads: Vec<(usize, ElementLoad)>,
     dead_element_loads: Vec<(usize, ElementLoad)>,
@@ -425,7 +428,7 @@ impl ModelBuilder {
     /// set ([`reduce_constraints`]); `fixed` and `values` are updated (local components where
     /// a frame results). Sorted by vector.
     fn local_frames(
-        (local_constraints, symmetry_planes): (&[LocalConstraint], &[(usize, Functional, Vector3<f64>)]),
+        (local_constraints, symmetry_planes): (&[LocalConstraint], &[SymmetryPlane]),
         vectors: &[NodalVector],
         q_ref: &[f64],
         find_vector: &dyn Fn(usize, Functional, &str) -> Result<usize, String>,

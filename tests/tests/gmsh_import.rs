@@ -92,10 +92,13 @@ fn from_the_map(variant: &str) -> (Model, Vec<f64>) {
     (model, q)
 }
 
+/// A nodal vector's reference node position, functional and displacement.
+type NodalDisplacement = ([f64; 3], (u8, u8, u8), Vector3<f64>);
+
 /// Every nodal vector of `a` against the one of `b` at the same reference position: the
 /// largest difference of displacements relative to the largest displacement, and that.
 fn compare(a: (&Model, &[f64]), b: (&Model, &[f64])) -> (f64, f64) {
-    let vectors = |m: &Model, q: &[f64]| -> Vec<([f64; 3], (u8, u8, u8), Vector3<f64>)> {
+    let vectors = |m: &Model, q: &[f64]| -> Vec<NodalDisplacement> {
         let q0 = m.reference_coordinates();
         m.nodal_vectors()
             .iter()
