@@ -133,7 +133,7 @@ const CASES: &[Case] = &[
         &[("kind = \"rectangle\"", "kind = \"circle\"")],
         &[
             "geometry.kind = \"circle\"",
-            "\"rectangle\", \"four-area\", \"annulus\", \"cylinder\" or \"sphere\"",
+            "\"rectangle\", \"four-area\", \"annulus\", \"cylinder\", \"sphere\" or \"gmsh\"",
         ],
         Some("kind = \"circle\""),
     ),
