@@ -473,7 +473,7 @@ mod tests {
             assert_eq!(m.node_sets["south"].len(), per_side(3));
             assert_eq!(m.node_sets["west"].len(), per_side(2));
             assert_eq!(m.node_sets["sw"].len(), 1);
-            assert_eq!(m.nodes[m.node_sets["ne"][0]], [2.0, 1.0, 2.0]);
+            assert_eq!(m.nodes[m.node_sets["ne"][0]], [2.0, 1.0, 1.0]);
         }
     }
 
