@@ -9,6 +9,7 @@ use ancf_core::element::{Edge, ElementLoad};
 use ancf_core::geometry::{BilinearQuad, ReferenceMap, TaperedQuad};
 use ancf_core::interpolation::Functional;
 use ancf_core::laminate::{Layer, Orthotropic, Section};
+use ancf_core::local_supports::LocalFrame;
 use ancf_core::material::Elastic;
 use ancf_core::mesh::QuadMesh;
 use ancf_core::model::{Model, ModelBuilder};
@@ -32,8 +33,10 @@ use crate::size::format_bytes;
 
 mod constraints;
 pub use crate::size::{available_memory_bytes, SizeEstimate};
-pub use constraints::{ConstraintSpec, CONSTRAINT_KINDS};
 use ancf_core::congruence::CongruenceClasses;
+pub use constraints::{ConstraintSpec, CONSTRAINT_KINDS};
+
+mod gmsh_scene;
 
 /// A scene error: the file, the line (when known) and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
@@ -64,7 +67,10 @@ impl std::error::Error for SceneError {}
 /// from the `z` axis; edges `axial-start`, `axial-end`, `arc-start`, `arc-end`) or `sphere`
 /// (`u` the longitude, `v` the latitude; edges `lon-start`, `lon-end`, `lat-start`,
 /// `lat-end`). `mesh.nx` counts elements along `u`, `mesh.ny` along `v`; corner points are
-/// named by two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node.
+/// named by two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node. Or
+/// `gmsh`: a mesh read from `file` (MSH 4.1 ASCII, 4-, 8- or 9-node quadrilaterals for the
+/// shell variants of as many nodes; physical groups are the node sets, single-node groups
+/// also points; directors are the midsurface normals averaged at shared nodes; no `[mesh]`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct GeometrySpec {
@@ -113,6 +119,12 @@ pub struct GeometrySpec {
     /// `sphere`: last latitude [degrees] (below 90).
     #[serde(default)]
     pub latitude_end: Option<Spanned<f64>>,
+    /// `gmsh`: the mesh file (MSH 4.1 ASCII with 4-, 8- or 9-node quadrilaterals; a path
+    /// relative to the scene file). Its physical groups name the node sets; shell directors
+    /// are the unit normals of the interpolated midsurface averaged at shared nodes; no
+    /// `[mesh]` section.
+    #[serde(default)]
+    pub file: Option<Spanned<String>>,
 }
 
 /// The structured mesh: element counts; the nodes of each element come from the variant's
@@ -269,7 +281,9 @@ impl LayerSpec {
     }
 }
 
-/// A support: coordinate kinds fixed on a node set or point.
+/// A support: coordinate kinds fixed on a node set or point, in global components, in a
+/// local orthonormal `frame` (skew rollers, rigid diaphragms in oblique planes), or as a
+/// symmetry plane of unit `normal` through the nodes (`ancf_core::local_supports`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
 pub struct SupportSpec {
@@ -277,9 +291,20 @@ pub struct SupportSpec {
     pub at: Spanned<String>,
     /// Coordinate kinds: `r`, `r_x`, `r_y`, `r_xy`, `r_z`, ... or `all`.
     pub kinds: Spanned<Vec<String>>,
-    /// Components `x`, `y`, `z` (default all three).
+    /// Components `x`, `y`, `z` (default all three); with `frame`, `x`, `y`, `z` name the
+    /// frame's first, second and third axis.
     #[serde(default)]
     pub components: Option<Spanned<Vec<String>>>,
+    /// A local orthonormal frame, its three axes as rows `[[a1], [a2], [a3]]`: the
+    /// `components` are fixed along these axes (at their reference values).
+    #[serde(default)]
+    pub frame: Option<Spanned<[[f64; 3]; 3]>>,
+    /// A symmetry plane through the nodes with this normal `[nx, ny, nz]` (any length):
+    /// each nodal vector of `kinds` keeps its normal component where it lies in the plane
+    /// (`r`, slopes along the plane, directors) and its in-plane components where it
+    /// crosses it (the slope across the plane); no `components`. Not for dynamic analyses.
+    #[serde(default)]
+    pub normal: Option<Spanned<[f64; 3]>>,
 }
 
 /// A load, scaled by the load factor: `kind = "point"` (`force` at the point `at`),
@@ -488,6 +513,15 @@ impl Default for OutputSpec {
     }
 }
 
+/// `[mesh]` left out: element counts of zero at no position (an error except for meshes
+/// read from a file).
+fn no_mesh() -> MeshSpec {
+    MeshSpec {
+        nx: Spanned::new(0..0, 0),
+        ny: Spanned::new(0..0, 0),
+    }
+}
+
 /// A scene file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
 #[serde(deny_unknown_fields)]
@@ -497,7 +531,8 @@ pub struct Scene {
     pub title: Option<String>,
     /// `[geometry]`: the reference surface.
     pub geometry: GeometrySpec,
-    /// `[mesh]`: the element counts.
+    /// `[mesh]`: the element counts (not with `geometry.kind = "gmsh"`).
+    #[serde(default = "no_mesh")]
     pub mesh: MeshSpec,
     /// `[element]`: `variant` and the options of its family.
     pub element: ElementSpec,
@@ -749,6 +784,18 @@ impl SceneFile {
 
     /// The validated numbers of `[geometry]` and `[mesh]`, without building the mesh.
     pub fn mesh_shape(&self) -> Result<MeshShape, SceneError> {
+        if self.scene.mesh.nx.span() == (0..0) && *self.scene.mesh.nx.get_ref() == 0 {
+            let kind = self.scene.geometry.kind.get_ref();
+            return self.err(
+                0..0,
+                if kind == "gmsh" {
+                    "geometry.kind = \"gmsh\" has no structured mesh (its elements come from geometry.file)"
+                        .to_string()
+                } else {
+                    format!("geometry.kind = \"{kind}\" needs a [mesh] section (nx, ny)")
+                },
+            );
+        }
         let nx = *self.scene.mesh.nx.get_ref();
         let ny = *self.scene.mesh.ny.get_ref();
         for (n, s, f) in [
@@ -779,7 +826,7 @@ impl SceneFile {
                 g.kind.span(),
                 format!(
                     "geometry.kind = \"{}\": must be \"rectangle\", \"four-area\", \"annulus\", \
-                     \"cylinder\" or \"sphere\"",
+                     \"cylinder\", \"sphere\" or \"gmsh\"",
                     g.kind.get_ref()
                 ),
             );
@@ -1296,6 +1343,10 @@ impl SceneFile {
         max_memory: Option<u64>,
         share: bool,
     ) -> Result<BuiltScene, SceneError> {
+        if self.is_gmsh() {
+            let built = self.build_gmsh(registry)?;
+            return Ok(built);
+        }
         let v = self.validate(registry)?;
         if let Some(limit) = max_memory {
             let estimate = self.estimate_validated(&v, registry)?;
@@ -1458,9 +1509,63 @@ impl SceneFile {
                 None => [true; 3],
                 Some(c) => self.components(c, &format!("support[{i}].components"))?,
             };
-            for &n in &nodes {
-                for f in &kinds {
-                    b.fix(n, *f, comps);
+            let local = s
+                .frame
+                .as_ref()
+                .map(|f| f.span())
+                .or(s.normal.as_ref().map(|n| n.span()));
+            if let Some(span) = local.filter(|_| self.scene.analysis.kind.get_ref() == "dynamic") {
+                return self.err(
+                    span,
+                    format!(
+                        "support[{i}]: supports in a local frame (frame, normal) are not available for                          dynamic analyses yet (the initial velocities and momenta are global components)"
+                    ),
+                );
+            }
+            match (&s.frame, &s.normal) {
+                (Some(_), Some(n)) => {
+                    return self.err(n.span(), format!("support[{i}]: give frame or normal, not both"));
+                }
+                (None, Some(normal)) => {
+                    if let Some(c) = &s.components {
+                        return self.err(
+                            c.span(),
+                            format!(
+                                "support[{i}].components does not apply to a symmetry plane (normal): the                                  plane decides which components each nodal vector keeps"
+                            ),
+                        );
+                    }
+                    let n = Vector3::from(*normal.get_ref());
+                    if !(n.iter().all(|x| x.is_finite()) && n.norm() > 0.0) {
+                        return self.err(
+                            normal.span(),
+                            format!(
+                                "support[{i}].normal = {:?} must be a non-zero vector",
+                                normal.get_ref()
+                            ),
+                        );
+                    }
+                    for &node in &nodes {
+                        for f in &kinds {
+                            b.symmetry_plane(node, *f, n);
+                        }
+                    }
+                }
+                (Some(frame), None) => {
+                    let fr = LocalFrame::new(*frame.get_ref())
+                        .or_else(|m| self.err(frame.span(), format!("support[{i}].frame: {m}")))?;
+                    for &node in &nodes {
+                        for f in &kinds {
+                            b.fix_in_frame(node, *f, &fr, comps);
+                        }
+                    }
+                }
+                (None, None) => {
+                    for &n in &nodes {
+                        for f in &kinds {
+                            b.fix(n, *f, comps);
+                        }
+                    }
                 }
             }
         }
@@ -1626,6 +1731,9 @@ impl SceneFile {
     /// The size estimate of the model (see [`SizeEstimate`]), after every cheap check and
     /// without building the mesh: one element of the mesh's size is built and evaluated.
     pub fn estimate(&self, registry: &Registry) -> Result<SizeEstimate, SceneError> {
+        if self.is_gmsh() {
+            return self.estimate_gmsh(registry);
+        }
         let v = self.validate(registry)?;
         self.estimate_validated(&v, registry)
     }
