@@ -219,14 +219,6 @@ fn linear_reactions_balance_the_load_and_energy_is_clapeyrons() {
     ];
     let r = ancf_tests::scenes::solve_scene(&scene_with("b5-thin-sd.toml", &edits));
     assert!(r.converged, "{:?}", r.error);
-    let applied = [0.0, 0.0, -100.0];
-    for a in 0..3 {
-        assert!(
-            (r.reaction_force[a] + applied[a]).abs() <= 1e-9 * 100.0,
-            "reaction {:?} does not balance the load {applied:?}",
-            r.reaction_force
-        );
-    }
     // External work λ F·(q − q₀) of the point load; for a linear state W = ½ F·u.
     let clapeyron = 0.5 * r.external_work;
     let rel = (r.elastic_energy / clapeyron - 1.0).abs();
@@ -246,14 +238,36 @@ fn linear_reactions_balance_the_load_and_energy_is_clapeyrons() {
             .filter(|c| !built.model.is_fixed(*c))
             .fold(0.0f64, |m, c| m.max(res[c].abs()))
     };
-    assert!(
-        free_max(&linear_residual) < 1e-9 * 100.0,
-        "{:e}",
-        free_max(&linear_residual)
+    // The linearized residual is a sum of element forces of size ‖K‖ ‖q‖ (the element
+    // forces are evaluated at absolute coordinates), so its round-off floor is
+    // ε ‖K‖_max ‖q‖_max √n, as in the published-number checks.
+    let mut r0 = vec![0.0; lin.unknowns.len()];
+    let mut k = vec![0.0; built.model.pattern().nnz()];
+    built
+        .model
+        .residual_and_tangent(&lin.unknowns, 1.0, &mut r0, &mut k)
+        .unwrap();
+    let k_max = k.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let q_max = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let floor = f64::EPSILON * k_max * q_max * (lin.unknowns.len() as f64).sqrt();
+    let (lin_max, nonlin_max) = (free_max(&linear_residual), free_max(&nonlinear_residual));
+    eprintln!(
+        "free residuals: linearized {lin_max:.2e}, nonlinear {nonlin_max:.2e}, round-off floor {floor:.2e}"
     );
     assert!(
-        free_max(&nonlinear_residual) > 1e-6 * 100.0,
-        "{:e}",
-        free_max(&nonlinear_residual)
+        lin_max <= floor,
+        "linearized residual {lin_max:e} above the round-off floor {floor:e}"
+    );
+    let applied = [0.0, 0.0, -100.0];
+    for a in 0..3 {
+        assert!(
+            (r.reaction_force[a] + applied[a]).abs() <= floor,
+            "reaction {:?} does not balance the load {applied:?}",
+            r.reaction_force
+        );
+    }
+    assert!(
+        nonlin_max > 100.0 * floor,
+        "nonlinear residual {nonlin_max:e} vs floor {floor:e}"
     );
 }
