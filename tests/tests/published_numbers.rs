@@ -217,7 +217,10 @@ fn solve_case_here(
         }
     }
     for a in 0..3 {
-        if (r.reaction_force[a] + applied[a]).abs() > left[a] + 1e-9 * load {
+        // Up to the residual left at the free positions and the round-off floor of the
+        // force sums (the linear rows' reactions sit at about 1e-7 N, the floor here is
+        // larger).
+        if (r.reaction_force[a] + applied[a]).abs() > left[a] + (1e-9 * load).max(floor) {
             problems.push(format!(
                 "{case}: reaction {:?} does not balance the applied load {applied:?}",
                 r.reaction_force
