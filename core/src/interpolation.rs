@@ -231,3 +231,53 @@ pub fn shape_derivatives<I: Interpolation, T: Scalar>(xi: [T; 3], s: [T; 3]) -> 
     }
     out
 }
+
+/// The physical shape function values `N_k` of `I` at the reference point `xi` for half
+/// extents `s` (what [`shape_derivatives`] gives in `n`, without the derivatives): the
+/// position `r = Σ_k N_k q_k`. Both `xi` and `s` may be dual numbers: the ALE-ANCF plate
+/// differentiates the position at a fixed material point through `ξ(X; n₁, n₂)` and
+/// `L = n₂ − n₁` (thesis eq. 7.25–7.27).
+pub fn shape_values<I: Interpolation, T: Scalar>(xi: [T; 3], s: [T; 3]) -> Vec<T> {
+    let nm = I::MONOMIALS.len();
+    // Powers ξ^k, η^k, ζ^k by repeated products (a few multiplications per axis).
+    let powers = |x: T, axis: usize| -> Vec<T> {
+        let top = I::MONOMIALS.iter().map(|m| m[axis]).max().unwrap_or(0) as usize;
+        let mut p = Vec::with_capacity(top + 1);
+        p.push(T::one());
+        for k in 1..=top {
+            p.push(p[k - 1] * x);
+        }
+        p
+    };
+    let (px, py, pz) = (powers(xi[0], 0), powers(xi[1], 1), powers(xi[2], 2));
+    let mono: Vec<T> = I::MONOMIALS
+        .iter()
+        .map(|e| px[e[0] as usize] * py[e[1] as usize] * pz[e[2] as usize])
+        .collect();
+    I::DOFS
+        .iter()
+        .enumerate()
+        .map(|(i, dof)| {
+            let f = dof.functional;
+            let scale = power(s[0], f.dx) * power(s[1], f.dy) * power(s[2], f.dz);
+            let row = &I::COEFFS[i * nm..(i + 1) * nm];
+            let mut acc = T::zero();
+            for (m, &cm) in row.iter().enumerate() {
+                if cm != 0.0 {
+                    acc += mono[m] * cm;
+                }
+            }
+            acc * scale
+        })
+        .collect()
+}
+
+/// `x^a`, exactly one for `a = 0` (whatever the dual parts of `x`).
+#[inline]
+fn power<T: Scalar>(x: T, a: u8) -> T {
+    if a == 0 {
+        T::one()
+    } else {
+        x.powi(a as i32)
+    }
+}

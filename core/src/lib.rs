@@ -21,6 +21,7 @@ pub mod interpolation;
 pub mod invariant;
 pub mod isoparametric;
 pub mod kernels;
+pub mod lagrangian;
 pub mod laminate;
 pub mod lanes;
 pub mod linalg;

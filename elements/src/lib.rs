@@ -10,6 +10,7 @@
 //! * [`guide`]: declaring an interpolation, a density and a term, checked by the oracle.
 // Every public item is documented; `cargo doc` warns about any that is not.
 #![warn(missing_docs)]
+pub mod ale;
 pub mod continuum;
 pub mod families;
 pub mod guide;

@@ -69,6 +69,7 @@
 pub mod arclength;
 pub mod dynamics;
 pub mod eigen;
+pub mod lagrangian;
 pub mod linear;
 pub mod linear_static;
 pub mod newton;
