@@ -5,6 +5,7 @@
 //! This facade re-exports the library crates and holds what the command-line tool needs:
 //! scene files ([`scene`]) with the element variants of the registry
 //! ([`ancf_elements::registry`]), runs, studies and output.
+pub mod ale_run;
 pub mod alloc;
 pub mod gmsh;
 pub mod modal;

@@ -259,6 +259,9 @@ fn run(
     if file.scene.analysis.kind.get_ref() == "dynamic" {
         return run_dynamic(file, out, force, quiet);
     }
+    if file.scene.analysis.kind.get_ref() == "ale" {
+        return run_ale(file, out, force, quiet);
+    }
     let files = ["result.json", "deformed.vtu"];
     let files = if file.scene.output.vtu {
         &files[..]
@@ -463,6 +466,31 @@ fn run_dynamic(file: SceneFile, out: PathBuf, force: bool, quiet: bool) -> Resul
         (Some(e), _) => Err(format!("the dynamic analysis failed: {e}")),
         (None, RunStatus::Interrupted) => Ok(ExitCode::from(130)),
         _ => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// `ancf run` of an ALE scene (moving nodes): `result.json` (the marker first), `path.csv`,
+/// `comparison.csv` and the two plots of [`ancf::ale_run`].
+fn run_ale(file: SceneFile, out: PathBuf, force: bool, quiet: bool) -> Result<ExitCode, String> {
+    prepare_output_dir(&out, force, &ancf::ale_run::OUTPUT_FILES)?;
+    write_marker(&out, &file, "running", None)
+        .map_err(|e| format!("the output folder {} is not writable: {e}", out.display()))?;
+    let built = match file.build().map_err(|e| e.to_string()) {
+        Ok(b) => b,
+        Err(e) => {
+            let _ = write_marker(&out, &file, "failed", Some(&e));
+            return Err(e);
+        }
+    };
+    let result = ancf::ale_run::run_ale(&file, &built, &out, !quiet);
+    write_json(&out.join("result.json"), &result)?;
+    if !quiet {
+        print!("{}", result.summary());
+        println!("  wrote {}", out.display());
+    }
+    match &result.error {
+        Some(e) => Err(format!("the ALE analysis failed: {e}")),
+        None => Ok(ExitCode::SUCCESS),
     }
 }
 

@@ -402,10 +402,15 @@ pub struct AnalysisSpec {
     /// `kind = "dynamic"`: write a VTU every this many steps (0: none; default 10).
     #[serde(default)]
     pub output_every: Option<usize>,
+    /// `kind = "ale"`: the ALE-ANCF plate with moving node columns and rows (thesis
+    /// Section 7; see `ancf::ale_run::AleSpec`: `columns`, `rows`, `[[analysis.ale.motion]]`,
+    /// `[analysis.ale.integrator]`, `compare_at`, `track`).
+    #[serde(default)]
+    pub ale: Option<crate::ale_run::AleSpec>,
 }
 
 /// The analysis kinds a scene may ask for.
-pub const ANALYSIS_KINDS: [&str; 4] = ["static", "linear", "eigen", "dynamic"];
+pub const ANALYSIS_KINDS: [&str; 5] = ["static", "linear", "eigen", "dynamic", "ale"];
 
 impl AnalysisSpec {
     /// The eigensolver settings: `[analysis.eigen]`, or the documented defaults of
@@ -432,6 +437,7 @@ impl Default for AnalysisSpec {
             initial_spin: None,
             load_history: None,
             output_every: None,
+            ale: None,
         }
     }
 }
@@ -1233,6 +1239,9 @@ impl SceneFile {
             ..shape
         };
         let probe = self.layout_mesh(&probe_shape, variant.as_ref())?;
+        if self.scene.analysis.kind.get_ref() == "ale" {
+            self.check_ale_scene(variant.name())?;
+        }
         let validated = Validated {
             material,
             variant,
@@ -1247,6 +1256,49 @@ impl SceneFile {
         }
         self.apply_supports_and_loads(&probe, &validated, &mut b)?;
         Ok(validated)
+    }
+
+    /// What an ALE analysis can model (`crate::ale_run`): a thin plate variant with its default
+    /// options, point loads at nodes, no `[[constraint]]`.
+    fn check_ale_scene(&self, variant: &str) -> Result<(), SceneError> {
+        let a = &self.scene.analysis;
+        if !crate::ale_run::VARIANTS.contains(&variant) {
+            return self.err(
+                a.kind.span(),
+                format!(
+                    "analysis.kind = \"ale\" needs a thin plate variant ({}), got {variant}",
+                    crate::ale_run::VARIANTS.join(", ")
+                ),
+            );
+        }
+        if let Some((key, value)) = self
+            .scene
+            .element
+            .entries
+            .iter()
+            .find(|(k, _)| k.as_str() != "variant")
+        {
+            return self.err(
+                value.span(),
+                format!("element.{key}: analysis.kind = \"ale\" uses the thin plate's default options (Gauss 3 × 3, thesis curvature)"),
+            );
+        }
+        if let Some(load) = self.scene.loads.iter().find(|l| l.kind.get_ref() != "point") {
+            return self.err(
+                load.kind.span(),
+                format!(
+                    "load kind = \"{}\": analysis.kind = \"ale\" supports point loads at nodes only (they travel with their node)",
+                    load.kind.get_ref()
+                ),
+            );
+        }
+        if !self.scene.constraints.is_empty() {
+            return self.err(
+                a.kind.span(),
+                "analysis.kind = \"ale\": [[constraint]] is not supported (the motions are analysis.ale.motion)",
+            );
+        }
+        Ok(())
     }
 
     /// `[analysis]`: the kind and the Newton options, an option error naming its own line.
@@ -1832,6 +1884,36 @@ impl SceneFile {
                     ANALYSIS_KINDS.map(|k| format!("\"{k}\"")).join(", ")
                 ),
             );
+        }
+        if kind != "ale" && a.ale.is_some() {
+            return self.err(
+                a.kind.span(),
+                format!("[analysis.ale] applies to kind = \"ale\" only (kind = \"{kind}\")"),
+            );
+        }
+        if kind == "ale" {
+            let Some(ale) = &a.ale else {
+                return self.err(
+                    a.kind.span(),
+                    "analysis.kind = \"ale\" needs [analysis.ale] with columns, rows and [analysis.ale.integrator]",
+                );
+            };
+            let g = &self.scene.geometry;
+            if g.kind.get_ref() != "rectangle" {
+                return self.err(
+                    g.kind.span(),
+                    "analysis.kind = \"ale\" needs geometry.kind = \"rectangle\"",
+                );
+            }
+            let shape = self.mesh_shape()?;
+            ale.validate(shape.nx, shape.ny, shape.lx, shape.ly)
+                .or_else(|m| self.err(a.kind.span(), m))?;
+            if material.density <= 0.0 {
+                return self.err(
+                    a.kind.span(),
+                    "analysis.kind = \"ale\" needs the inertia: set material.density > 0",
+                );
+            }
         }
         if kind != "eigen" && (a.eigen.is_some() || a.prestress) {
             return self.err(

@@ -54,11 +54,13 @@
 
 use crate::interpolations::Thin36C1;
 use crate::kirchhoff::{CurvatureMeasure, Kirchhoff, KirchhoffPoint, Parts};
+use crate::plate::{thin_plate, ThinPlateOptions};
 use ancf_core::density::Density;
 use ancf_core::frame::SurfaceFrame;
 use ancf_core::interpolation::{shape_derivatives, shape_values, Interpolation};
 use ancf_core::lagrangian::LagrangianSystem;
 use ancf_core::material::Elastic;
+use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::{Const, Vector3, U1};
 use ancf_core::num_dual::{Derivative, Dual, Dual2, Dual2Vec, Dual64, DualVec};
 use ancf_core::quadrature::{gauss_legendre, CellRule};
@@ -97,6 +99,8 @@ pub struct AlePlate<I: Interpolation = Thin36C1> {
     reference_derivatives: Vec<Vec<(f64, [i32; 2])>>,
     density: f64,
     thickness: f64,
+    /// Gauss points per direction of the elastic energy.
+    gauss: usize,
     /// Nodal vectors per node.
     per_node: usize,
     _interpolation: PhantomData<I>,
@@ -190,11 +194,16 @@ impl<I: Interpolation> AlePlate<I> {
             inertia_rule,
             density: material.density,
             thickness,
+            gauss,
             per_node,
             _interpolation: PhantomData,
         })
     }
 
+    /// The mass density `ρ` (kg/m³).
+    pub fn mass_density(&self) -> f64 {
+        self.density
+    }
     /// Elements along `x` and `y`.
     pub fn mesh(&self) -> (usize, usize) {
         (self.nx, self.ny)
@@ -816,18 +825,77 @@ impl<I: Interpolation> AleSystem<I> {
 
     /// Hold the position of node `node` (all three translations).
     pub fn fix_translation(&mut self, node: usize) -> Result<(), String> {
-        if node >= self.plate.n_nodes() {
+        for k in 0..3 {
+            self.fix(node, 0, k)?;
+        }
+        Ok(())
+    }
+
+    /// Hold component `component` of nodal vector `vector` (0: `r`, 1: `r_x`, 2: `r_y`, …
+    /// in the interpolation's order) of node `node` at its reference value.
+    pub fn fix(&mut self, node: usize, vector: usize, component: usize) -> Result<(), String> {
+        if node >= self.plate.n_nodes() || vector >= self.plate.per_node || component > 2 {
             return Err(format!(
-                "ALE plate: node {node} does not exist ({} nodes)",
-                self.plate.n_nodes()
+                "ALE plate: no component {component} of nodal vector {vector} at node {node} ({} nodes, {} vectors each)",
+                self.plate.n_nodes(),
+                self.plate.per_node
             ));
         }
         let mut fixed: Vec<bool> = self.unknown_of.iter().map(Option::is_none).collect();
-        for k in 0..3 {
-            fixed[self.plate.vector_coordinate(node, 0, k)] = true;
-        }
+        fixed[self.plate.vector_coordinate(node, vector, component)] = true;
         self.number(&fixed);
         Ok(())
+    }
+
+    /// The conventional thin plate of the same interpolation, energy and quadrature with the
+    /// nodes placed at the material coordinates `columns` and `rows` (fixed material
+    /// coordinates), with the same supports and nodal forces: the model an ALE state is
+    /// compared with (thesis Section 7.3).
+    pub fn conventional_model(&self, columns: &[f64], rows: &[f64]) -> Result<Model, String> {
+        let plate = &self.plate;
+        let q0 = plate.reference_coordinates(columns, rows)?;
+        let (nx, ny) = plate.mesh();
+        let mut b = ModelBuilder::new();
+        for &y in rows {
+            for &x in columns {
+                b.add_node([x, y, 0.0]);
+            }
+        }
+        let options = ThinPlateOptions::gauss(plate.gauss);
+        for j in 0..ny {
+            for i in 0..nx {
+                let ids = plate.element_coordinates(i, j);
+                let nq = 3 * I::N_SHAPE;
+                let element_q0: Vec<f64> = ids[..nq].iter().map(|&g| q0[g]).collect();
+                let element = thin_plate::<I>(
+                    plate.kirchhoff.material,
+                    plate.thickness,
+                    columns[i + 1] - columns[i],
+                    rows[j + 1] - rows[j],
+                    element_q0,
+                    options,
+                )?;
+                let nodes = I::NODES
+                    .iter()
+                    .map(|p| (j + usize::from(p[1] > 0.0)) * (nx + 1) + i + usize::from(p[0] > 0.0))
+                    .collect();
+                b.add_element(Box::new(element), nodes);
+            }
+        }
+        for node in 0..plate.n_nodes() {
+            for (f, dof) in I::DOFS[..plate.per_node].iter().enumerate() {
+                let fixed: [bool; 3] =
+                    std::array::from_fn(|k| self.unknown_of[plate.vector_coordinate(node, f, k)].is_none());
+                if fixed.iter().any(|x| *x) {
+                    b.fix(node, dof.functional, fixed);
+                }
+            }
+            let force: [f64; 3] = std::array::from_fn(|k| self.forces[plate.vector_coordinate(node, 0, k)]);
+            if force.iter().any(|x| *x != 0.0) {
+                b.add_nodal_force(node, Vector3::from(force));
+            }
+        }
+        b.build()
     }
 
     /// Add a force (N) at node `node`.

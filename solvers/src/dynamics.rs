@@ -89,7 +89,7 @@ pub struct DynamicsOptions {
     pub spectral_radius: f64,
     /// Mass-proportional (Rayleigh) damping `C = c_M M` [1/s] (default 0).
     pub mass_damping: f64,
-    /// Kelvin–Voigt (strain-rate) damping coefficient `η` [s]: damping force
+    /// Kelvin–Voigt (strain-rate) damping coefficient `η` (s): damping force
     /// `η K(d) ḋ` (default 0; see the module docs).
     pub stiffness_damping: f64,
     /// Largest accepted constraint violation `‖Φ‖∞` at the end of a step, in the units of

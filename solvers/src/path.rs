@@ -1,7 +1,7 @@
 //! Load-controlled equilibrium paths: the states at given load levels, each solve starting
 //! from the previous one.
 //!
-//! [`solve_static`] goes from the reference state to `λ = 1`, taking whatever load steps its
+//! [`solve_static`](crate::solve_static) goes from the reference state to `λ = 1`, taking whatever load steps its
 //! adaptive stepping chooses. A path through the levels `0 < λ₁ < λ₂ < … ≤ 1` (the tabulated
 //! levels of a benchmark, say) is a sequence of such solves on [`LoadSegment`]s: the system
 //! seen between two levels, starting from the state converged at the lower one, with

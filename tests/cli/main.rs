@@ -1,6 +1,7 @@
 //! The command-line tool on good and malformed scenes: every bad input exits non-zero with
 //! a message naming the problem (and the line), and nothing panics.
 
+mod ale;
 mod gmsh;
 mod malformed;
 mod modal;

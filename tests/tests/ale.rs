@@ -70,7 +70,8 @@ fn material_motion(s: &AleSystem, speed: f64) -> Vec<Box<dyn ancf_core::constrai
     boxed(list)
 }
 
-/// The conventional 36-dof C¹ plate on the same (non-uniform) mesh, same supports and load.
+/// The conventional 36-dof C¹ plate on the same (non-uniform) mesh, same supports and load,
+/// assembled here independently of the ALE code (its node numbering and element coordinates).
 fn conventional(cols: &[f64], rows: &[f64], loaded: usize, force: [f64; 3]) -> Model {
     let nx = cols.len() - 1;
     let ny = rows.len() - 1;
@@ -175,6 +176,10 @@ fn fixed_material_coordinates_give_the_conventional_static_solution() {
         "nodal vectors differ"
     );
     assert!((a.strain - c.strain).abs() <= 1e-10 * c.strain, "energies differ");
+    // The comparison model the ALE system builds for itself is this one.
+    let own = ale.conventional_model(&COLS, &ROWS).unwrap();
+    let o = solve_static(&ConstantMass::new(&own, 1000.0).unwrap(), &[], 0.0, &options).unwrap();
+    assert!(max_abs_diff(&model_vectors(&own, &o.position), &vc) <= 1e-12 * displacement);
 }
 
 #[test]
