@@ -6,6 +6,7 @@
 //! scene files ([`scene`]) with the element variants of the registry
 //! ([`ancf_elements::registry`]), runs, studies and output.
 pub mod alloc;
+pub mod factor_bench;
 pub mod gmsh;
 pub mod modal;
 pub mod output;

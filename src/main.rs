@@ -114,6 +114,44 @@ enum Command {
     /// Print the scene-format reference generated from the declarations and the registry
     /// (the content of docs/scenes.md).
     Reference,
+    /// Write the assembled tangent of a scene at the reference configuration (the first
+    /// Newton iteration's) as a symmetric Matrix Market file, for other direct solvers.
+    ///
+    /// Example: `ancf export-tangent scenes/ss-plate-64.toml K64.mtx`.
+    ExportTangent {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// The Matrix Market file to write.
+        out: PathBuf,
+        /// Overwrite OUT if it exists.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Time ancf's sparse LDLᵀ factorization of a symmetric Matrix Market matrix (minimum
+    /// over repetitions) for each fill-reducing ordering and thread count.
+    ///
+    /// Example: `ancf factor-bench K64.mtx --threads 1,2 --repeat 5`.
+    FactorBench {
+        /// The Matrix Market file (e.g. from `ancf export-tangent`).
+        matrix: PathBuf,
+        /// Orderings, comma separated (scalar_amd, node_amd, node_nested_dissection;
+        /// default: all).
+        #[arg(long, value_delimiter = ',')]
+        ordering: Vec<String>,
+        /// Numeric factorizations, comma separated (tree_parallel, faer; default
+        /// tree_parallel).
+        #[arg(long, value_delimiter = ',', default_value = "tree_parallel")]
+        numeric: Vec<String>,
+        /// Thread counts, comma separated (default 1).
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        threads: Vec<usize>,
+        /// Repetitions of each factorization (the minimum time is reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -150,6 +188,17 @@ fn main() -> ExitCode {
             print!("{}", ancf::reference::scene_reference(&Registry::standard()));
             Ok(())
         }
+        Command::ExportTangent { scene, out, force } => {
+            ancf::factor_bench::export_tangent(&scene, &out, force).map(|s| println!("{s}"))
+        }
+        Command::FactorBench {
+            matrix,
+            ordering,
+            numeric,
+            threads,
+            repeat,
+            json,
+        } => factor_bench(&matrix, &ordering, &numeric, &threads, repeat, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -158,6 +207,35 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn factor_bench(
+    matrix: &Path,
+    ordering: &[String],
+    numeric: &[String],
+    threads: &[usize],
+    repeat: usize,
+    json: bool,
+) -> Result<(), String> {
+    let orderings = if ordering.is_empty() {
+        ancf_solvers::FillOrdering::ALL.to_vec()
+    } else {
+        ordering
+            .iter()
+            .map(|o| ancf::factor_bench::parse_ordering(o))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let numerics = numeric
+        .iter()
+        .map(|n| ancf::factor_bench::parse_numeric(n))
+        .collect::<Result<Vec<_>, _>>()?;
+    let timings = ancf::factor_bench::factor_bench(matrix, &orderings, &numerics, threads, repeat)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&timings).map_err(|e| e.to_string())?);
+    } else {
+        print!("{}", ancf::factor_bench::timing_table(&timings));
+    }
+    Ok(())
 }
 
 fn init(variant: &str, file: Option<PathBuf>, force: bool) -> Result<(), String> {

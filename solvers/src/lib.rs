@@ -69,22 +69,27 @@
 pub mod arclength;
 pub mod dynamics;
 pub mod eigen;
+pub mod factor_timing;
 pub mod linear;
 pub mod linear_static;
+pub mod matrix_market;
 pub mod newton;
+pub mod ordering;
 pub mod path;
+pub mod supernodal;
 
 pub use arclength::{
     solve_arc_length, ArcLengthError, ArcLengthOptions, EquilibriumPath, LimitPoint, PathPoint, StopReason,
 };
 pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
 pub use linear::{
-    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
-    SupernodalMode,
+    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, NumericFactorization,
+    SparseSymmetricSolver, SupernodalMode,
 };
 pub use linear_static::{
     solve_linear, solve_linear_with_solver, LinearStaticError, LinearStaticReport, LinearStaticSolution,
 };
+pub use ordering::FillOrdering;
 pub use newton::{
     convergence_orders, convergence_ratios, solve_static, solve_static_controlled, solve_static_with_solver,
     solve_static_with_solver_controlled, ConvergenceCriterion, ConvergenceSummary, IterationRecord,

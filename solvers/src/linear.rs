@@ -33,6 +33,8 @@ use std::cmp::Ordering;
 use std::fmt;
 use std::time::Instant;
 
+use crate::ordering::{fill_reducing_permutation, FillOrdering};
+use crate::supernodal::{self, PermutedMatrix, SupernodalTree};
 use ancf_core::system::{SparsityPattern, StaticSystem};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
@@ -74,6 +76,18 @@ pub enum SupernodalMode {
     Never,
 }
 
+/// Which implementation computes the numeric supernodal `LDLᵀ` factorization.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NumericFactorization {
+    /// Independent subtrees of the supernodal elimination tree in parallel
+    /// ([`crate::supernodal`]; default).
+    #[default]
+    TreeParallel,
+    /// faer's sequential supernodal loop (parallel only inside dense kernels).
+    Faer,
+}
+
 /// Options of [`SparseSymmetricSolver`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -82,6 +96,10 @@ pub struct LinearSolverOptions {
     pub method: LinearMethod,
     /// Simplicial or supernodal `LDLᵀ`.
     pub supernodal: SupernodalMode,
+    /// The fill-reducing ordering of `LDLᵀ` ([`crate::ordering`]).
+    pub ordering: FillOrdering,
+    /// The implementation of the supernodal numeric factorization.
+    pub numeric: NumericFactorization,
     /// A pivot `dₖ` of `LDLᵀ` with `|dₖ| ≤ pivot_tolerance · |aₖₖ|` counts as collapsed.
     pub pivot_tolerance: f64,
     /// Largest accepted normwise backward error `‖b − K x‖∞ / (‖K‖∞ ‖x‖∞ + ‖b‖∞)`.
@@ -102,6 +120,8 @@ impl Default for LinearSolverOptions {
         Self {
             method: LinearMethod::Auto,
             supernodal: SupernodalMode::Auto,
+            ordering: FillOrdering::default(),
+            numeric: NumericFactorization::default(),
             pivot_tolerance: 1e-12,
             backward_error_tolerance: 1e-10,
             max_refinement_steps: 2,
@@ -137,6 +157,23 @@ pub struct LinearSolverStats {
     pub factorization_seconds: f64,
     /// Seconds in triangular solves, refinement and checks.
     pub solve_seconds: f64,
+}
+
+/// The structure of an `LDLᵀ` factor ([`SparseSymmetricSolver::factor_statistics`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FactorStatistics {
+    /// Entries of `L` strictly below the diagonal.
+    pub factor_nonzeros: f64,
+    /// Floating-point operations of one numeric factorization.
+    pub flops: f64,
+    /// Supernodes (columns of the simplicial variant).
+    pub supernodes: usize,
+    /// Columns of the widest supernode.
+    pub largest_supernode: usize,
+    /// Flops on the longest path of dependent work in the supernodal elimination tree (the
+    /// work no schedule can overlap; `flops / critical_path_flops` bounds the speedup of
+    /// the tree-parallel factorization). Equal to `flops` without the tree.
+    pub critical_path_flops: f64,
 }
 
 /// An error of the sparse linear solver.
@@ -268,6 +305,9 @@ pub struct SparseSymmetricSolver {
     options: LinearSolverOptions,
     par: Par,
     ldlt_symbolic: Option<SymbolicCholesky<usize>>,
+    /// The supernodal tree and the permutation (forward, inverse) for the tree-parallel
+    /// numeric factorization ([`NumericFactorization::TreeParallel`]).
+    ldlt_tree: Option<(SupernodalTree, Vec<usize>, Vec<usize>)>,
     ldlt_values: Vec<f64>,
     ldlt_factor_buffer: Option<MemBuffer>,
     ldlt_solve_buffer: Option<MemBuffer>,
@@ -363,7 +403,7 @@ impl SparseSymmetricSolver {
 
     /// A solver for a saddle-point matrix `[A Bᵀ; B 0]` whose last `pattern.n − n_leading`
     /// unknowns (Lagrange multipliers, zero diagonal) are eliminated after all the leading
-    /// ones: the leading block gets the approximate-minimum-degree ordering, the trailing
+    /// ones: the leading block gets the fill-reducing ordering of the options, the trailing
     /// unknowns follow in their order. `LDLᵀ` without pivoting then meets the
     /// multipliers' pivots only in the Schur complement `−B A⁻¹ Bᵀ`, which is negative
     /// definite when `A` is positive definite and `B` has full row rank; an ordering that
@@ -391,34 +431,22 @@ impl SparseSymmetricSolver {
             );
             row_ptr.push(col_idx.len());
         }
-        let mut perm = vec![0usize; pattern.n];
-        let mut perm_inv = vec![0usize; pattern.n];
-        if n_leading > 0 {
-            let a = SymbolicSparseColMatRef::new_checked(n_leading, n_leading, &row_ptr, None, &col_idx);
-            let mut buffer = MemBuffer::try_new(faer::sparse::linalg::amd::order_scratch::<usize>(
-                n_leading,
-                col_idx.len(),
-            ))
-            .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?;
-            faer::sparse::linalg::amd::order(
-                &mut perm[..n_leading],
-                &mut perm_inv[..n_leading],
-                a,
-                Default::default(),
-                MemStack::new(&mut buffer),
-            )
-            .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?;
-        }
-        for k in n_leading..pattern.n {
-            perm[k] = k;
-            perm_inv[k] = k;
-        }
+        let leading = SparsityPattern {
+            n: n_leading,
+            row_ptr,
+            col_idx,
+        };
+        let order = fill_reducing_permutation(&leading, options.ordering).map_err(LinearSolverError::Backend)?;
+        let mut perm = order.forward;
+        let mut perm_inv = order.inverse;
+        perm.extend(n_leading..pattern.n);
+        perm_inv.extend(n_leading..pattern.n);
         Self::with_ordering(pattern, options, Some((perm, perm_inv)))
     }
 
     /// [`SparseSymmetricSolver::new`] with the `LDLᵀ` ordering given (forward and inverse
-    /// permutation) or, for `None`, approximate minimum degree.
-    fn with_ordering(
+    /// permutation) or, for `None`, the fill-reducing ordering of the options.
+    pub(crate) fn with_ordering(
         pattern: &SparsityPattern,
         options: LinearSolverOptions,
         ordering: Option<(Vec<usize>, Vec<usize>)>,
@@ -433,6 +461,7 @@ impl SparseSymmetricSolver {
             options,
             par: Par::rayon(FACTORIZATION_PARALLELISM),
             ldlt_symbolic: None,
+            ldlt_tree: None,
             ldlt_values: Vec::new(),
             ldlt_factor_buffer: None,
             ldlt_solve_buffer: None,
@@ -460,6 +489,14 @@ impl SparseSymmetricSolver {
                 },
                 ..Default::default()
             };
+            let ordering = match (ordering, this.options.ordering) {
+                (Some(o), _) => Some(o),
+                (None, FillOrdering::ScalarAmd) => None,
+                (None, method) => {
+                    let p = fill_reducing_permutation(pattern, method).map_err(LinearSolverError::Backend)?;
+                    Some((p.forward, p.inverse))
+                }
+            };
             let sym = {
                 let a = this.symbolic_ref();
                 let ordering = match &ordering {
@@ -481,6 +518,17 @@ impl SparseSymmetricSolver {
                 MemBuffer::try_new(solve_req).map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
             );
             this.ldlt_values = vec![0.0; sym.len_val()];
+            if this.options.numeric == NumericFactorization::TreeParallel {
+                if let SymbolicCholeskyRaw::Supernodal(s) = sym.raw() {
+                    if let Some(tree) = SupernodalTree::new(s) {
+                        let (forward, inverse) = match sym.perm() {
+                            Some(p) => (p.arrays().0.to_vec(), p.arrays().1.to_vec()),
+                            None => ((0..n).collect(), (0..n).collect()),
+                        };
+                        this.ldlt_tree = Some((tree, forward, inverse));
+                    }
+                }
+            }
             this.ldlt_symbolic = Some(sym);
             this.stats.symbolic_analyses += 1;
             this.stats.symbolic_seconds += start.elapsed().as_secs_f64();
@@ -525,6 +573,47 @@ impl SparseSymmetricSolver {
         self.ldlt_symbolic.as_ref().map(|s| s.len_val())
     }
 
+    /// The structure of the `LDLᵀ` factor after the fill-reducing ordering: entries of `L`
+    /// (strictly below the diagonal), the operation count of the numeric factorization
+    /// `Σⱼ cⱼ (cⱼ + 3)` with `cⱼ` the subdiagonal entries of column `j` (one multiply-add
+    /// counted as two flops, as CHOLMOD's `fl` statistic does for `LLᵀ`), and the number of
+    /// supernodes (columns for the simplicial variant); `None` without an `LDLᵀ` analysis.
+    pub fn factor_statistics(&self) -> Option<FactorStatistics> {
+        let sym = self.ldlt_symbolic.as_ref()?;
+        let mut stats = FactorStatistics::default();
+        let mut column = |c: usize| {
+            let c = c as f64;
+            stats.factor_nonzeros += c;
+            stats.flops += c * (c + 3.0);
+        };
+        match sym.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                for j in 0..self.n {
+                    column(s.col_ptr()[j + 1] - s.col_ptr()[j] - 1);
+                }
+                stats.supernodes = self.n;
+                stats.largest_supernode = 1;
+            }
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                for sn in 0..s.n_supernodes() {
+                    let (begin, end) = (s.supernode_begin()[sn], s.supernode_end()[sn]);
+                    let below = s.supernode(sn).pattern().len();
+                    let width = end - begin;
+                    for t in 0..width {
+                        column(width - t - 1 + below);
+                    }
+                    stats.largest_supernode = stats.largest_supernode.max(width);
+                }
+                stats.supernodes = s.n_supernodes();
+            }
+        }
+        stats.critical_path_flops = match &self.ldlt_tree {
+            Some((tree, ..)) => tree.critical_path_flops,
+            None => stats.flops,
+        };
+        Some(stats)
+    }
+
     /// Whether the symbolic `LDLᵀ` analysis chose faer's supernodal (blocked) variant
     /// rather than the simplicial one (`false` for [`LinearMethod::Lu`]).
     pub fn is_supernodal(&self) -> bool {
@@ -532,6 +621,13 @@ impl SparseSymmetricSolver {
             self.ldlt_symbolic.as_ref().map(|s| s.raw()),
             Some(SymbolicCholeskyRaw::Supernodal(_))
         )
+    }
+
+    /// Whether the numeric `LDLᵀ` factorizations run tree-parallel
+    /// ([`NumericFactorization::TreeParallel`] with a supernodal analysis whose supernodes
+    /// are postordered) rather than by faer's sequential loop.
+    pub fn has_tree_parallel_factorization(&self) -> bool {
+        self.ldlt_tree.is_some()
     }
 
     /// Whether the last factorization is `LU` (the fallback) rather than `LDLᵀ`.
@@ -661,24 +757,38 @@ impl SparseSymmetricSolver {
                 None => k,
             }
         };
-        let result = sym
-            .factorize_numeric_ldlt::<f64>(
-                &mut self.ldlt_values,
-                a,
-                Side::Upper,
-                // Exactly zero pivots are replaced by a sentinel (the smallest normal number)
-                // instead of stopping the factorization, so the pivot check below finds and
-                // names them.
-                LdltRegularization {
-                    dynamic_regularization_signs: None,
-                    dynamic_regularization_delta: f64::MIN_POSITIVE,
-                    dynamic_regularization_epsilon: f64::MIN_POSITIVE,
-                },
-                self.par,
-                MemStack::new(buf),
-                Default::default(),
-            )
-            .map(|_| ());
+        // Exactly zero pivots are replaced by a sentinel (the smallest normal number)
+        // instead of stopping the factorization, so the pivot check below finds and names
+        // them.
+        let regularization = LdltRegularization {
+            dynamic_regularization_signs: None,
+            dynamic_regularization_delta: f64::MIN_POSITIVE,
+            dynamic_regularization_epsilon: f64::MIN_POSITIVE,
+        };
+        let result = match &self.ldlt_tree {
+            Some((tree, forward, inverse)) => {
+                let permuted = PermutedMatrix {
+                    row_ptr: &self.row_ptr,
+                    col_idx: &self.col_idx,
+                    values: &self.values,
+                    forward,
+                    inverse,
+                };
+                supernodal::factorize(tree, &permuted, &regularization, &mut self.ldlt_values).map_err(|_| ())
+            }
+            None => sym
+                .factorize_numeric_ldlt::<f64>(
+                    &mut self.ldlt_values,
+                    a,
+                    Side::Upper,
+                    regularization,
+                    self.par,
+                    MemStack::new(buf),
+                    Default::default(),
+                )
+                .map(|_| ())
+                .map_err(|_| ()),
+        };
         match result {
             Err(_) => {
                 // faer stops at a non-finite pivot (overflow after a collapsed one); its

@@ -1,0 +1,358 @@
+//! Tree-parallel supernodal `LDLᵀ` numeric factorization on faer's symbolic analysis.
+//!
+//! The supernodal left-looking algorithm (Ng & Peyton, SIAM J. Sci. Comput. 14(5), 1993;
+//! the scheme of faer's `factorize_supernodal_numeric_ldlt` and CHOLMOD's) computes
+//! supernode `s` from the original columns of `P K Pᵀ` and the updates
+//! `L_{·,d} D_d L_{s,d}ᵀ` of the supernodes `d` whose rows meet `s`. Every such `d` is a
+//! descendant of `s` in the supernodal elimination tree, so the subtrees of different
+//! children of a supernode are independent: they are factorized in parallel (rayon, one
+//! task per child subtree), and `s` after them. The supernodes are numbered in a
+//! postorder, so the values of a subtree form one contiguous range of the factor's
+//! storage, which is split between the child tasks; no unsafe code is needed.
+//!
+//! Each supernode applies its updates in the same order (ascending `d`) and computes them
+//! with the same dense kernels whatever the number of threads, so the factor is
+//! bit-identical on any thread count: only which thread computes a subtree changes. The
+//! factor has faer's layout (`SupernodalLdltRef`), so faer's triangular solves and the
+//! pivot check read it unchanged.
+//!
+//! faer's own numeric factorization is sequential over the supernodes and can parallelize
+//! only inside the dense kernels of a supernode, which at the block sizes of a plate mesh
+//! (tens of columns) cost more in task overhead than they gain: two threads were slower
+//! than one (issue 16).
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::{cholesky_in_place, cholesky_in_place_scratch, LdltRegularization};
+use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::solve_unit_lower_triangular_in_place;
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, MatMut, MatRef, Par};
+use rayon::prelude::*;
+
+/// Subtrees with fewer flops than this are factorized by one task, without spawning.
+const SEQUENTIAL_SUBTREE_FLOPS: f64 = 2.0e6;
+
+/// Supernodes with at least this many columns use faer's parallel dense kernels (with the
+/// fixed degree [`crate::linear::FACTORIZATION_PARALLELISM`], so the partition of the sums
+/// does not depend on the thread count); smaller ones the sequential kernels.
+const PARALLEL_KERNEL_COLUMNS: usize = 192;
+
+/// The supernodal elimination tree and the update lists, computed once per symbolic
+/// analysis.
+#[derive(Debug)]
+pub(crate) struct SupernodalTree {
+    begin: Vec<usize>,
+    end: Vec<usize>,
+    val_ptr: Vec<usize>,
+    /// Start of supernode `s`'s row pattern (below its diagonal block) in `rows`.
+    row_ptr: Vec<usize>,
+    rows: Vec<usize>,
+    /// Children of each supernode (ascending), and the roots.
+    children: Vec<Vec<usize>>,
+    roots: Vec<usize>,
+    /// First supernode of the subtree rooted at `s` (the subtree is `first[s]..=s`).
+    first: Vec<usize>,
+    /// The supernodes `d` that update `s` (ascending).
+    updates: Vec<Vec<usize>>,
+    /// Flops of the numeric factorization of the subtree rooted at `s`.
+    subtree_flops: Vec<f64>,
+    /// Flops on the longest root-to-leaf path of the tree (each supernode's own work).
+    pub(crate) critical_path_flops: f64,
+}
+
+impl SupernodalTree {
+    /// The tree of faer's supernodal analysis, or `None` if its supernodes are not in a
+    /// postorder (then faer's own factorization is used).
+    pub(crate) fn new(sym: &SymbolicSupernodalCholesky<usize>) -> Option<Self> {
+        let ns = sym.n_supernodes();
+        let begin: Vec<usize> = sym.supernode_begin().to_vec();
+        let end: Vec<usize> = sym.supernode_end().to_vec();
+        let val_ptr: Vec<usize> = sym.col_ptr_for_val().to_vec();
+        let mut row_ptr = Vec::with_capacity(ns + 1);
+        let mut rows = Vec::new();
+        row_ptr.push(0);
+        for s in 0..ns {
+            rows.extend_from_slice(sym.supernode(s).pattern());
+            row_ptr.push(rows.len());
+        }
+        let n = sym.nrows();
+        let mut supernode_of = vec![0usize; n];
+        for s in 0..ns {
+            supernode_of[begin[s]..end[s]].fill(s);
+        }
+        let mut children = vec![Vec::new(); ns];
+        let mut roots = Vec::new();
+        let mut updates = vec![Vec::new(); ns];
+        let mut own_flops = vec![0.0; ns];
+        for s in 0..ns {
+            let pattern = &rows[row_ptr[s]..row_ptr[s + 1]];
+            match pattern.first() {
+                Some(&r) => {
+                    let p = supernode_of[r];
+                    if p <= s {
+                        return None;
+                    }
+                    children[p].push(s);
+                }
+                None => roots.push(s),
+            }
+            let mut last = usize::MAX;
+            for &r in pattern {
+                let t = supernode_of[r];
+                if t != last {
+                    updates[t].push(s);
+                    last = t;
+                }
+            }
+            let w = end[s] - begin[s];
+            for t in 0..w {
+                let c = (w - t - 1 + pattern.len()) as f64;
+                own_flops[s] += c * (c + 3.0);
+            }
+        }
+        // Postorder: each subtree is the contiguous range ending at its root.
+        let mut first: Vec<usize> = (0..ns).collect();
+        let mut subtree_flops = own_flops;
+        let mut size = vec![1usize; ns];
+        for s in 0..ns {
+            for &c in &children[s] {
+                first[s] = first[s].min(first[c]);
+                size[s] += size[c];
+                subtree_flops[s] += subtree_flops[c];
+            }
+            if s + 1 - first[s] != size[s] {
+                return None;
+            }
+        }
+        // The longest chain of dependent work: no schedule finishes before it.
+        let mut critical = vec![0.0f64; ns];
+        for s in 0..ns {
+            let children_flops: f64 = children[s].iter().map(|&c| subtree_flops[c]).sum();
+            let longest = children[s].iter().map(|&c| critical[c]).fold(0.0, f64::max);
+            critical[s] = subtree_flops[s] - children_flops + longest;
+        }
+        let critical_path_flops = roots.iter().map(|&r| critical[r]).fold(0.0, f64::max);
+        Some(Self {
+            begin,
+            end,
+            val_ptr,
+            row_ptr,
+            rows,
+            children,
+            roots,
+            first,
+            updates,
+            subtree_flops,
+            critical_path_flops,
+        })
+    }
+
+    fn pattern(&self, s: usize) -> &[usize] {
+        &self.rows[self.row_ptr[s]..self.row_ptr[s + 1]]
+    }
+}
+
+/// The matrix `A = P K Pᵀ` to factorize: `K`'s symmetric CSR pattern (both triangles) and
+/// values, with the permutation (`forward[k]` = unknown eliminated `k`-th, `inverse` its
+/// inverse).
+pub(crate) struct PermutedMatrix<'a> {
+    pub(crate) row_ptr: &'a [usize],
+    pub(crate) col_idx: &'a [usize],
+    pub(crate) values: &'a [f64],
+    pub(crate) forward: &'a [usize],
+    pub(crate) inverse: &'a [usize],
+}
+
+/// A zero pivot stopped the dense factorization of a supernode at this (permuted) column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct ZeroPivot(pub(crate) usize);
+
+/// Numeric `LDLᵀ` of `a` into `l_values` (faer's supernodal layout for the analysis the
+/// tree came from), subtrees in parallel on the current rayon pool.
+pub(crate) fn factorize(
+    tree: &SupernodalTree,
+    a: &PermutedMatrix<'_>,
+    regularization: &LdltRegularization<'_, f64>,
+    l_values: &mut [f64],
+) -> Result<(), ZeroPivot> {
+    // The roots' subtrees are consecutive ranges covering all supernodes.
+    let mut parts = Vec::with_capacity(tree.roots.len());
+    let mut rest = l_values;
+    let mut offset = 0;
+    for &r in &tree.roots {
+        let len = tree.val_ptr[r + 1] - offset;
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        parts.push((r, head));
+        rest = tail;
+        offset += len;
+    }
+    parts
+        .into_par_iter()
+        .with_max_len(1)
+        .try_for_each(|(r, values)| factorize_subtree(tree, a, regularization, r, values))
+}
+
+/// Factorizes the subtree rooted at `s`, whose values are `values` (the storage of
+/// supernodes `first[s]..=s`).
+fn factorize_subtree(
+    tree: &SupernodalTree,
+    a: &PermutedMatrix<'_>,
+    regularization: &LdltRegularization<'_, f64>,
+    s: usize,
+    values: &mut [f64],
+) -> Result<(), ZeroPivot> {
+    let base = tree.val_ptr[tree.first[s]];
+    let own_start = tree.val_ptr[s] - base;
+    let (descendants, own) = values.split_at_mut(own_start);
+    if tree.subtree_flops[s] < SEQUENTIAL_SUBTREE_FLOPS {
+        for &c in &tree.children[s] {
+            let lo = tree.val_ptr[tree.first[c]] - base;
+            let hi = tree.val_ptr[c + 1] - base;
+            factorize_subtree(tree, a, regularization, c, &mut descendants[lo..hi])?;
+        }
+    } else {
+        let mut parts = Vec::with_capacity(tree.children[s].len());
+        let mut rest = &mut *descendants;
+        let mut offset = 0;
+        for &c in &tree.children[s] {
+            let lo = tree.val_ptr[tree.first[c]] - base;
+            let hi = tree.val_ptr[c + 1] - base;
+            let (gap, tail) = std::mem::take(&mut rest).split_at_mut(lo - offset);
+            debug_assert!(gap.is_empty(), "children's subtrees are contiguous");
+            let (head, tail) = tail.split_at_mut(hi - lo);
+            parts.push((c, head));
+            rest = tail;
+            offset = hi;
+        }
+        parts
+            .into_par_iter()
+            .with_max_len(1)
+            .try_for_each(|(c, v)| factorize_subtree(tree, a, regularization, c, v))?;
+    }
+    factorize_supernode(tree, a, regularization, s, descendants, base, own)
+}
+
+/// Supernode `s` from `A`'s columns and its descendants' updates (`descendants`: the values
+/// of supernodes `first[s]..s`, starting at storage offset `base`).
+fn factorize_supernode(
+    tree: &SupernodalTree,
+    a: &PermutedMatrix<'_>,
+    regularization: &LdltRegularization<'_, f64>,
+    s: usize,
+    descendants: &[f64],
+    base: usize,
+    own: &mut [f64],
+) -> Result<(), ZeroPivot> {
+    let (begin, end) = (tree.begin[s], tree.end[s]);
+    let pattern = tree.pattern(s);
+    let ncols = end - begin;
+    let nrows = ncols + pattern.len();
+    // The local row of a global (permuted) row of the supernode.
+    let local = |row: usize| -> usize {
+        if row < end {
+            row - begin
+        } else {
+            ncols + pattern.partition_point(|&r| r < row)
+        }
+    };
+    own.fill(0.0);
+    let mut ls = MatMut::from_column_major_slice_mut(own, nrows, ncols);
+    for j in begin..end {
+        let i = a.forward[j];
+        for k in a.row_ptr[i]..a.row_ptr[i + 1] {
+            let p = a.inverse[a.col_idx[k]];
+            if p >= j {
+                ls[(local(p), j - begin)] += a.values[k];
+            }
+        }
+    }
+    let mut scaled: Vec<f64> = Vec::new();
+    let mut product: Vec<f64> = Vec::new();
+    let mut target: Vec<usize> = Vec::new();
+    for &d in &tree.updates[s] {
+        let d_pattern = tree.pattern(d);
+        let d_ncols = tree.end[d] - tree.begin[d];
+        let d_nrows = d_ncols + d_pattern.len();
+        let ld = MatRef::from_column_major_slice(
+            &descendants[tree.val_ptr[d] - base..tree.val_ptr[d + 1] - base],
+            d_nrows,
+            d_ncols,
+        );
+        let start = d_pattern.partition_point(|&r| r < begin);
+        let mid = d_pattern[start..].partition_point(|&r| r < end);
+        let m = d_pattern.len() - start;
+        // Local rows in `s` of the update rows (a merge of two sorted lists).
+        target.clear();
+        let mut q = 0;
+        for &r in &d_pattern[start..] {
+            if r < end {
+                target.push(r - begin);
+            } else {
+                while pattern[q] < r {
+                    q += 1;
+                }
+                target.push(ncols + q);
+            }
+        }
+        // W = L_{mid,d} D_d, then T = L_{mid∪below,d} Wᵀ.
+        let l_update = ld.subrows(d_ncols + start, m);
+        let l_mid = l_update.subrows(0, mid);
+        scaled.clear();
+        scaled.resize(mid * d_ncols, 0.0);
+        let mut w = MatMut::from_column_major_slice_mut(&mut scaled, mid, d_ncols);
+        for c in 0..d_ncols {
+            let dc = ld[(c, c)];
+            for r in 0..mid {
+                w[(r, c)] = l_mid[(r, c)] * dc;
+            }
+        }
+        product.clear();
+        product.resize(m * mid, 0.0);
+        let mut t = MatMut::from_column_major_slice_mut(&mut product, m, mid);
+        matmul(
+            t.rb_mut(),
+            Accum::Replace,
+            l_update,
+            w.rb().transpose(),
+            1.0,
+            Par::Seq,
+        );
+        for c in 0..mid {
+            let col = target[c];
+            for r in c..m {
+                ls[(target[r], col)] -= t[(r, c)];
+            }
+        }
+    }
+    let par = if ncols >= PARALLEL_KERNEL_COLUMNS {
+        Par::rayon(crate::linear::FACTORIZATION_PARALLELISM)
+    } else {
+        Par::Seq
+    };
+    let (mut top, mut bottom) = ls.split_at_row_mut(ncols);
+    let mut buffer = MemBuffer::new(cholesky_in_place_scratch::<f64>(ncols, par, Default::default()));
+    cholesky_in_place(
+        top.rb_mut(),
+        regularization.clone(),
+        par,
+        MemStack::new(&mut buffer),
+        Default::default(),
+    )
+    .map_err(|e| match e {
+        faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => ZeroPivot(begin + index),
+    })?;
+    for j in 0..ncols {
+        for i in 0..j {
+            top[(i, j)] = 0.0;
+        }
+    }
+    solve_unit_lower_triangular_in_place(top.rb(), bottom.rb_mut().transpose_mut(), par);
+    for j in 0..ncols {
+        let inv = 1.0 / top[(j, j)];
+        for i in 0..pattern.len() {
+            bottom[(i, j)] *= inv;
+        }
+    }
+    Ok(())
+}
