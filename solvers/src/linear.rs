@@ -510,7 +510,7 @@ impl SparseSymmetricSolver {
             };
             let par = this.par;
             let factor_req = sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
-            let solve_req = sym.solve_in_place_scratch::<f64>(1, par);
+            let solve_req = sym.solve_in_place_scratch::<f64>(1, Par::Seq);
             this.ldlt_factor_buffer = Some(
                 MemBuffer::try_new(factor_req).map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
             );
@@ -908,10 +908,12 @@ impl SparseSymmetricSolver {
                     return Err(LinearSolverError::NotFactorized);
                 };
                 let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
+                // One right-hand side: the triangular solves are memory bound, and splitting
+                // their small per-supernode kernels between threads cost more than it gained.
                 LdltRef::new(sym, &self.ldlt_values).solve_in_place_with_conj(
                     Conj::No,
                     rhs,
-                    self.par,
+                    Par::Seq,
                     MemStack::new(buf),
                 );
                 Ok(())

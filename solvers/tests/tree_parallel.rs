@@ -1,0 +1,95 @@
+//! The tree-parallel supernodal factorization (`ancf_solvers::supernodal`) against faer's
+//! sequential one, and bit-identical at any thread count, for every fill-reducing ordering.
+mod common;
+
+use ancf_solvers::{
+    FillOrdering, LinearSolverOptions, NumericFactorization, SparseSymmetricSolver, SupernodalMode,
+};
+use common::LinearSystem;
+
+/// `K = L ⊗ S + c I` on an `m × m` grid of nodes with 3 unknowns each: `L` the graph
+/// Laplacian of the 8-neighbour grid with positive weights, `S` a fixed SPD 3 × 3 block, so
+/// `K` is SPD and the unknowns of a node form one block (identical rows), as in an ANCF
+/// tangent.
+fn block_grid(m: usize) -> LinearSystem {
+    let s = [[4.0, 1.0, 0.5], [1.0, 3.0, -0.7], [0.5, -0.7, 2.0]];
+    let mut t = Vec::new();
+    let mut w = 0.0_f64;
+    let node = |x: usize, y: usize| y * m + x;
+    for y in 0..m {
+        for x in 0..m {
+            for (dx, dy) in [(1i64, 0i64), (0, 1), (1, 1), (-1, 1)] {
+                let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+                if xx < 0 || xx >= m as i64 || yy >= m as i64 {
+                    continue;
+                }
+                let (a, b) = (node(x, y), node(xx as usize, yy as usize));
+                w += 0.61;
+                let k = 1.0 + 0.5 * w.sin();
+                for i in 0..3 {
+                    for j in 0..3 {
+                        if j >= i {
+                            t.push((3 * a + i, 3 * a + j, k * s[i][j]));
+                            t.push((3 * b + i, 3 * b + j, k * s[i][j]));
+                        }
+                        t.push((3 * a + i, 3 * b + j, -k * s[i][j]));
+                    }
+                }
+            }
+        }
+    }
+    let n = 3 * m * m;
+    for p in 0..n {
+        t.push((p, p, 1e-3));
+    }
+    // (`from_triplets` adds an off-diagonal entry to both triangles: the diagonal blocks
+    // are entered by their upper triangles.)
+    let f = (0..n).map(|i| (0.3 * i as f64).cos()).collect();
+    LinearSystem::from_triplets(n, &t, f, vec![0.0; n])
+}
+
+fn solve(sys: &LinearSystem, options: &LinearSolverOptions, threads: usize) -> (Vec<f64>, usize) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut s = SparseSymmetricSolver::new(&sys.pattern, options.clone()).unwrap();
+        assert!(s.is_supernodal());
+        assert_eq!(
+            s.has_tree_parallel_factorization(),
+            options.numeric == NumericFactorization::TreeParallel,
+            "{options:?}"
+        );
+        s.factorize(&sys.values).unwrap();
+        let mut x = vec![0.0; sys.pattern.n];
+        s.solve(&sys.f, &mut x).unwrap();
+        (x, s.negative_pivots().unwrap())
+    })
+}
+
+#[test]
+fn tree_parallel_agrees_with_faer_and_is_bit_identical_across_threads() {
+    let sys = block_grid(48);
+    for ordering in FillOrdering::ALL {
+        let options = |numeric| LinearSolverOptions {
+            ordering,
+            numeric,
+            supernodal: SupernodalMode::Always,
+            ..Default::default()
+        };
+        let tree = options(NumericFactorization::TreeParallel);
+        let (x1, neg1) = solve(&sys, &tree, 1);
+        for threads in [2, 3] {
+            let (x, neg) = solve(&sys, &tree, threads);
+            assert_eq!(neg, neg1);
+            let differing = x1.iter().zip(&x).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+            assert_eq!(differing, 0, "{ordering:?}: {differing} entries differ at {threads} threads");
+        }
+        // Same factor up to the order of the sums: the solutions agree to round-off of the
+        // conditioning (K's condition number here is about 1e5).
+        let (xf, negf) = solve(&sys, &options(NumericFactorization::Faer), 1);
+        assert_eq!(negf, 0);
+        assert_eq!(neg1, 0);
+        let scale = xf.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(diff <= 1e-9 * scale, "{ordering:?}: {diff:e} of {scale:e}");
+    }
+}
