@@ -7,7 +7,8 @@ use ancf_tests::scenes::{scene_with, solve_scene};
 /// B1 (thesis Section 9) as bundled: the registry, the layout mesher and the geometry-map
 /// builder reproduce the centre deflection bit for bit (−1.2463965375470777e-3 m at
 /// 283f900, printed by `ancf run scenes/ss-plate.toml` into `out/ss-plate/result.json`)
-/// when every element is built on its own. Built as `ancf run` builds it, the congruent
+/// when every element is built on its own and solved by the linear solver of that commit
+/// (the default one since agrees to 1e-14 relative). Built as `ancf run` builds it, the congruent
 /// elements share the first element's integration-point tables
 /// (`ancf_core::congruence`), which differ from those each element computed from its own
 /// absolute coordinates in the last bits: the deflection then agrees to `1e-12` relative
@@ -19,10 +20,22 @@ fn ss_plate_centre_deflection_is_unchanged_to_the_bit() {
     let built = file
         .build_sharing(&registry, None, false)
         .expect("the scene builds");
-    let r = ancf::run::solve(&file, &built, 0.0, None).0;
+    // With the linear solver of 283f900 (AMD on the scalar pattern, faer's sequential
+    // supernodal loop) the pipeline reproduces its value to the bit.
+    let mut old_solver = file.clone();
+    old_solver.scene.analysis.newton.linear.ordering = ancf::solvers::FillOrdering::ScalarAmd;
+    old_solver.scene.analysis.newton.linear.numeric = ancf::solvers::NumericFactorization::Faer;
+    let r = ancf::run::solve(&old_solver, &built, 0.0, None).0;
     assert!(r.converged);
     let w = r.points["center"].displacement[2];
     assert_eq!(w.to_bits(), (-0.0012463965375470777f64).to_bits(), "w = {w:e}");
+    // The default solver (nested dissection on the node graph, tree-parallel supernodal
+    // factorization) eliminates in another order, so its sums round differently: a few
+    // units in the last place (3 ulp, 5e-16 relative, when introduced).
+    let r = ancf::run::solve(&file, &built, 0.0, None).0;
+    assert!(r.converged);
+    let wd = r.points["center"].displacement[2];
+    assert!((wd / w - 1.0).abs() <= 1e-14, "default solver: w = {wd:e}, old solver {w:e}");
     let shared = solve_scene(&file);
     assert!(shared.converged);
     let ws = shared.points["center"].displacement[2];
