@@ -79,7 +79,9 @@ pub fn parse_numeric(name: &str) -> Result<NumericFactorization, String> {
     match name {
         "tree_parallel" => Ok(NumericFactorization::TreeParallel),
         "faer" => Ok(NumericFactorization::Faer),
-        _ => Err(format!("unknown numeric factorization `{name}` (tree_parallel or faer)")),
+        _ => Err(format!(
+            "unknown numeric factorization `{name}` (tree_parallel or faer)"
+        )),
     }
 }
 
@@ -93,7 +95,8 @@ pub fn factor_bench(
     repetitions: usize,
 ) -> Result<Vec<FactorizationTiming>, String> {
     let f = std::fs::File::open(mtx).map_err(|e| format!("opening {}: {e}", mtx.display()))?;
-    let (pattern, values) = read_symmetric(BufReader::new(f)).map_err(|e| format!("{}: {e}", mtx.display()))?;
+    let (pattern, values) =
+        read_symmetric(BufReader::new(f)).map_err(|e| format!("{}: {e}", mtx.display()))?;
     let mut out = Vec::new();
     for &t in threads {
         if t == 0 {

@@ -231,7 +231,10 @@ fn factor_bench(
         .collect::<Result<Vec<_>, _>>()?;
     let timings = ancf::factor_bench::factor_bench(matrix, &orderings, &numerics, threads, repeat)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&timings).map_err(|e| e.to_string())?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&timings).map_err(|e| e.to_string())?
+        );
     } else {
         print!("{}", ancf::factor_bench::timing_table(&timings));
     }

@@ -82,11 +82,12 @@ pub fn time_factorization(
     }
     let mut residual = 0.0_f64;
     let mut norm = 0.0_f64;
-    for i in 0..n {
-        let (mut r, mut row) = (-b[i], 0.0);
-        for k in pattern.row_ptr[i]..pattern.row_ptr[i + 1] {
-            r += values[k] * x[pattern.col_idx[k]];
-            row += values[k].abs();
+    for (i, bi) in b.iter().enumerate() {
+        let (mut r, mut row) = (-bi, 0.0);
+        let range = pattern.row_ptr[i]..pattern.row_ptr[i + 1];
+        for (&v, &j) in values[range.clone()].iter().zip(&pattern.col_idx[range]) {
+            r += v * x[j];
+            row += v.abs();
         }
         residual = residual.max(r.abs());
         norm = norm.max(row);

@@ -89,7 +89,6 @@ pub use linear::{
 pub use linear_static::{
     solve_linear, solve_linear_with_solver, LinearStaticError, LinearStaticReport, LinearStaticSolution,
 };
-pub use ordering::FillOrdering;
 pub use newton::{
     convergence_orders, convergence_ratios, solve_static, solve_static_controlled, solve_static_with_solver,
     solve_static_with_solver_controlled, ConvergenceCriterion, ConvergenceSummary, IterationRecord,
@@ -97,4 +96,5 @@ pub use newton::{
     RoundOffPolicy, SolveControl, SolveError, SolveErrorKind, SolveReport, SolveWarning, StaticSolution,
     StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
 };
+pub use ordering::FillOrdering;
 pub use path::{solve_load_levels, LevelState, LevelsError, LoadSegment};

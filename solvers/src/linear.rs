@@ -436,7 +436,8 @@ impl SparseSymmetricSolver {
             row_ptr,
             col_idx,
         };
-        let order = fill_reducing_permutation(&leading, options.ordering).map_err(LinearSolverError::Backend)?;
+        let order =
+            fill_reducing_permutation(&leading, options.ordering).map_err(LinearSolverError::Backend)?;
         let mut perm = order.forward;
         let mut perm_inv = order.inverse;
         perm.extend(n_leading..pattern.n);

@@ -36,11 +36,11 @@ pub fn write_symmetric(
     // Column-major lower triangle = row-major upper triangle of a symmetric matrix: rows of
     // the CSR pattern give the columns in order.
     for j in 0..n {
-        for k in pattern.row_ptr[j]..pattern.row_ptr[j + 1] {
-            let i = pattern.col_idx[k];
+        let range = pattern.row_ptr[j]..pattern.row_ptr[j + 1];
+        for (&i, &v) in pattern.col_idx[range.clone()].iter().zip(&values[range]) {
             if i >= j {
                 line.clear();
-                let _ = writeln!(line, "{} {} {:.16e}", i + 1, j + 1, values[k]);
+                let _ = writeln!(line, "{} {} {:.16e}", i + 1, j + 1, v);
                 out.write_all(line.as_bytes())?;
             }
         }
@@ -80,7 +80,8 @@ pub fn read_symmetric(input: impl BufRead) -> Result<(SparsityPattern, Vec<f64>)
         }
         let mut it = t.split_whitespace();
         let mut field = |what: &str| -> Result<&str, String> {
-            it.next().ok_or_else(|| format!("line {}: missing {what}", number + 1))
+            it.next()
+                .ok_or_else(|| format!("line {}: missing {what}", number + 1))
         };
         let parse_index = |s: &str| -> Result<usize, String> {
             s.parse::<usize>()
@@ -103,7 +104,10 @@ pub fn read_symmetric(input: impl BufRead) -> Result<(SparsityPattern, Vec<f64>)
                     .parse()
                     .map_err(|e| format!("line {}: value: {e}", number + 1))?;
                 if i == 0 || j == 0 || i > n || j > n {
-                    return Err(format!("line {}: entry ({i}, {j}) outside the {n} × {n} matrix", number + 1));
+                    return Err(format!(
+                        "line {}: entry ({i}, {j}) outside the {n} × {n} matrix",
+                        number + 1
+                    ));
                 }
                 triplets.push((i - 1, j - 1, v));
                 if symmetric && i != j {
@@ -138,7 +142,9 @@ pub fn read_symmetric(input: impl BufRead) -> Result<(SparsityPattern, Vec<f64>)
     for i in 0..n {
         for &j in &pattern.col_idx[pattern.row_ptr[i]..pattern.row_ptr[i + 1]] {
             if pattern.find(j, i).is_none() {
-                return Err(format!("pattern not symmetric: ({i}, {j}) present, ({j}, {i}) missing"));
+                return Err(format!(
+                    "pattern not symmetric: ({i}, {j}) present, ({j}, {i}) missing"
+                ));
             }
         }
     }

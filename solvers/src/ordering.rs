@@ -137,8 +137,11 @@ fn amd(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> Result<Vec<usize>, Str
         return Ok(forward);
     }
     let a = SymbolicSparseColMatRef::new_checked(n, n, row_ptr, None, col_idx);
-    let mut buffer = MemBuffer::try_new(faer::sparse::linalg::amd::order_scratch::<usize>(n, col_idx.len()))
-        .map_err(|e| format!("{e:?}"))?;
+    let mut buffer = MemBuffer::try_new(faer::sparse::linalg::amd::order_scratch::<usize>(
+        n,
+        col_idx.len(),
+    ))
+    .map_err(|e| format!("{e:?}"))?;
     faer::sparse::linalg::amd::order(
         &mut forward,
         &mut inverse,
@@ -156,7 +159,8 @@ fn amd(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> Result<Vec<usize>, Str
 /// same on every run.
 fn nested_dissection(row_ptr: &[usize], col_idx: &[usize], weight: &[usize]) -> Result<Vec<usize>, String> {
     let n = weight.len();
-    let idx = |v: usize| metis_sys::idx_t::try_from(v).map_err(|_| format!("graph too large for METIS ({v})"));
+    let idx =
+        |v: usize| metis_sys::idx_t::try_from(v).map_err(|_| format!("graph too large for METIS ({v})"));
     let mut xadj = Vec::with_capacity(n + 1);
     let mut adjncy = Vec::with_capacity(col_idx.len());
     xadj.push(0);
@@ -216,8 +220,7 @@ fn postorder(row_ptr: &[usize], col_idx: &[usize], forward: &[usize]) -> Vec<usi
     }
     let mut parent = vec![NONE; n];
     let mut ancestor = vec![NONE; n];
-    for k in 0..n {
-        let i = forward[k];
+    for (k, &i) in forward.iter().enumerate() {
         for &j in &col_idx[row_ptr[i]..row_ptr[i + 1]] {
             let mut r = inverse[j];
             if r >= k {
@@ -284,7 +287,11 @@ pub fn fill_reducing_permutation(p: &SparsityPattern, method: FillOrdering) -> R
                 amd(n_blocks, &row_ptr, &col_idx)?
             } else {
                 let weight: Vec<usize> = blocks.windows(2).map(|w| w[1] - w[0]).collect();
-                postorder(&row_ptr, &col_idx, &nested_dissection(&row_ptr, &col_idx, &weight)?)
+                postorder(
+                    &row_ptr,
+                    &col_idx,
+                    &nested_dissection(&row_ptr, &col_idx, &weight)?,
+                )
             };
             Ok(expand_block_permutation(&blocks, &block_forward))
         }
@@ -374,17 +381,27 @@ mod tests {
                 ordering: method,
                 ..Default::default()
             };
-            let s = SparseSymmetricSolver::with_ordering(&p, options, ordering.map(|o| (o.forward, o.inverse)))
-                .unwrap();
+            let s =
+                SparseSymmetricSolver::with_ordering(&p, options, ordering.map(|o| (o.forward, o.inverse)))
+                    .unwrap();
             s.factor_statistics().unwrap().factor_nonzeros
         };
-        let natural = fill(Some(Permutation::from_forward((0..p.n).collect())), FillOrdering::ScalarAmd);
+        let natural = fill(
+            Some(Permutation::from_forward((0..p.n).collect())),
+            FillOrdering::ScalarAmd,
+        );
         let nd = fill(None, FillOrdering::NodeNestedDissection);
         let node_amd = fill(None, FillOrdering::NodeAmd);
         let scalar_amd = fill(None, FillOrdering::ScalarAmd);
         assert!(nd < 0.6 * natural, "ND {nd} vs natural {natural}");
-        assert!(node_amd < 0.8 * natural, "node AMD {node_amd} vs natural {natural}");
-        assert!(scalar_amd < 0.8 * natural, "scalar AMD {scalar_amd} vs natural {natural}");
+        assert!(
+            node_amd < 0.8 * natural,
+            "node AMD {node_amd} vs natural {natural}"
+        );
+        assert!(
+            scalar_amd < 0.8 * natural,
+            "scalar AMD {scalar_amd} vs natural {natural}"
+        );
     }
 
     /// The postorder has the fill of the order it reorders, and the tree-parallel

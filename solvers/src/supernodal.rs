@@ -22,11 +22,13 @@
 //! than one (issue 16).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::ldlt::factor::{cholesky_in_place, cholesky_in_place_scratch, LdltRegularization};
+use faer::linalg::cholesky::ldlt::factor::{
+    cholesky_in_place, cholesky_in_place_scratch, LdltRegularization,
+};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_unit_lower_triangular_in_place;
-use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
@@ -334,7 +336,7 @@ fn factorize_supernode(
     let mut buffer = MemBuffer::new(cholesky_in_place_scratch::<f64>(ncols, par, Default::default()));
     cholesky_in_place(
         top.rb_mut(),
-        regularization.clone(),
+        *regularization,
         par,
         MemStack::new(&mut buffer),
         Default::default(),

@@ -26,13 +26,13 @@ fn block_grid(m: usize) -> LinearSystem {
                 let (a, b) = (node(x, y), node(xx as usize, yy as usize));
                 w += 0.61;
                 let k = 1.0 + 0.5 * w.sin();
-                for i in 0..3 {
-                    for j in 0..3 {
+                for (i, row) in s.iter().enumerate() {
+                    for (j, &sij) in row.iter().enumerate() {
                         if j >= i {
-                            t.push((3 * a + i, 3 * a + j, k * s[i][j]));
-                            t.push((3 * b + i, 3 * b + j, k * s[i][j]));
+                            t.push((3 * a + i, 3 * a + j, k * sij));
+                            t.push((3 * b + i, 3 * b + j, k * sij));
                         }
-                        t.push((3 * a + i, 3 * b + j, -k * s[i][j]));
+                        t.push((3 * a + i, 3 * b + j, -k * sij));
                     }
                 }
             }
@@ -49,7 +49,10 @@ fn block_grid(m: usize) -> LinearSystem {
 }
 
 fn solve(sys: &LinearSystem, options: &LinearSolverOptions, threads: usize) -> (Vec<f64>, usize) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         let mut s = SparseSymmetricSolver::new(&sys.pattern, options.clone()).unwrap();
         assert!(s.is_supernodal());
@@ -80,8 +83,15 @@ fn tree_parallel_agrees_with_faer_and_is_bit_identical_across_threads() {
         for threads in [2, 3] {
             let (x, neg) = solve(&sys, &tree, threads);
             assert_eq!(neg, neg1);
-            let differing = x1.iter().zip(&x).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
-            assert_eq!(differing, 0, "{ordering:?}: {differing} entries differ at {threads} threads");
+            let differing = x1
+                .iter()
+                .zip(&x)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(
+                differing, 0,
+                "{ordering:?}: {differing} entries differ at {threads} threads"
+            );
         }
         // Same factor up to the order of the sums: the solutions agree to round-off of the
         // conditioning (K's condition number here is about 1e5).

@@ -35,7 +35,10 @@ fn ss_plate_centre_deflection_is_unchanged_to_the_bit() {
     let r = ancf::run::solve(&file, &built, 0.0, None).0;
     assert!(r.converged);
     let wd = r.points["center"].displacement[2];
-    assert!((wd / w - 1.0).abs() <= 1e-14, "default solver: w = {wd:e}, old solver {w:e}");
+    assert!(
+        (wd / w - 1.0).abs() <= 1e-14,
+        "default solver: w = {wd:e}, old solver {w:e}"
+    );
     let shared = solve_scene(&file);
     assert!(shared.converged);
     let ws = shared.points["center"].displacement[2];
