@@ -48,9 +48,12 @@
 //! # Linear solves
 //!
 //! [`linear::SparseSymmetricSolver`] performs the fill-reducing symbolic analysis of the
-//! tangent's [`SparsityPattern`](ancf_core::system::SparsityPattern) **once** (faer's
-//! `factorize_symbolic_cholesky`, AMD ordering) and reuses it for every numeric `LDLᵀ`
-//! factorization, i.e. every Newton iteration of every load step. Indefinite tangents
+//! tangent's [`SparsityPattern`](ancf_core::system::SparsityPattern) **once** (nested
+//! dissection on the node graph, [`ordering`], and faer's `factorize_symbolic_cholesky`)
+//! and reuses it for every numeric `LDLᵀ` factorization, i.e. every Newton iteration of
+//! every load step; the supernodal factorization runs independent subtrees of the
+//! elimination tree in parallel ([`supernodal`]), with results bit-identical at any
+//! thread count. Indefinite tangents
 //! (near limit points, compressive prestress) are factorized as long as no pivot
 //! collapses; a collapsed pivot switches to sparse `LU` with partial pivoting (its
 //! symbolic analysis also computed once). Singular tangents are reported as errors naming

@@ -2,12 +2,15 @@
 //! factorizations.
 //!
 //! [`SparseSymmetricSolver`] is built once from the tangent's [`SparsityPattern`]. At
-//! construction it validates the pattern and runs faer's symbolic Cholesky analysis
-//! (approximate-minimum-degree fill-reducing ordering, elimination tree, supernode
-//! partition) — `faer::sparse::linalg::cholesky::factorize_symbolic_cholesky`, giving a
-//! [`SymbolicCholesky`]. Every numeric factorization afterwards
-//! (`SymbolicCholesky::factorize_numeric_ldlt`) reuses it and only recomputes the values
-//! of `L` and `D` in `K = P L D Lᵀ Pᵀ`.
+//! construction it validates the pattern, computes the fill-reducing ordering
+//! ([`FillOrdering`], by default METIS nested dissection on the graph of node blocks,
+//! [`crate::ordering`]) and runs faer's symbolic Cholesky analysis (elimination tree,
+//! supernode partition) — `faer::sparse::linalg::cholesky::factorize_symbolic_cholesky`,
+//! giving a [`SymbolicCholesky`]. Every numeric factorization afterwards reuses it and
+//! only recomputes the values of `L` and `D` in `K = P L D Lᵀ Pᵀ`: supernodal ones by the
+//! tree-parallel factorization of [`crate::supernodal`] (independent subtrees on different
+//! threads, bit-identical at any thread count), simplicial ones (small matrices) by
+//! `SymbolicCholesky::factorize_numeric_ldlt`.
 //!
 //! The `LDLᵀ` factorization has no numerical pivoting, which handles the indefinite
 //! tangents met near limit points or under large compressive stress as long as no pivot
