@@ -50,6 +50,7 @@ use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::linalg::{LuError, SupernodalThreshold};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Which factorization the solver uses.
@@ -328,6 +329,9 @@ pub struct SparseSymmetricSolver {
     collapsed_unknowns: Vec<usize>,
     stats: LinearSolverStats,
 }
+
+/// Rows per rayon task in the row-parallel passes over the matrix (norms, residuals).
+const ROWS_PER_TASK: usize = 4096;
 
 /// How many collapsed pivots [`SparseSymmetricSolver::collapsed_unknowns`] lists at most.
 pub const MAX_COLLAPSED_REPORTED: usize = 16;
@@ -717,27 +721,37 @@ impl SparseSymmetricSolver {
         }
     }
 
+    /// The diagonal scaling and the norms of the new values. Rows in parallel: each row's
+    /// sums run in their order and the maxima do not depend on the grouping, so the result
+    /// is the same at any thread count.
     fn update_norms(&mut self) {
-        for i in 0..self.n {
-            let d = self.values[self.diag_pos[i]].abs();
-            self.scale[i] = if d > 0.0 && d.is_finite() {
-                1.0 / d.sqrt()
-            } else {
-                1.0
-            };
-        }
-        let mut scaled = 0.0_f64;
-        let mut plain = 0.0_f64;
-        for i in 0..self.n {
-            let (mut s, mut p) = (0.0, 0.0);
-            for k in self.row_ptr[i]..self.row_ptr[i + 1] {
-                let a = self.values[k].abs();
-                p += a;
-                s += a * self.scale[i] * self.scale[self.col_idx[k]];
-            }
-            scaled = scaled.max(s);
-            plain = plain.max(p);
-        }
+        let (values, diag_pos) = (&self.values, &self.diag_pos);
+        self.scale
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(ROWS_PER_TASK)
+            .for_each(|(i, s)| {
+                let d = values[diag_pos[i]].abs();
+                *s = if d > 0.0 && d.is_finite() {
+                    1.0 / d.sqrt()
+                } else {
+                    1.0
+                };
+            });
+        let (row_ptr, col_idx, scale) = (&self.row_ptr, &self.col_idx, &self.scale);
+        let (scaled, plain) = (0..self.n)
+            .into_par_iter()
+            .with_min_len(ROWS_PER_TASK)
+            .map(|i| {
+                let (mut s, mut p) = (0.0_f64, 0.0_f64);
+                for k in row_ptr[i]..row_ptr[i + 1] {
+                    let a = values[k].abs();
+                    p += a;
+                    s += a * scale[i] * scale[col_idx[k]];
+                }
+                (s, p)
+            })
+            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
         self.scaled_norm = scaled;
         self.matrix_norm = plain;
     }
@@ -935,13 +949,18 @@ impl SparseSymmetricSolver {
 
     /// `r = b − K x`, returns the normwise backward error.
     fn backward_error(&self, b: &[f64], x: &[f64], r: &mut [f64]) -> f64 {
-        for i in 0..self.n {
-            let mut s = b[i];
-            for k in self.row_ptr[i]..self.row_ptr[i + 1] {
-                s -= self.values[k] * x[self.col_idx[k]];
-            }
-            r[i] = s;
-        }
+        // Rows in parallel, each summed in its order: the same at any thread count.
+        let (row_ptr, col_idx, values) = (&self.row_ptr, &self.col_idx, &self.values);
+        r.par_iter_mut()
+            .enumerate()
+            .with_min_len(ROWS_PER_TASK)
+            .for_each(|(i, ri)| {
+                let mut s = b[i];
+                for k in row_ptr[i]..row_ptr[i + 1] {
+                    s -= values[k] * x[col_idx[k]];
+                }
+                *ri = s;
+            });
         let denom = self.matrix_norm * inf_norm(x) + inf_norm(b);
         if denom > 0.0 {
             inf_norm(r) / denom
