@@ -40,6 +40,29 @@ const SEQUENTIAL_SUBTREE_FLOPS: f64 = 2.0e6;
 /// does not depend on the thread count); smaller ones the sequential kernels.
 const PARALLEL_KERNEL_COLUMNS: usize = 192;
 
+const NONE: usize = usize::MAX;
+
+/// Work arrays of one thread, reused from supernode to supernode (none of them is held
+/// across a call that can run other tasks on this thread: the dense kernels after the
+/// updates are outside the borrow).
+#[derive(Default)]
+struct Scratch {
+    /// Global (permuted) row → local row of the current supernode, `NONE` elsewhere.
+    local: Vec<usize>,
+    /// `L_{mid,d} D_d`.
+    scaled: Vec<f64>,
+    /// The update `L_{·,d} D_d L_{mid,d}ᵀ`.
+    product: Vec<f64>,
+    /// Local rows of the update rows.
+    target: Vec<usize>,
+    /// Runs `(first, end, first local row)` of consecutive local rows in `target`.
+    runs: Vec<(usize, usize, usize)>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
 /// The supernodal elimination tree and the update lists, computed once per symbolic
 /// analysis.
 #[derive(Debug)]
@@ -250,83 +273,101 @@ fn factorize_supernode(
     let pattern = tree.pattern(s);
     let ncols = end - begin;
     let nrows = ncols + pattern.len();
-    // The local row of a global (permuted) row of the supernode.
-    let local = |row: usize| -> usize {
-        if row < end {
-            row - begin
-        } else {
-            ncols + pattern.partition_point(|&r| r < row)
-        }
-    };
     own.fill(0.0);
-    let mut ls = MatMut::from_column_major_slice_mut(own, nrows, ncols);
-    for j in begin..end {
-        let i = a.forward[j];
-        for k in a.row_ptr[i]..a.row_ptr[i + 1] {
-            let p = a.inverse[a.col_idx[k]];
-            if p >= j {
-                ls[(local(p), j - begin)] += a.values[k];
-            }
+    SCRATCH.with(|scratch| {
+        let mut scratch = scratch.borrow_mut();
+        let Scratch {
+            local,
+            scaled,
+            product,
+            target,
+            runs,
+        } = &mut *scratch;
+        // The local row of each global (permuted) row of the supernode; reset below, so
+        // the map is all NONE between supernodes.
+        if local.len() < a.forward.len() {
+            local.resize(a.forward.len(), NONE);
         }
-    }
-    let mut scaled: Vec<f64> = Vec::new();
-    let mut product: Vec<f64> = Vec::new();
-    let mut target: Vec<usize> = Vec::new();
-    for &d in &tree.updates[s] {
-        let d_pattern = tree.pattern(d);
-        let d_ncols = tree.end[d] - tree.begin[d];
-        let d_nrows = d_ncols + d_pattern.len();
-        let ld = MatRef::from_column_major_slice(
-            &descendants[tree.val_ptr[d] - base..tree.val_ptr[d + 1] - base],
-            d_nrows,
-            d_ncols,
-        );
-        let start = d_pattern.partition_point(|&r| r < begin);
-        let mid = d_pattern[start..].partition_point(|&r| r < end);
-        let m = d_pattern.len() - start;
-        // Local rows in `s` of the update rows (a merge of two sorted lists).
-        target.clear();
-        let mut q = 0;
-        for &r in &d_pattern[start..] {
-            if r < end {
-                target.push(r - begin);
-            } else {
-                while pattern[q] < r {
-                    q += 1;
+        for (k, j) in (begin..end).enumerate() {
+            local[j] = k;
+        }
+        for (k, &r) in pattern.iter().enumerate() {
+            local[r] = ncols + k;
+        }
+        for j in begin..end {
+            let column = &mut own[(j - begin) * nrows..(j - begin + 1) * nrows];
+            let i = a.forward[j];
+            let range = a.row_ptr[i]..a.row_ptr[i + 1];
+            for (&c, &v) in a.col_idx[range.clone()].iter().zip(&a.values[range]) {
+                let p = a.inverse[c];
+                if p >= j {
+                    column[local[p]] += v;
                 }
-                target.push(ncols + q);
             }
         }
-        // W = L_{mid,d} D_d, then T = L_{mid∪below,d} Wᵀ.
-        let l_update = ld.subrows(d_ncols + start, m);
-        let l_mid = l_update.subrows(0, mid);
-        scaled.clear();
-        scaled.resize(mid * d_ncols, 0.0);
-        let mut w = MatMut::from_column_major_slice_mut(&mut scaled, mid, d_ncols);
-        for c in 0..d_ncols {
-            let dc = ld[(c, c)];
-            for r in 0..mid {
-                w[(r, c)] = l_mid[(r, c)] * dc;
+        for &d in &tree.updates[s] {
+            let d_pattern = tree.pattern(d);
+            let d_ncols = tree.end[d] - tree.begin[d];
+            let d_nrows = d_ncols + d_pattern.len();
+            let ld = MatRef::from_column_major_slice(
+                &descendants[tree.val_ptr[d] - base..tree.val_ptr[d + 1] - base],
+                d_nrows,
+                d_ncols,
+            );
+            let start = d_pattern.partition_point(|&r| r < begin);
+            let mid = d_pattern[start..].partition_point(|&r| r < end);
+            let m = d_pattern.len() - start;
+            target.clear();
+            target.extend(d_pattern[start..].iter().map(|&r| local[r]));
+            // W = L_{mid,d} D_d, then T = L_{mid∪below,d} Wᵀ (both overwritten whole).
+            let l_update = ld.subrows(d_ncols + start, m);
+            let l_mid = l_update.subrows(0, mid);
+            if scaled.len() < mid * d_ncols {
+                scaled.resize(mid * d_ncols, 0.0);
+            }
+            let mut w = MatMut::from_column_major_slice_mut(&mut scaled[..mid * d_ncols], mid, d_ncols);
+            for c in 0..d_ncols {
+                let dc = ld[(c, c)];
+                let (src, dst) = (l_mid.col(c), w.rb_mut().col_mut(c));
+                for (x, &y) in dst.iter_mut().zip(src.iter()) {
+                    *x = y * dc;
+                }
+            }
+            if product.len() < m * mid {
+                product.resize(m * mid, 0.0);
+            }
+            let t = MatMut::from_column_major_slice_mut(&mut product[..m * mid], m, mid);
+            matmul(t, Accum::Replace, l_update, w.rb().transpose(), 1.0, Par::Seq);
+            // Runs of consecutive local rows (a node's unknowns stay together in the
+            // ordering, so runs are usually whole node blocks): each is one contiguous
+            // subtraction instead of an indexed scatter.
+            runs.clear();
+            let mut r0 = 0;
+            for r in 1..=m {
+                if r == m || target[r] != target[r - 1] + 1 {
+                    runs.push((r0, r, target[r0]));
+                    r0 = r;
+                }
+            }
+            // Lower part only: rows r ≥ c of update column c.
+            for c in 0..mid {
+                let column = &mut own[target[c] * nrows..(target[c] + 1) * nrows];
+                let src = &product[c * m..(c + 1) * m];
+                for &(r0, r1, t0) in runs.iter().filter(|run| run.1 > c) {
+                    let a = r0.max(c);
+                    let dst = &mut column[t0 + (a - r0)..t0 + (r1 - r0)];
+                    for (x, &v) in dst.iter_mut().zip(&src[a..r1]) {
+                        *x -= v;
+                    }
+                }
             }
         }
-        product.clear();
-        product.resize(m * mid, 0.0);
-        let mut t = MatMut::from_column_major_slice_mut(&mut product, m, mid);
-        matmul(
-            t.rb_mut(),
-            Accum::Replace,
-            l_update,
-            w.rb().transpose(),
-            1.0,
-            Par::Seq,
-        );
-        for c in 0..mid {
-            let col = target[c];
-            for r in c..m {
-                ls[(target[r], col)] -= t[(r, c)];
-            }
+        local[begin..end].fill(NONE);
+        for &r in pattern {
+            local[r] = NONE;
         }
-    }
+    });
+    let ls = MatMut::from_column_major_slice_mut(own, nrows, ncols);
     let par = if ncols >= PARALLEL_KERNEL_COLUMNS {
         Par::rayon(crate::linear::FACTORIZATION_PARALLELISM)
     } else {
