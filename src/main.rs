@@ -134,7 +134,7 @@ enum Command {
     FactorBench {
         /// The Matrix Market file (e.g. from `ancf export-tangent`).
         matrix: PathBuf,
-        /// Orderings, comma separated (scalar_amd, node_amd, node_nested_dissection;
+        /// Orderings, comma separated (auto, scalar_amd, node_amd, node_nested_dissection;
         /// default: all).
         #[arg(long, value_delimiter = ',')]
         ordering: Vec<String>,

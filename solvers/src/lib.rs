@@ -49,7 +49,8 @@
 //!
 //! [`linear::SparseSymmetricSolver`] performs the fill-reducing symbolic analysis of the
 //! tangent's [`SparsityPattern`](ancf_core::system::SparsityPattern) **once** (nested
-//! dissection on the node graph, [`ordering`], and faer's `factorize_symbolic_cholesky`)
+//! dissection on the node graph for large models, AMD for small ones, [`ordering`], and
+//! faer's `factorize_symbolic_cholesky`)
 //! and reuses it for every numeric `LDLᵀ` factorization, i.e. every Newton iteration of
 //! every load step; the supernodal factorization runs independent subtrees of the
 //! elimination tree in parallel ([`supernodal`]), with results bit-identical at any

@@ -3,8 +3,8 @@
 //!
 //! [`SparseSymmetricSolver`] is built once from the tangent's [`SparsityPattern`]. At
 //! construction it validates the pattern, computes the fill-reducing ordering
-//! ([`FillOrdering`], by default METIS nested dissection on the graph of node blocks,
-//! [`crate::ordering`]) and runs faer's symbolic Cholesky analysis (elimination tree,
+//! ([`FillOrdering`], by default METIS nested dissection on the graph of node blocks for
+//! large models and AMD for small ones, [`crate::ordering`]) and runs faer's symbolic Cholesky analysis (elimination tree,
 //! supernode partition) — `faer::sparse::linalg::cholesky::factorize_symbolic_cholesky`,
 //! giving a [`SymbolicCholesky`]. Every numeric factorization afterwards reuses it and
 //! only recomputes the values of `L` and `D` in `K = P L D Lᵀ Pᵀ`: supernodal ones by the
@@ -497,7 +497,8 @@ impl SparseSymmetricSolver {
                 },
                 ..Default::default()
             };
-            let ordering = match (ordering, this.options.ordering) {
+            let method = this.options.ordering.resolve(pattern);
+            let ordering = match (ordering, method) {
                 (Some(o), _) => Some(o),
                 (None, FillOrdering::ScalarAmd) => None,
                 (None, method) => {

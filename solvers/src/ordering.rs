@@ -27,33 +27,58 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FillOrdering {
+    /// [`FillOrdering::NodeNestedDissection`] on graphs of more than
+    /// [`AUTO_NESTED_DISSECTION_BLOCKS`] node blocks, [`FillOrdering::ScalarAmd`] on
+    /// smaller ones (default). Measured on the B1 plate of thin 36-dof elements: at 16² and
+    /// 32² AMD's factor has 5–15 % fewer flops and the factorization is too small to gain
+    /// from threads; at 64² nested dissection has 2 % fewer flops and 1.7× the tree
+    /// parallelism (flops over the critical path: 5.2 against 3.0), at 128² 2 % more
+    /// flops and 1.5× the parallelism.
+    #[default]
+    Auto,
     /// Approximate minimum degree on the scalar pattern (one vertex per unknown).
     ScalarAmd,
     /// Approximate minimum degree on the graph of node blocks, expanded to the unknowns.
     NodeAmd,
-    /// Nested dissection (METIS) on the graph of node blocks, expanded to the unknowns
-    /// (default: the least fill and the fewest flops on plate and shell meshes).
-    #[default]
+    /// Nested dissection (METIS) on the graph of node blocks, expanded to the unknowns:
+    /// a balanced elimination tree for the tree-parallel factorization.
     NodeNestedDissection,
 }
 
 impl FillOrdering {
     /// All orderings, for comparisons.
-    pub const ALL: [FillOrdering; 3] = [
+    pub const ALL: [FillOrdering; 4] = [
+        FillOrdering::Auto,
         FillOrdering::ScalarAmd,
         FillOrdering::NodeAmd,
         FillOrdering::NodeNestedDissection,
     ];
 
+    /// The ordering used for `p`: [`FillOrdering::Auto`] resolved by the number of node
+    /// blocks, any other ordering itself.
+    pub fn resolve(self, p: &SparsityPattern) -> FillOrdering {
+        match self {
+            FillOrdering::Auto if supervariable_blocks(p).len() > AUTO_NESTED_DISSECTION_BLOCKS + 1 => {
+                FillOrdering::NodeNestedDissection
+            }
+            FillOrdering::Auto => FillOrdering::ScalarAmd,
+            m => m,
+        }
+    }
+
     /// The name used in scene files and reports.
     pub fn name(self) -> &'static str {
         match self {
+            FillOrdering::Auto => "auto",
             FillOrdering::ScalarAmd => "scalar_amd",
             FillOrdering::NodeAmd => "node_amd",
             FillOrdering::NodeNestedDissection => "node_nested_dissection",
         }
     }
 }
+
+/// The number of node blocks from which [`FillOrdering::Auto`] chooses nested dissection.
+pub const AUTO_NESTED_DISSECTION_BLOCKS: usize = 2000;
 
 /// A permutation `forward[k] = i` (unknown `i` is eliminated `k`-th) and its inverse
 /// `inverse[i] = k`.
@@ -278,6 +303,7 @@ fn postorder(row_ptr: &[usize], col_idx: &[usize], forward: &[usize]) -> Vec<usi
 /// [module docs](self)). An error only for a backend failure (out of memory).
 pub fn fill_reducing_permutation(p: &SparsityPattern, method: FillOrdering) -> Result<Permutation, String> {
     match method {
+        FillOrdering::Auto => fill_reducing_permutation(p, method.resolve(p)),
         FillOrdering::ScalarAmd => amd(p.n, &p.row_ptr, &p.col_idx).map(Permutation::from_forward),
         FillOrdering::NodeAmd | FillOrdering::NodeNestedDissection => {
             let blocks = supervariable_blocks(p);
@@ -337,7 +363,7 @@ mod tests {
                 seen[i] = true;
                 assert_eq!(perm.inverse[i], k);
             }
-            if method != FillOrdering::ScalarAmd {
+            if method.resolve(&p) != FillOrdering::ScalarAmd {
                 for chunk in perm.forward.chunks(9) {
                     assert!(chunk.windows(2).all(|w| w[1] == w[0] + 1) && chunk[0] % 9 == 0);
                 }
