@@ -7,6 +7,7 @@
 //! ([`ancf_elements::registry`]), runs, studies and output.
 pub mod ale_run;
 pub mod alloc;
+pub mod factor_bench;
 pub mod gmsh;
 pub mod modal;
 pub mod output;

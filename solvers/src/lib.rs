@@ -48,9 +48,13 @@
 //! # Linear solves
 //!
 //! [`linear::SparseSymmetricSolver`] performs the fill-reducing symbolic analysis of the
-//! tangent's [`SparsityPattern`](ancf_core::system::SparsityPattern) **once** (faer's
-//! `factorize_symbolic_cholesky`, AMD ordering) and reuses it for every numeric `LDLᵀ`
-//! factorization, i.e. every Newton iteration of every load step. Indefinite tangents
+//! tangent's [`SparsityPattern`](ancf_core::system::SparsityPattern) **once** (nested
+//! dissection on the node graph for large models, AMD for small ones, [`ordering`], and
+//! faer's `factorize_symbolic_cholesky`)
+//! and reuses it for every numeric `LDLᵀ` factorization, i.e. every Newton iteration of
+//! every load step; the supernodal factorization runs independent subtrees of the
+//! elimination tree in parallel ([`supernodal`]), with results bit-identical at any
+//! thread count. Indefinite tangents
 //! (near limit points, compressive prestress) are factorized as long as no pivot
 //! collapses; a collapsed pivot switches to sparse `LU` with partial pivoting (its
 //! symbolic analysis also computed once). Singular tangents are reported as errors naming
@@ -69,19 +73,23 @@
 pub mod arclength;
 pub mod dynamics;
 pub mod eigen;
+pub mod factor_timing;
 pub mod lagrangian;
 pub mod linear;
 pub mod linear_static;
+pub mod matrix_market;
 pub mod newton;
+pub mod ordering;
 pub mod path;
+pub mod supernodal;
 
 pub use arclength::{
     solve_arc_length, ArcLengthError, ArcLengthOptions, EquilibriumPath, LimitPoint, PathPoint, StopReason,
 };
 pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
 pub use linear::{
-    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
-    SupernodalMode,
+    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, NumericFactorization,
+    SparseSymmetricSolver, SupernodalMode,
 };
 pub use linear_static::{
     solve_linear, solve_linear_with_solver, LinearStaticError, LinearStaticReport, LinearStaticSolution,
@@ -93,4 +101,5 @@ pub use newton::{
     RoundOffPolicy, SolveControl, SolveError, SolveErrorKind, SolveReport, SolveWarning, StaticSolution,
     StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
 };
+pub use ordering::FillOrdering;
 pub use path::{solve_load_levels, LevelState, LevelsError, LoadSegment};
