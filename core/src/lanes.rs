@@ -49,6 +49,9 @@ use faer::{Accum, MatMut, MatRef};
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use wide::f64x8;
 
+mod dual;
+pub use dual::DualBatch;
+
 /// Integration points per block.
 pub const LANES: usize = 8;
 /// One value per lane.
@@ -61,9 +64,23 @@ fn fma(a: &Lane, b: &Lane, c: &mut Lane) {
     *c = a.mul_add(*b, *c);
 }
 
+/// `a × b` lane by lane, with the arithmetic of [`crate::invariant::cross`].
+#[inline(always)]
+fn cross(a: &[Lane; 3], b: &[Lane; 3]) -> [Lane; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
 /// A block of up to [`LANES`] points with the same invariant structure.
 #[derive(Clone, Debug)]
 struct Block<const N: usize> {
+    /// The index of the block's first point in the term.
+    first: usize,
+    /// The number of real (not padding) lanes.
+    len: usize,
     /// Quadrature weight times reference measure (zero in padding lanes).
     weight: Lane,
     /// `b[c · ns + I]`: the shape rows of the kinematic vectors.
@@ -74,6 +91,10 @@ struct Block<const N: usize> {
     terms: Vec<(usize, usize, usize)>,
     /// `c_t` by lane.
     coef: Vec<Lane>,
+    /// `(k, [a, b, c])` of every invariant term `c_t g_a · (g_b × g_c)` of invariant `k`.
+    triples: Vec<(usize, [usize; 3])>,
+    /// Their `c_t` by lane.
+    triple_coef: Vec<Lane>,
     /// The linear map `L` (none: the arguments are the invariants).
     map: Option<Box<[[Lane; N]; N]>>,
     /// The expansion: centre `â`, `ψ̂`, `ψ̂'`, `ψ̂''`.
@@ -125,6 +146,87 @@ fn reduce_forces(force: &[[Lane; 3]], f: &mut [f64]) {
     }
 }
 
+/// The invariant terms of a point: `(k, a, b)` of every dot product `g_a · g_b` and
+/// `(k, [a, b, c])` of every triple product `g_a · (g_b × g_c)` of invariant `k`.
+type Structure = (Vec<(usize, usize, usize)>, Vec<(usize, [usize; 3])>);
+
+fn structure<P>(p: &TermPoint<P>) -> Structure {
+    let (mut dots, mut triples) = (Vec::new(), Vec::new());
+    for (k, tk) in p.layout.invariants.terms.iter().enumerate() {
+        for t in tk {
+            match t.prim {
+                Primitive::Dot(a, b) => dots.push((k, a, b)),
+                Primitive::Triple(a, b, c) => triples.push((k, [a, b, c])),
+            }
+        }
+    }
+    (dots, triples)
+}
+
+/// The coefficients of a point's dot-product and triple-product terms, in the order of
+/// [`structure`].
+fn coefficients<P>(p: &TermPoint<P>) -> (Vec<f64>, Vec<f64>) {
+    let (mut dots, mut triples) = (Vec::new(), Vec::new());
+    for t in p.layout.invariants.terms.iter().flatten() {
+        match t.prim {
+            Primitive::Dot(..) => dots.push(t.coef),
+            Primitive::Triple(..) => triples.push(t.coef),
+        }
+    }
+    (dots, triples)
+}
+
+/// The points in blocks of up to [`LANES`] consecutive points with the same invariant
+/// structure: weights, shape rows and coefficients by lane (padding lanes repeat the last
+/// point with zero weight and zero shape rows); the expansion data are left zero.
+fn layout<P, const N: usize>(points: &[TermPoint<P>], n_vec: usize, ns: usize) -> Vec<Block<N>> {
+    let mut blocks = Vec::new();
+    let mut start = 0;
+    while start < points.len() {
+        let first = structure(&points[start]);
+        let mut end = start + 1;
+        while end < points.len() && end - start < LANES && structure(&points[end]) == first {
+            end += 1;
+        }
+        let (dots, triples) = first;
+        let pts = &points[start..end];
+        let len = pts.len();
+        let real = |l: usize| l < len;
+        let pt = |l: usize| &pts[l.min(len - 1)];
+        let by_lane = |v: &dyn Fn(usize) -> f64| Lane::new(std::array::from_fn(v));
+        let coefs: Vec<(Vec<f64>, Vec<f64>)> = (0..LANES).map(|l| coefficients(pt(l))).collect();
+        blocks.push(Block {
+            first: start,
+            len,
+            weight: by_lane(&|l| if real(l) { pt(l).weight } else { 0.0 }),
+            b: (0..n_vec * ns)
+                .map(|i| by_lane(&|l| if real(l) { pt(l).b[i] } else { 0.0 }))
+                .collect(),
+            support: (0..n_vec)
+                .map(|c| {
+                    (0..ns)
+                        .filter(|&i| (0..LANES).any(|l| real(l) && pt(l).b[c * ns + i] != 0.0))
+                        .collect()
+                })
+                .collect(),
+            coef: (0..dots.len()).map(|t| by_lane(&|l| coefs[l].0[t])).collect(),
+            triple_coef: (0..triples.len()).map(|t| by_lane(&|l| coefs[l].1[t])).collect(),
+            map: None,
+            center: [ZERO; N],
+            value: ZERO,
+            gradient: [ZERO; N],
+            hessian: Box::new([[ZERO; N]; N]),
+            enhancement: Vec::new(),
+            pulled: Box::new([[ZERO; N]; N]),
+            invariant_alpha: Vec::new(),
+            terms: dots,
+            triples,
+        });
+        start = end;
+    }
+    blocks
+}
+
 impl<const N: usize> Batch<N> {
     /// The batch of a term's points, if the term qualifies: a quadratic density (an
     /// expansion at every point) over dot-product invariants, and (with enhanced
@@ -139,31 +241,15 @@ impl<const N: usize> Batch<N> {
         if points.is_empty() || expansions.len() != points.len() {
             return None;
         }
-        let structure = |p: &TermPoint<Den::Point>| -> Option<Vec<(usize, usize, usize)>> {
-            let mut s = Vec::new();
-            for (k, tk) in p.layout.invariants.terms.iter().enumerate() {
-                for t in tk {
-                    match t.prim {
-                        Primitive::Dot(a, b) => s.push((k, a, b)),
-                        Primitive::Triple(..) => return None,
-                    }
-                }
-            }
-            Some(s)
-        };
         let mapped = density.linear_map(&points[0].point).is_some();
         let n_alpha = density.n_enhanced();
-        let mut blocks = Vec::new();
-        let mut start = 0;
-        while start < points.len() {
-            let terms = structure(&points[start])?;
-            let mut end = start + 1;
-            while end < points.len() && end - start < LANES && structure(&points[end])? == terms {
-                end += 1;
+        let mut blocks = layout(points, n_vec, ns);
+        for block in &mut blocks {
+            if !block.triples.is_empty() {
+                return None;
             }
-            // padding lanes repeat the last point with zero weight and zero shape rows
-            let lane_points: [usize; LANES] = std::array::from_fn(|l| start + l.min(end - start - 1));
-            let real = |l: usize| start + l < end;
+            // padding lanes repeat the last point
+            let lane_points = block.lane_points();
             let by_lane = |v: &dyn Fn(usize) -> f64| Lane::new(std::array::from_fn(v));
             let pt = |l: usize| &points[lane_points[l]];
             let ex = |l: usize| &expansions[lane_points[l]];
@@ -176,54 +262,28 @@ impl<const N: usize> Batch<N> {
             }
             let map =
                 |l: usize, r: usize, c: usize| density.linear_map(&pt(l).point).map_or(0.0, |m| m[r][c]);
-            let coef = |l: usize, t: usize| {
-                pt(l)
-                    .layout
-                    .invariants
-                    .terms
-                    .iter()
-                    .flatten()
-                    .nth(t)
-                    .map_or(0.0, |x| x.coef)
-            };
-            blocks.push(Block {
-                weight: by_lane(&|l| if real(l) { pt(l).weight } else { 0.0 }),
-                b: (0..n_vec * ns)
-                    .map(|i| by_lane(&|l| if real(l) { pt(l).b[i] } else { 0.0 }))
-                    .collect(),
-                support: (0..n_vec)
-                    .map(|c| {
-                        (0..ns)
-                            .filter(|&i| (0..LANES).any(|l| real(l) && pt(l).b[c * ns + i] != 0.0))
-                            .collect()
-                    })
-                    .collect(),
-                coef: (0..terms.len()).map(|t| by_lane(&|l| coef(l, t))).collect(),
-                map: mapped.then(|| {
-                    Box::new(std::array::from_fn(|r| {
-                        std::array::from_fn(|c| by_lane(&|l| map(l, r, c)))
-                    }))
-                }),
-                center: std::array::from_fn(|r| by_lane(&|l| ex(l).center[r])),
-                value: by_lane(&|l| ex(l).value),
-                gradient: std::array::from_fn(|r| by_lane(&|l| ex(l).gradient[r])),
-                hessian: Box::new(std::array::from_fn(|r| {
-                    std::array::from_fn(|c| by_lane(&|l| ex(l).hessian[r][c]))
-                })),
-                enhancement: (0..n_alpha * N)
-                    .map(|jk| by_lane(&|l| density.enhancement(&pt(l).point)[jk]))
-                    .collect(),
-                pulled: Box::new(std::array::from_fn(|r| {
-                    std::array::from_fn(|c| {
-                        by_lane(&|l| ex(l).pulled.as_deref().map_or(ex(l).hessian[r][c], |m| m[r][c]))
-                    })
-                })),
-                invariant_alpha: (0..N * n_alpha)
-                    .map(|kj| by_lane(&|l| ex(l).invariant_alpha[kj]))
-                    .collect(),
-                terms,
+            block.map = mapped.then(|| {
+                Box::new(std::array::from_fn(|r| {
+                    std::array::from_fn(|c| by_lane(&|l| map(l, r, c)))
+                }))
             });
-            start = end;
+            block.center = std::array::from_fn(|r| by_lane(&|l| ex(l).center[r]));
+            block.value = by_lane(&|l| ex(l).value);
+            block.gradient = std::array::from_fn(|r| by_lane(&|l| ex(l).gradient[r]));
+            block.hessian = Box::new(std::array::from_fn(|r| {
+                std::array::from_fn(|c| by_lane(&|l| ex(l).hessian[r][c]))
+            }));
+            block.enhancement = (0..n_alpha * N)
+                .map(|jk| by_lane(&|l| density.enhancement(&pt(l).point)[jk]))
+                .collect();
+            block.pulled = Box::new(std::array::from_fn(|r| {
+                std::array::from_fn(|c| {
+                    by_lane(&|l| ex(l).pulled.as_deref().map_or(ex(l).hessian[r][c], |m| m[r][c]))
+                })
+            }));
+            block.invariant_alpha = (0..N * n_alpha)
+                .map(|kj| by_lane(&|l| ex(l).invariant_alpha[kj]))
+                .collect();
         }
         let alpha_alpha = if n_alpha == 0 {
             None
@@ -238,6 +298,17 @@ impl<const N: usize> Batch<N> {
             }
             Some(hh.cholesky()?)
         };
+        Some(Self::of_blocks(ns, n_vec, n_alpha, blocks, alpha_alpha))
+    }
+
+    /// The batch of laid-out blocks, with the shape rows of the GEMM accumulation.
+    fn of_blocks(
+        ns: usize,
+        n_vec: usize,
+        n_alpha: usize,
+        blocks: Vec<Block<N>>,
+        alpha_alpha: Option<Cholesky<f64, Dyn>>,
+    ) -> Self {
         // B[I, (block, c, lane)] of the GEMM accumulation
         let nr = blocks.len() * n_vec;
         let mut shape_rows = vec![ZERO; ns * nr];
@@ -248,14 +319,14 @@ impl<const N: usize> Batch<N> {
                 }
             }
         }
-        Some(Self {
+        Self {
             ns,
             n_vec,
             n_alpha,
             blocks,
             alpha_alpha,
             shape_rows,
-        })
+        }
     }
 
     /// Whether the enhanced parameters can be condensed ([`Batch::add_force`] with
@@ -367,6 +438,7 @@ impl<const N: usize> Batch<N> {
                     rows,
                     g,
                     d1: &d1,
+                    d2,
                 };
                 let scratch = (&mut *jac, &mut *e_lc, &mut hcd[..]);
                 if nv == 3 {
@@ -430,38 +502,7 @@ impl<const N: usize> Batch<N> {
         let lanes_rows = LANES * rows;
         let right_f: &[f64] = bytemuck::cast_slice(&right);
         if gemm {
-            // K_all = B U: K_ab[I, J] at I · 6ns + J · 6 + ab (both triangles: the
-            // components a < b give K[3I + b, 3J + a] = K_ab[J, I])
-            let width = 6 * ns;
-            let mut kall = vec![0.0; ns * width];
-            let b: &[f64] = bytemuck::cast_slice(&self.shape_rows);
-            // as K_allᵀ = Uᵀ Bᵀ (the same memory): the long dimension 6 ns is the rows of the
-            // product, which the GEMM's kernels tile (few rows pad its panels)
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut kall, width, ns),
-                Accum::Replace,
-                MatRef::from_row_major_slice(right_f, width, lanes_rows),
-                MatRef::from_column_major_slice(b, lanes_rows, ns),
-            );
-            // K[3I + a, 3J + b] = K_ab[I, J] (a ≤ b), K[3I + b, 3J + a] = K_ab[J, I], row by
-            // row of `k` (the upper block triangle J ≥ I)
-            const INDEX: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
-            for i in 0..ns {
-                for a in 0..3 {
-                    let row = &mut k[(3 * i + a) * ndof + 3 * i..(3 * i + a + 1) * ndof];
-                    for (j, kj) in (i..ns).zip(row.chunks_exact_mut(3)) {
-                        let upper = &kall[i * width + j * 6..][..6];
-                        let lower = &kall[j * width + i * 6..][..6];
-                        for (b, v) in kj.iter_mut().enumerate() {
-                            *v += if a <= b {
-                                upper[INDEX[a][b]]
-                            } else {
-                                lower[INDEX[a][b]]
-                            };
-                        }
-                    }
-                }
-            }
+            self.add_gemm_product(right_f, rows, k);
         } else {
             // K = Σ_p G_pᵀ P_p, one product over all points, plus S ⊗ I₃
             let mut kfull = vec![0.0; ndof * ndof];
@@ -497,9 +538,51 @@ impl<const N: usize> Batch<N> {
         Some(energy)
     }
 
+    /// The GEMM accumulation's product and scatter: `K_all = B U` (the shape rows times the
+    /// rows `U` of [`Batch::gemm_rows`], `rows` of them per lane), added to the upper block
+    /// triangle of `k`.
+    fn add_gemm_product(&self, right_f: &[f64], rows: usize, k: &mut [f64]) {
+        let ns = self.ns;
+        let ndof = 3 * ns;
+        let lanes_rows = LANES * rows;
+        // K_all = B U: K_ab[I, J] at I · 6ns + J · 6 + ab (both triangles: the
+        // components a < b give K[3I + b, 3J + a] = K_ab[J, I])
+        let width = 6 * ns;
+        let mut kall = vec![0.0; ns * width];
+        let b: &[f64] = bytemuck::cast_slice(&self.shape_rows);
+        // as K_allᵀ = Uᵀ Bᵀ (the same memory): the long dimension 6 ns is the rows of the
+        // product, which the GEMM's kernels tile (few rows pad its panels)
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut kall, width, ns),
+            Accum::Replace,
+            MatRef::from_row_major_slice(right_f, width, lanes_rows),
+            MatRef::from_column_major_slice(b, lanes_rows, ns),
+        );
+        // K[3I + a, 3J + b] = K_ab[I, J] (a ≤ b), K[3I + b, 3J + a] = K_ab[J, I], row by
+        // row of `k` (the upper block triangle J ≥ I)
+        const INDEX: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
+        for i in 0..ns {
+            for a in 0..3 {
+                let row = &mut k[(3 * i + a) * ndof + 3 * i..(3 * i + a + 1) * ndof];
+                for (j, kj) in (i..ns).zip(row.chunks_exact_mut(3)) {
+                    let upper = &kall[i * width + j * 6..][..6];
+                    let lower = &kall[j * width + i * 6..][..6];
+                    for (b, v) in kj.iter_mut().enumerate() {
+                        *v += if a <= b {
+                            upper[INDEX[a][b]]
+                        } else {
+                            lower[INDEX[a][b]]
+                        };
+                    }
+                }
+            }
+        }
+    }
+
     /// One block's rows of the GEMM accumulation: `U_ab[(p, c), J] = w Σ_d H_cd[a, b] b_dJ`
     /// at `(J · 6 + ab) · rows + (block, c)` (lanes), with the kinematic Hessian blocks
-    /// `H_cd = Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ + S_cd I₃`, `S = Σ_k ψ'_k ∂²I_k/∂g∂g`;
+    /// `H_cd = Σ_kl ψ_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ + Σ_k ψ'_k ∂²I_k/∂g_c∂g_d` (`S_cd I₃` of the
+    /// dot products, the skew blocks `±[g]×` of the triple products);
     /// and (EAS) `Γ_{(I, x), j} += Σ_c b_cI w Σ_k (∂I_k/∂g_c)_x ∂²ψ/∂I_k∂α_j`. `nv` is the
     /// number of vectors, a compile-time constant for the common case of three.
     #[inline(always)]
@@ -517,10 +600,10 @@ impl<const N: usize> Batch<N> {
             rows,
             g,
             d1,
+            d2,
         } = at;
         let (nv, ns, na) = (nv.n(), self.ns, self.n_alpha);
         let w = block.weight;
-        let d2 = &block.pulled;
         // ∂I_k/∂g_c, and E_lc = Σ_k ψ_kl ∂I_k/∂g_c
         block.invariant_jacobian(g, nv, jac);
         for l in 0..N {
@@ -552,6 +635,19 @@ impl<const N: usize> Batch<N> {
                 for ab in [0, 3, 5] {
                     hcd[(c * nv + d) * 6 + ab] += s;
                 }
+            }
+        }
+        // ∂²(g_a · (g_b × g_c)): the blocks (a, b) = −[g_c]×, (a, c) = [g_b]×,
+        // (b, c) = −[g_a]× and their transposes (upper components (0,1), (0,2), (1,2) of
+        // s [v]×: −s v₂, s v₁, −s v₀)
+        for (t, &(kk, [a, b, c])) in block.triples.iter().enumerate() {
+            let s = block.triple_coef[t] * d1[kk];
+            let ms = -s;
+            for (x, y, v, m) in [(a, b, c, ms), (b, a, c, s), (a, c, b, s), (c, a, b, ms), (b, c, a, ms), (c, b, a, s)] {
+                let h = &mut hcd[(x * nv + y) * 6..];
+                fma(&m, &(-g[v][2]), &mut h[1]);
+                fma(&m, &g[v][1], &mut h[2]);
+                fma(&m, &(-g[v][0]), &mut h[4]);
             }
         }
         for h in hcd.iter_mut() {
@@ -686,6 +782,8 @@ struct GemmRows<'a, const N: usize> {
     rows: usize,
     g: &'a [[Lane; 3]],
     d1: &'a [Lane; N],
+    /// `∂²ψ/∂I∂I` (the block's constant `Lᵀψ̂''L` for a quadratic density).
+    d2: &'a [[Lane; N]; N],
 }
 
 /// A loop count: a compile-time constant ([`Fixed`]) or a run-time `usize`, so that one
@@ -726,16 +824,44 @@ impl<const N: usize> Block<N> {
                 fma(&coef, &g[a][x], &mut jac[k * nv + b][x]);
             }
         }
+        // ∂(g_a · (g_b × g_c)) = (g_b × g_c, g_c × g_a, g_a × g_b)
+        for (t, &(k, v)) in self.triples.iter().enumerate() {
+            let coef = self.triple_coef[t];
+            for (i, &c) in v.iter().enumerate() {
+                let e = cross(&g[v[(i + 1) % 3]], &g[v[(i + 2) % 3]]);
+                for x in 0..3 {
+                    fma(&coef, &e[x], &mut jac[k * nv + c][x]);
+                }
+            }
+        }
     }
 
-    /// `ψ` and `ψ'` over the arguments `L I (+ Gᵀ α)` by the expansion, in every lane.
+    /// The lane `l`'s point index (padding lanes repeat the last point).
+    fn lane_points(&self) -> [usize; LANES] {
+        std::array::from_fn(|l| self.first + l.min(self.len - 1))
+    }
+
+    /// The invariants `I_k = Σ_t c_t p_t(g)` in every lane, each primitive with the
+    /// arithmetic of [`Primitive::eval`].
     #[inline]
-    fn arguments_gradient(&self, g: &[[Lane; 3]], alpha: &[f64]) -> (Lane, [Lane; N]) {
+    fn invariants(&self, g: &[[Lane; 3]]) -> [Lane; N] {
         let mut inv = [ZERO; N];
         for (t, &(k, a, b)) in self.terms.iter().enumerate() {
             let d = g[a][0] * g[b][0] + g[a][1] * g[b][1] + g[a][2] * g[b][2];
             inv[k] += d * self.coef[t];
         }
+        for (t, &(k, [a, b, c])) in self.triples.iter().enumerate() {
+            let e = cross(&g[b], &g[c]);
+            let d = g[a][0] * e[0] + g[a][1] * e[1] + g[a][2] * e[2];
+            inv[k] += d * self.triple_coef[t];
+        }
+        inv
+    }
+
+    /// `ψ` and `ψ'` over the arguments `L I (+ Gᵀ α)` by the expansion, in every lane.
+    #[inline]
+    fn arguments_gradient(&self, g: &[[Lane; 3]], alpha: &[f64]) -> (Lane, [Lane; N]) {
+        let inv = self.invariants(g);
         let mut args = match &self.map {
             None => inv,
             Some(m) => {
@@ -803,6 +929,15 @@ impl<const N: usize> Block<N> {
                 let (ga, gb) = (g[a][x], g[b][x]);
                 fma(&s, &gb, &mut grad[a][x]);
                 fma(&s, &ga, &mut grad[b][x]);
+            }
+        }
+        for (t, &(k, v)) in self.triples.iter().enumerate() {
+            let s = self.triple_coef[t] * d1[k];
+            for (i, &c) in v.iter().enumerate() {
+                let e = cross(&g[v[(i + 1) % 3]], &g[v[(i + 2) % 3]]);
+                for x in 0..3 {
+                    fma(&s, &e[x], &mut grad[c][x]);
+                }
             }
         }
     }

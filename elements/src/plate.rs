@@ -4,6 +4,7 @@ use crate::kirchhoff::{CurvatureMeasure, Kirchhoff, KirchhoffMembrane, Parts};
 use ancf_core::element::{AncfElement, EnergyModel};
 use ancf_core::geometry::StripLengths;
 use ancf_core::interpolation::Interpolation;
+use ancf_core::lanes::DualBatch;
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::Vector3;
 use ancf_core::quadrature::{CellRule, RuleKind};
@@ -64,6 +65,61 @@ impl ThinPlateOptions {
     }
 }
 
+/// A Kirchhoff term with its lane-batched forces and tangents ([`DualBatch`]: the invariants
+/// with their triple products, the chain rule and the tangent eight integration points at a
+/// time, the density on compact duals per point). Everything else — energy, the oracle,
+/// the point-by-point paths, stress recovery — is the term's, through [`Deref`](std::ops::Deref).
+#[derive(Clone, Debug)]
+pub struct KirchhoffTerm<I: Interpolation> {
+    term: Term<I, Kirchhoff, 6>,
+    batch: Option<DualBatch<6>>,
+}
+
+impl<I: Interpolation> KirchhoffTerm<I> {
+    /// The term with its batch.
+    pub fn new(term: Term<I, Kirchhoff, 6>) -> Self {
+        let batch = DualBatch::new(term.density(), term.points(), term.n_vec(), I::N_SHAPE);
+        Self { term, batch }
+    }
+
+    /// The term.
+    pub fn term(&self) -> &Term<I, Kirchhoff, 6> {
+        &self.term
+    }
+
+    /// The lane-batched evaluation, if the term has one.
+    pub fn batch(&self) -> Option<&DualBatch<6>> {
+        self.batch.as_ref()
+    }
+
+    /// Internal forces `Q = ∂W/∂q` by the fast path, accumulated into `f`; returns `W`
+    /// ([`Term::add_force`], lane-batched).
+    pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        let t = &self.term;
+        match &self.batch {
+            Some(b) => b.add_force(t.density(), t.points(), q, f),
+            None => t.add_force(q, f),
+        }
+    }
+
+    /// Forces and the upper block triangle of the tangent by the fast path, accumulated;
+    /// returns `W` ([`Term::add_force_tangent_upper`], lane-batched).
+    pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        let t = &self.term;
+        match &self.batch {
+            Some(b) => b.add_force_tangent(t.density(), t.points(), q, f, k),
+            None => t.add_force_tangent_upper(q, f, k),
+        }
+    }
+}
+
+impl<I: Interpolation> std::ops::Deref for KirchhoffTerm<I> {
+    type Target = Term<I, Kirchhoff, 6>;
+    fn deref(&self) -> &Self::Target {
+        &self.term
+    }
+}
+
 /// The Kirchhoff energy of a thin plate: one term when membrane and bending share a rule,
 /// two terms otherwise.
 // One model per element, both variants a few hundred bytes: boxing would add an indirection
@@ -72,9 +128,9 @@ impl ThinPlateOptions {
 #[derive(Clone, Debug)]
 pub enum KirchhoffModel<I: Interpolation> {
     /// Membrane and bending on one rule.
-    Combined(Term<I, Kirchhoff, 6>),
+    Combined(KirchhoffTerm<I>),
     /// Membrane and bending on their own rules.
-    Split(Term<I, KirchhoffMembrane, 3>, Term<I, Kirchhoff, 6>),
+    Split(Term<I, KirchhoffMembrane, 3>, KirchhoffTerm<I>),
 }
 
 impl<I: Interpolation> EnergyModel<I> for KirchhoffModel<I> {
@@ -175,7 +231,7 @@ pub fn thin_plate_on_strips<I: Interpolation>(
         parts,
     };
     let model = if options.membrane_rule == options.bending_rule {
-        KirchhoffModel::Combined(Term::with_strips_or_new(
+        KirchhoffModel::Combined(KirchhoffTerm::new(Term::with_strips_or_new(
             kirchhoff(Parts {
                 membrane: true,
                 bending: true,
@@ -184,7 +240,7 @@ pub fn thin_plate_on_strips<I: Interpolation>(
             half,
             strips.as_ref(),
             &q0,
-        )?)
+        )?))
     } else {
         KirchhoffModel::Split(
             Term::with_strips_or_new(
@@ -194,7 +250,7 @@ pub fn thin_plate_on_strips<I: Interpolation>(
                 strips.as_ref(),
                 &q0,
             )?,
-            Term::with_strips_or_new(
+            KirchhoffTerm::new(Term::with_strips_or_new(
                 kirchhoff(Parts {
                     membrane: false,
                     bending: true,
@@ -203,7 +259,7 @@ pub fn thin_plate_on_strips<I: Interpolation>(
                 half,
                 strips.as_ref(),
                 &q0,
-            )?,
+            )?),
         )
     };
     let name = format!(
