@@ -502,7 +502,7 @@ impl<const N: usize> Batch<N> {
         let lanes_rows = LANES * rows;
         let right_f: &[f64] = bytemuck::cast_slice(&right);
         if gemm {
-            self.add_gemm_product(right_f, rows, k);
+            self.add_gemm_product(right_f, bytemuck::cast_slice(&self.shape_rows), lanes_rows, k);
         } else {
             // K = Σ_p G_pᵀ P_p, one product over all points, plus S ⊗ I₃
             let mut kfull = vec![0.0; ndof * ndof];
@@ -538,18 +538,17 @@ impl<const N: usize> Batch<N> {
         Some(energy)
     }
 
-    /// The GEMM accumulation's product and scatter: `K_all = B U` (the shape rows times the
-    /// rows `U` of [`Batch::gemm_rows`], `rows` of them per lane), added to the upper block
-    /// triangle of `k`.
-    fn add_gemm_product(&self, right_f: &[f64], rows: usize, k: &mut [f64]) {
+    /// The GEMM accumulation's product and scatter: `K_all = B U` of the rows `U` of
+    /// [`Batch::gemm_rows`] (row-major `6 ns × inner`) and the shape rows `B` (`b`,
+    /// column-major `inner × ns`), added to the upper block triangle of `k`.
+    fn add_gemm_product(&self, right_f: &[f64], b: &[f64], inner: usize, k: &mut [f64]) {
         let ns = self.ns;
         let ndof = 3 * ns;
-        let lanes_rows = LANES * rows;
+        let lanes_rows = inner;
         // K_all = B U: K_ab[I, J] at I · 6ns + J · 6 + ab (both triangles: the
         // components a < b give K[3I + b, 3J + a] = K_ab[J, I])
         let width = 6 * ns;
         let mut kall = vec![0.0; ns * width];
-        let b: &[f64] = bytemuck::cast_slice(&self.shape_rows);
         // as K_allᵀ = Uᵀ Bᵀ (the same memory): the long dimension 6 ns is the rows of the
         // product, which the GEMM's kernels tile (few rows pad its panels)
         matmul(
@@ -602,72 +601,33 @@ impl<const N: usize> Batch<N> {
             d1,
             d2,
         } = at;
-        let (nv, ns, na) = (nv.n(), self.ns, self.n_alpha);
+        let (ns, na) = (self.ns, self.n_alpha);
         let w = block.weight;
-        // ∂I_k/∂g_c, and E_lc = Σ_k ψ_kl ∂I_k/∂g_c
-        block.invariant_jacobian(g, nv, jac);
-        for l in 0..N {
-            for c in 0..nv {
-                let mut acc = [ZERO; 3];
-                for kk in 0..N {
-                    for x in 0..3 {
-                        fma(&d2[kk][l], &jac[kk * nv + c][x], &mut acc[x]);
-                    }
-                }
-                e_lc[l * nv + c] = acc;
-            }
-        }
-        // w H_cd[a, b] at ((c nv + d) 6 + ab)
-        for c in 0..nv {
-            for d in 0..nv {
-                for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
-                    let mut acc = ZERO;
-                    for l in 0..N {
-                        fma(&e_lc[l * nv + c][a], &jac[l * nv + d][b], &mut acc);
-                    }
-                    hcd[(c * nv + d) * 6 + ab] = acc;
-                }
-            }
-        }
-        for (t, &(kk, a, b)) in block.terms.iter().enumerate() {
-            let s = block.coef[t] * d1[kk];
-            for (c, d) in [(a, b), (b, a)] {
-                for ab in [0, 3, 5] {
-                    hcd[(c * nv + d) * 6 + ab] += s;
-                }
-            }
-        }
-        // ∂²(g_a · (g_b × g_c)): the blocks (a, b) = −[g_c]×, (a, c) = [g_b]×,
-        // (b, c) = −[g_a]× and their transposes (upper components (0,1), (0,2), (1,2) of
-        // s [v]×: −s v₂, s v₁, −s v₀)
-        for (t, &(kk, [a, b, c])) in block.triples.iter().enumerate() {
-            let s = block.triple_coef[t] * d1[kk];
-            let ms = -s;
-            for (x, y, v, m) in [(a, b, c, ms), (b, a, c, s), (a, c, b, s), (c, a, b, ms), (b, c, a, ms), (c, b, a, s)] {
-                let h = &mut hcd[(x * nv + y) * 6..];
-                fma(&m, &(-g[v][2]), &mut h[1]);
-                fma(&m, &g[v][1], &mut h[2]);
-                fma(&m, &(-g[v][0]), &mut h[4]);
-            }
-        }
-        for h in hcd.iter_mut() {
-            *h *= w;
-        }
-        // U: for each vector c, the six components of a column J at once (the 6 nv entries
-        // of w H_c· stay in registers, each shape value is loaded once)
+        block.kinematic_hessian(nv, g, d1, d2, (&mut *jac, &mut *e_lc, &mut *hcd));
+        let nv = nv.n();
+        // U: for each vector c, the components of a column J at once (the entries of w H_c·
+        // stay in registers, each shape value is loaded once per group): all six with the
+        // 32 registers of AVX-512, three at a time with the 16 of SSE2/AVX (an eight-lane
+        // value takes two or four of them; six accumulators would spill)
+        #[cfg(target_feature = "avx512f")]
+        const GROUP: usize = 6;
+        #[cfg(not(target_feature = "avx512f"))]
+        const GROUP: usize = 3;
         let at = bi * nv;
         for c in 0..nv {
             let hc = &hcd[c * nv * 6..(c + 1) * nv * 6];
-            for j in 0..ns {
-                let mut acc = [ZERO; 6];
-                for d in 0..nv {
-                    let bdj = block.b[d * ns + j];
-                    for (ab, u) in acc.iter_mut().enumerate() {
-                        fma(&hc[d * 6 + ab], &bdj, u);
+            for g0 in (0..6).step_by(GROUP) {
+                for j in 0..ns {
+                    let mut acc = [ZERO; GROUP];
+                    for d in 0..nv {
+                        let bdj = block.b[d * ns + j];
+                        for (ab, u) in acc.iter_mut().enumerate() {
+                            fma(&hc[d * 6 + g0 + ab], &bdj, u);
+                        }
                     }
-                }
-                for (ab, u) in acc.iter().enumerate() {
-                    right[(j * 6 + ab) * rows + at + c] = *u;
+                    for (ab, u) in acc.iter().enumerate() {
+                        right[(j * 6 + g0 + ab) * rows + at + c] = *u;
+                    }
                 }
             }
         }
@@ -813,6 +773,71 @@ impl Count for usize {
 const COMPONENTS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
 
 impl<const N: usize> Block<N> {
+    /// `w H_cd[a, b]` at `hcd[(c nv + d) 6 + ab]` (components `a ≤ b`): the kinematic
+    /// Hessian blocks `H_cd = Σ_kl ψ''_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ + Σ_k ψ'_k ∂²I_k/∂g_c∂g_d`
+    /// in every lane, with `∂I_k/∂g_c` in `jac` and `E_lc = Σ_k ψ''_kl ∂I_k/∂g_c` in `e_lc`.
+    #[inline(always)]
+    fn kinematic_hessian<V: Count>(
+        &self,
+        nv: V,
+        g: &[[Lane; 3]],
+        d1: &[Lane; N],
+        d2: &[[Lane; N]; N],
+        (jac, e_lc, hcd): (&mut [[Lane; 3]], &mut [[Lane; 3]], &mut [Lane]),
+    ) {
+        let nv = nv.n();
+        let w = self.weight;
+        // ∂I_k/∂g_c, and E_lc = Σ_k ψ_kl ∂I_k/∂g_c
+        self.invariant_jacobian(g, nv, jac);
+        for l in 0..N {
+            for c in 0..nv {
+                let mut acc = [ZERO; 3];
+                for kk in 0..N {
+                    for x in 0..3 {
+                        fma(&d2[kk][l], &jac[kk * nv + c][x], &mut acc[x]);
+                    }
+                }
+                e_lc[l * nv + c] = acc;
+            }
+        }
+        // w H_cd[a, b] at ((c nv + d) 6 + ab)
+        for c in 0..nv {
+            for d in 0..nv {
+                for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
+                    let mut acc = ZERO;
+                    for l in 0..N {
+                        fma(&e_lc[l * nv + c][a], &jac[l * nv + d][b], &mut acc);
+                    }
+                    hcd[(c * nv + d) * 6 + ab] = acc;
+                }
+            }
+        }
+        for (t, &(kk, a, b)) in self.terms.iter().enumerate() {
+            let s = self.coef[t] * d1[kk];
+            for (c, d) in [(a, b), (b, a)] {
+                for ab in [0, 3, 5] {
+                    hcd[(c * nv + d) * 6 + ab] += s;
+                }
+            }
+        }
+        // ∂²(g_a · (g_b × g_c)): the blocks (a, b) = −[g_c]×, (a, c) = [g_b]×,
+        // (b, c) = −[g_a]× and their transposes (upper components (0,1), (0,2), (1,2) of
+        // s [v]×: −s v₂, s v₁, −s v₀)
+        for (t, &(kk, [a, b, c])) in self.triples.iter().enumerate() {
+            let s = self.triple_coef[t] * d1[kk];
+            let ms = -s;
+            for (x, y, v, m) in [(a, b, c, ms), (b, a, c, s), (a, c, b, s), (c, a, b, ms), (b, c, a, ms), (c, b, a, s)] {
+                let h = &mut hcd[(x * nv + y) * 6..];
+                fma(&m, &(-g[v][2]), &mut h[1]);
+                fma(&m, &g[v][1], &mut h[2]);
+                fma(&m, &(-g[v][0]), &mut h[4]);
+            }
+        }
+        for h in hcd.iter_mut() {
+            *h *= w;
+        }
+    }
+
     /// `∂I_k/∂g_c` at `jac[k · nv + c]`: `c_t g_b` for `g_a`, `c_t g_a` for `g_b`.
     #[inline]
     fn invariant_jacobian(&self, g: &[[Lane; 3]], nv: usize, jac: &mut [[Lane; 3]]) {

@@ -27,11 +27,28 @@ use crate::point::TermPoint;
 use crate::scratch;
 use crate::smalldual::{Grad, Hyper};
 
+/// Blocks of at most this many real points compute their GEMM rows point by point
+/// (eight-lane arithmetic on one or two points costs more than the scalar rows).
+const SCALAR_ROWS: usize = 2;
+
+thread_local! {
+    /// The packed GEMM rows `U` of the tangent, reused across evaluations on a thread.
+    static ROWS: std::cell::RefCell<Vec<Vec<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// The lane-batched forces and tangents of a term with a general density (see the module
 /// docs); the term's points are passed to every evaluation (the batch holds only the shape
 /// rows by lane).
 #[derive(Clone, Debug)]
-pub struct DualBatch<const N: usize>(Batch<N>);
+pub struct DualBatch<const N: usize> {
+    batch: Batch<N>,
+    /// `B[I, r]` of the GEMM accumulation over the real lanes only, `r = (block, c, lane)`
+    /// with the blocks' `n_vec · len` rows packed: at `I · rows + r` (a term of nine points
+    /// in blocks of eight and one has 9 rows per vector, not 16).
+    shape_rows: Vec<f64>,
+    /// The first packed row of every block.
+    offsets: Vec<usize>,
+}
 
 impl<const N: usize> DualBatch<N> {
     /// The batch of a term's points, if the density qualifies: no linear map of its
@@ -49,7 +66,30 @@ impl<const N: usize> DualBatch<N> {
             return None;
         }
         let blocks = layout(points, n_vec, ns);
-        Some(Self(Batch::of_blocks(ns, n_vec, 0, blocks, None)))
+        let mut offsets = Vec::with_capacity(blocks.len() + 1);
+        offsets.push(0);
+        for block in &blocks {
+            offsets.push(offsets.last().unwrap() + n_vec * block.len);
+        }
+        let rows = *offsets.last().unwrap();
+        let mut shape_rows = vec![0.0; ns * rows];
+        for (block, &off) in blocks.iter().zip(&offsets) {
+            for c in 0..n_vec {
+                for i in 0..ns {
+                    let b = block.b[c * ns + i].to_array();
+                    let at = i * rows + off + c * block.len;
+                    shape_rows[at..at + block.len].copy_from_slice(&b[..block.len]);
+                }
+            }
+        }
+        let mut batch = Batch::of_blocks(ns, n_vec, 0, blocks, None);
+        // (the lane-layout rows of the quadratic path are not used)
+        batch.shape_rows = Vec::new();
+        Some(Self {
+            batch,
+            shape_rows,
+            offsets,
+        })
     }
 
     /// `Q += ∂W/∂q` of the term with `density` and `points` (those the batch was built
@@ -61,7 +101,7 @@ impl<const N: usize> DualBatch<N> {
         q: &[f64],
         f: &mut [f64],
     ) -> f64 {
-        let b = &self.0;
+        let b = &self.batch;
         let (ns, nv) = (b.ns, b.n_vec);
         let mut work = scratch::take(&WORK, 2 * ns + 2 * nv, [ZERO; 3]);
         let (qs, rest) = work.split_at_mut(ns);
@@ -90,9 +130,9 @@ impl<const N: usize> DualBatch<N> {
         f: &mut [f64],
         k: &mut [f64],
     ) -> f64 {
-        let b = &self.0;
+        let b = &self.batch;
         let (ns, nv) = (b.ns, b.n_vec);
-        let rows = b.blocks.len() * nv;
+        let rows = *self.offsets.last().unwrap();
         // (every part but the force sums is overwritten before it is read)
         let mut work = scratch::take_overwritten(&WORK, 2 * ns + 2 * nv + 2 * N * nv, [ZERO; 3]);
         let (qs, rest) = work.split_at_mut(ns);
@@ -102,37 +142,73 @@ impl<const N: usize> DualBatch<N> {
         let (jac, e_lc) = rest.split_at_mut(N * nv);
         force.iter_mut().for_each(|f| *f = [ZERO; 3]);
         splat_coordinates(q, qs);
+        // one block's rows by lane, then the real lanes' packed into `right`
         // (overwritten entirely by the blocks' rows)
-        let mut right = scratch::take_overwritten(&LANE_POOL, rows * 6 * ns, ZERO);
+        let mut block_rows = scratch::take_overwritten(&LANE_POOL, nv * 6 * ns, ZERO);
+        let mut right = scratch::take_overwritten(&ROWS, rows * 6 * ns, 0.0);
         let mut hcd = scratch::take_overwritten(&LANE_POOL, 6 * nv * nv, ZERO);
+        let mut d2 = [[ZERO; N]; N];
         let mut energy = 0.0;
-        for (bi, block) in b.blocks.iter().enumerate() {
+        for (block, &off) in b.blocks.iter().zip(&self.offsets) {
             b.gather(block, qs, g);
-            let (psi, d1, d2) = block.dual_hessian(density, points, &block.invariants(g));
+            let (psi, d1) = block.dual_hessian(density, points, &block.invariants(g), &mut d2);
             energy += (block.weight * psi).reduce_add();
             b.accumulate(block, g, &d1, grad, force);
             let at = GemmRows {
                 block,
-                bi,
-                rows,
+                bi: 0,
+                rows: nv,
                 g,
                 d1: &d1,
                 d2: &d2,
             };
             let scratch = (&mut *jac, &mut *e_lc, &mut hcd[..]);
+            let len = block.len;
+            if len <= SCALAR_ROWS {
+                // a remainder of one or two points (nine points: eight and one): the
+                // kinematic Hessian by lane, the rows U point by point
+                block.kinematic_hessian(nv, g, &d1, &d2, scratch);
+                let h: &[f64] = bytemuck::cast_slice(&hcd);
+                for l in 0..len {
+                    let bp = &points[block.first + l].b;
+                    for c in 0..nv {
+                        let col = off + c * len + l;
+                        for j in 0..ns {
+                            let mut acc = [0.0; 6];
+                            for d in 0..nv {
+                                let bdj = bp[d * ns + j];
+                                for (ab, u) in acc.iter_mut().enumerate() {
+                                    *u += h[((c * nv + d) * 6 + ab) * LANES + l] * bdj;
+                                }
+                            }
+                            for (ab, u) in acc.iter().enumerate() {
+                                right[(j * 6 + ab) * rows + col] = *u;
+                            }
+                        }
+                    }
+                }
+                continue;
+            }
             // (the thin plates' five vectors r_x, r_y, r_xx, r_yy, r_xy unrolled)
             if nv == 5 {
-                b.gemm_rows(Fixed::<5>, at, scratch, &mut right, None);
+                b.gemm_rows(Fixed::<5>, at, scratch, &mut block_rows, None);
             } else {
-                b.gemm_rows(nv, at, scratch, &mut right, None);
+                b.gemm_rows(nv, at, scratch, &mut block_rows, None);
+            }
+            for (r, lanes) in block_rows.chunks_exact(nv).enumerate() {
+                let out = &mut right[r * rows + off..][..nv * len];
+                for (c, u) in lanes.iter().enumerate() {
+                    out[c * len..(c + 1) * len].copy_from_slice(&u.as_array()[..len]);
+                }
             }
         }
         reduce_forces(force, f);
         scratch::give(&WORK, work);
-        b.add_gemm_product(bytemuck::cast_slice(&right), rows, k);
-        for v in [hcd, right] {
+        b.add_gemm_product(&right, &self.shape_rows, rows, k);
+        for v in [hcd, block_rows] {
             scratch::give(&LANE_POOL, v);
         }
+        scratch::give(&ROWS, right);
         energy
     }
 }
@@ -170,32 +246,37 @@ impl<const N: usize> Block<N> {
     }
 
     /// `ψ`, `ψ'` and `ψ''` over the invariants in every real lane, on second-order compact
-    /// duals (zero in padding lanes).
+    /// duals (zero in padding lanes); `ψ''` written into `d2`.
     #[inline]
     fn dual_hessian<Den: Density<N>>(
         &self,
         density: &Den,
         points: &[TermPoint<Den::Point>],
         inv: &[Lane; N],
-    ) -> (Lane, [Lane; N], [[Lane; N]; N]) {
+        d2: &mut [[Lane; N]; N],
+    ) -> (Lane, [Lane; N]) {
         let x = self.lane_arguments(inv);
         let mut psi = [0.0; LANES];
         let mut d1 = [[0.0; LANES]; N];
-        let mut d2 = [[[0.0; LANES]; N]; N];
+        // ψ''_km in lane l at (k N + m) LANES + l (a lane is eight contiguous f64)
+        let h2: &mut [f64] = bytemuck::cast_slice_mut(d2.as_flattened_mut());
+        if self.len < LANES {
+            h2.fill(0.0);
+        }
         for l in 0..self.len {
             let v = density.density(
                 &Hyper::seed(std::array::from_fn(|k| x[k][l])),
                 &points[self.first + l].point,
             );
             psi[l] = v.re;
-            let h = v.hessian();
             for k in 0..N {
                 d1[k][l] = v.grad[k];
+                // (the stored upper triangle, mirrored)
                 for m in 0..N {
-                    d2[k][m][l] = h[k][m];
+                    h2[(k * N + m) * LANES + l] = if m >= k { v.hess[k][m] } else { v.hess[m][k] };
                 }
             }
         }
-        (Lane::new(psi), d1.map(Lane::new), d2.map(|r| r.map(Lane::new)))
+        (Lane::new(psi), d1.map(Lane::new))
     }
 }
