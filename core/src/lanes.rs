@@ -95,6 +95,8 @@ struct Block<const N: usize> {
     triples: Vec<(usize, [usize; 3])>,
     /// Their `c_t` by lane.
     triple_coef: Vec<Lane>,
+    /// For every vector `c`, the invariants `k` whose terms use it (ascending).
+    touching: Vec<Vec<usize>>,
     /// The linear map `L` (none: the arguments are the invariants).
     map: Option<Box<[[Lane; N]; N]>>,
     /// The expansion: centre `â`, `ψ̂`, `ψ̂'`, `ψ̂''`.
@@ -219,6 +221,16 @@ fn layout<P, const N: usize>(points: &[TermPoint<P>], n_vec: usize, ns: usize) -
             enhancement: Vec::new(),
             pulled: Box::new([[ZERO; N]; N]),
             invariant_alpha: Vec::new(),
+            touching: (0..n_vec)
+                .map(|c| {
+                    (0..N)
+                        .filter(|&k| {
+                            dots.iter().any(|&(kk, a, b)| kk == k && (a == c || b == c))
+                                || triples.iter().any(|&(kk, v)| kk == k && v.contains(&c))
+                        })
+                        .collect()
+                })
+                .collect(),
             terms: dots,
             triples,
         });
@@ -439,6 +451,7 @@ impl<const N: usize> Batch<N> {
                     g,
                     d1: &d1,
                     d2,
+                    sparse: false,
                 };
                 let scratch = (&mut *jac, &mut *e_lc, &mut hcd[..]);
                 if nv == 3 {
@@ -600,10 +613,11 @@ impl<const N: usize> Batch<N> {
             g,
             d1,
             d2,
+            sparse,
         } = at;
         let (ns, na) = (self.ns, self.n_alpha);
         let w = block.weight;
-        block.kinematic_hessian(nv, g, d1, d2, (&mut *jac, &mut *e_lc, &mut *hcd));
+        block.kinematic_hessian(nv, g, d1, d2, (&mut *jac, &mut *e_lc, &mut *hcd), sparse);
         let nv = nv.n();
         // U: for each vector c, the components of a column J at once (the entries of w H_c·
         // stay in registers, each shape value is loaded once per group): all six with the
@@ -744,6 +758,8 @@ struct GemmRows<'a, const N: usize> {
     d1: &'a [Lane; N],
     /// `∂²ψ/∂I∂I` (the block's constant `Lᵀψ̂''L` for a quadratic density).
     d2: &'a [[Lane; N]; N],
+    /// Sum over the invariants touching each vector only ([`Block::kinematic_hessian`]).
+    sparse: bool,
 }
 
 /// A loop count: a compile-time constant ([`Fixed`]) or a run-time `usize`, so that one
@@ -775,7 +791,9 @@ const COMPONENTS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2),
 impl<const N: usize> Block<N> {
     /// `w H_cd[a, b]` at `hcd[(c nv + d) 6 + ab]` (components `a ≤ b`): the kinematic
     /// Hessian blocks `H_cd = Σ_kl ψ''_kl (∂I_k/∂g_c)(∂I_l/∂g_d)ᵀ + Σ_k ψ'_k ∂²I_k/∂g_c∂g_d`
-    /// in every lane, with `∂I_k/∂g_c` in `jac` and `E_lc = Σ_k ψ''_kl ∂I_k/∂g_c` in `e_lc`.
+    /// in every lane, with `∂I_k/∂g_c` in `jac` and `E_lc = Σ_k ψ''_kl ∂I_k/∂g_c` in `e_lc`;
+    /// `sparse`: the sums run over the invariants that touch each vector only (the same
+    /// sums without their vanishing terms; the dense loops unroll better when all touch all).
     #[inline(always)]
     fn kinematic_hessian<V: Count>(
         &self,
@@ -784,31 +802,63 @@ impl<const N: usize> Block<N> {
         d1: &[Lane; N],
         d2: &[[Lane; N]; N],
         (jac, e_lc, hcd): (&mut [[Lane; 3]], &mut [[Lane; 3]], &mut [Lane]),
+        sparse: bool,
     ) {
         let nv = nv.n();
         let w = self.weight;
         // ∂I_k/∂g_c, and E_lc = Σ_k ψ_kl ∂I_k/∂g_c
         self.invariant_jacobian(g, nv, jac);
-        for l in 0..N {
-            for c in 0..nv {
-                let mut acc = [ZERO; 3];
-                for kk in 0..N {
-                    for x in 0..3 {
-                        fma(&d2[kk][l], &jac[kk * nv + c][x], &mut acc[x]);
+        match sparse {
+            false => {
+                for l in 0..N {
+                    for c in 0..nv {
+                        let mut acc = [ZERO; 3];
+                        for kk in 0..N {
+                            for x in 0..3 {
+                                fma(&d2[kk][l], &jac[kk * nv + c][x], &mut acc[x]);
+                            }
+                        }
+                        e_lc[l * nv + c] = acc;
                     }
                 }
-                e_lc[l * nv + c] = acc;
-            }
-        }
-        // w H_cd[a, b] at ((c nv + d) 6 + ab)
-        for c in 0..nv {
-            for d in 0..nv {
-                for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
-                    let mut acc = ZERO;
-                    for l in 0..N {
-                        fma(&e_lc[l * nv + c][a], &jac[l * nv + d][b], &mut acc);
+                // w H_cd[a, b] at ((c nv + d) 6 + ab)
+                for c in 0..nv {
+                    for d in 0..nv {
+                        for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
+                            let mut acc = ZERO;
+                            for l in 0..N {
+                                fma(&e_lc[l * nv + c][a], &jac[l * nv + d][b], &mut acc);
+                            }
+                            hcd[(c * nv + d) * 6 + ab] = acc;
+                        }
                     }
-                    hcd[(c * nv + d) * 6 + ab] = acc;
+                }
+            }
+            true => {
+                // the same sums over the invariants that touch the vector only (the others'
+                // ∂I_k/∂g_c vanish): the thin plate's r_αβ enter one invariant each
+                for l in 0..N {
+                    for c in 0..nv {
+                        let mut acc = [ZERO; 3];
+                        for &kk in &self.touching[c] {
+                            for x in 0..3 {
+                                fma(&d2[kk][l], &jac[kk * nv + c][x], &mut acc[x]);
+                            }
+                        }
+                        e_lc[l * nv + c] = acc;
+                    }
+                }
+                for c in 0..nv {
+                    for d in 0..nv {
+                        let td = &self.touching[d];
+                        for (ab, &(a, b)) in COMPONENTS.iter().enumerate() {
+                            let mut acc = ZERO;
+                            for &l in td {
+                                fma(&e_lc[l * nv + c][a], &jac[l * nv + d][b], &mut acc);
+                            }
+                            hcd[(c * nv + d) * 6 + ab] = acc;
+                        }
+                    }
                 }
             }
         }

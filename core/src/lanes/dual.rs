@@ -161,13 +161,14 @@ impl<const N: usize> DualBatch<N> {
                 g,
                 d1: &d1,
                 d2: &d2,
+                sparse: true,
             };
             let scratch = (&mut *jac, &mut *e_lc, &mut hcd[..]);
             let len = block.len;
             if len <= SCALAR_ROWS {
                 // a remainder of one or two points (nine points: eight and one): the
                 // kinematic Hessian by lane, the rows U point by point
-                block.kinematic_hessian(nv, g, &d1, &d2, scratch);
+                block.kinematic_hessian(nv, g, &d1, &d2, scratch, true);
                 let h: &[f64] = bytemuck::cast_slice(&hcd);
                 for l in 0..len {
                     let bp = &points[block.first + l].b;
@@ -197,8 +198,15 @@ impl<const N: usize> DualBatch<N> {
             }
             for (r, lanes) in block_rows.chunks_exact(nv).enumerate() {
                 let out = &mut right[r * rows + off..][..nv * len];
-                for (c, u) in lanes.iter().enumerate() {
-                    out[c * len..(c + 1) * len].copy_from_slice(&u.as_array()[..len]);
+                if len == LANES {
+                    // (fixed-size copies, inlined: not a library call per vector)
+                    for (o, u) in out.chunks_exact_mut(LANES).zip(lanes) {
+                        o.copy_from_slice(u.as_array());
+                    }
+                } else {
+                    for (c, u) in lanes.iter().enumerate() {
+                        out[c * len..(c + 1) * len].copy_from_slice(&u.as_array()[..len]);
+                    }
                 }
             }
         }
