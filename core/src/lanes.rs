@@ -130,6 +130,8 @@ thread_local! {
     /// arrays, reused across evaluations on a thread ([`crate::scratch`]).
     static WORK: std::cell::RefCell<Vec<Vec<[Lane; 3]>>> = const { std::cell::RefCell::new(Vec::new()) };
     static LANE_POOL: std::cell::RefCell<Vec<Vec<Lane>>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// The GEMM accumulation's product `K_all`.
+    static PRODUCT: std::cell::RefCell<Vec<Vec<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// `qs[I] = q_I` in every lane.
@@ -561,7 +563,8 @@ impl<const N: usize> Batch<N> {
         // K_all = B U: K_ab[I, J] at I · 6ns + J · 6 + ab (both triangles: the
         // components a < b give K[3I + b, 3J + a] = K_ab[J, I])
         let width = 6 * ns;
-        let mut kall = vec![0.0; ns * width];
+        // (overwritten by the product)
+        let mut kall = scratch::take_overwritten(&PRODUCT, ns * width, 0.0);
         // as K_allᵀ = Uᵀ Bᵀ (the same memory): the long dimension 6 ns is the rows of the
         // product, which the GEMM's kernels tile (few rows pad its panels)
         matmul(
@@ -589,6 +592,7 @@ impl<const N: usize> Batch<N> {
                 }
             }
         }
+        scratch::give(&PRODUCT, kall);
     }
 
     /// One block's rows of the GEMM accumulation: `U_ab[(p, c), J] = w Σ_d H_cd[a, b] b_dJ`
