@@ -880,7 +880,14 @@ impl<const N: usize> Block<N> {
         for (t, &(kk, [a, b, c])) in self.triples.iter().enumerate() {
             let s = self.triple_coef[t] * d1[kk];
             let ms = -s;
-            for (x, y, v, m) in [(a, b, c, ms), (b, a, c, s), (a, c, b, s), (c, a, b, ms), (b, c, a, ms), (c, b, a, s)] {
+            for (x, y, v, m) in [
+                (a, b, c, ms),
+                (b, a, c, s),
+                (a, c, b, s),
+                (c, a, b, ms),
+                (b, c, a, ms),
+                (c, b, a, s),
+            ] {
                 let h = &mut hcd[(x * nv + y) * 6..];
                 fma(&m, &(-g[v][2]), &mut h[1]);
                 fma(&m, &g[v][1], &mut h[2]);

@@ -10,14 +10,17 @@
 //! are `<element>/gauss<n>/<path>/<what>`:
 //!
 //! * `fast/Q`, `fast/Q+K`: the library's fast path, [`Element::internal_force`] and
-//!   [`Element::force_and_tangent`] (AD of the density over its six invariants, carried to the
-//!   kinematic vectors, then the Kronecker accumulation of [`Term::drive`]);
+//!   [`Element::force_and_tangent`]: the lane-batched evaluation of `ancf_core::lanes`
+//!   (`DualBatch`: kinematic vectors, invariants with their triple products, the chain rule
+//!   and the kinematic Hessian blocks eight points at a time, the density on compact duals
+//!   over its six invariants per point, the tangent as one GEMM over all points);
 //! * `hand/Q`, `hand/Q+K`: the speed-of-light reference, the *same* [`Term::drive`]
 //!   accumulation (and the same zeroing, block mirroring and finiteness checks as the
 //!   element) fed by a kernel whose gradient and Hessian of `ψ` with respect to the kinematic
 //!   vectors `g = [r_x, r_y, r_xx, r_yy, r_xy]` were derived by hand (see [`hand_kernel`]).
-//!   Only the derivative computation differs from `fast`, so `fast/hand` is the overhead of
-//!   the generic AD kernel over the best one can do for this density;
+//!   `fast/hand` compares the generic AD path, batched, with the best one can do for this
+//!   density point by point (the element's point-by-point AD path is
+//!   `EnergyModel::add_force_tangent_pointwise`, through the same [`Term::drive`] as `hand`);
 //! * `oracle/Q+K`: [`ancf_core::oracle::oracle`] (second-order duals over all element
 //!   coordinates; energy, gradient and Hessian in one call, including its big-stack thread
 //!   spawn). The oracle has no force-only entry: `oracle/Q` is its gradient-only analogue,
@@ -34,8 +37,8 @@
 //!
 //! # Why the hand kernel is here
 //!
-//! It is the reference the fast path is judged against (target: `fast/Q+K` within 1.5× of
-//! `hand/Q+K` and ≥ 50× faster than `oracle/Q+K` with 3×3 Gauss). It lives only in this
+//! It is the reference the fast path is judged against (target: `fast/Q+K` at most
+//! `hand/Q+K`, issue 16, and ≥ 50× faster than `oracle/Q+K` with 3×3 Gauss). It lives only in this
 //! benchmark, never in the library: the library's energies are written once over dual
 //! numbers. Before anything is timed, the setup checks that the hand kernel's `Q` and `K`
 //! agree with the fast path (and the fast path with the oracle) within `1e-10` relative
@@ -434,6 +437,10 @@ where
     let w_hand = hand_force_tangent(term, q, &mut f_hand, &mut k_hand);
     let mut f_hand_only = vec![0.0; n];
     hand_force(term, q, &mut f_hand_only);
+    // the element's point-by-point AD path (what the batched fast path replaces)
+    let (mut f_pw, mut k_pw) = (vec![0.0; n], vec![0.0; n * n]);
+    let w_pw = el.model().add_force_tangent_pointwise(q, &mut f_pw, &mut k_pw);
+    mirror_upper_blocks(&mut k_pw, I::N_SHAPE);
     let (w_or, f_or, k_or) = oracle(el, q);
     let (w_org, f_org) = oracle_gradient(el, q);
 
@@ -445,6 +452,9 @@ where
             "hand Q (force only) vs fast",
             rel_max_diff(&f_hand_only, &f_fast_only),
         ),
+        ("fast W vs pointwise", (w_fast - w_pw).abs() / w_pw.abs()),
+        ("fast Q vs pointwise", rel_max_diff(&f_fast, &f_pw)),
+        ("fast K vs pointwise", rel_max_diff(&k_fast, &k_pw)),
         ("fast W vs oracle", (w_fast - w_or).abs() / w_or.abs()),
         ("fast Q vs oracle", rel_max_diff(&f_fast, &f_or)),
         ("fast K vs oracle", rel_max_diff(&k_fast, &k_or)),

@@ -275,3 +275,83 @@ pub fn thin_plate_on_strips<I: Interpolation>(
         None => element,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Thin36C0, Thin36C1, Thin48C1};
+    use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
+    use ancf_core::quadrature::RuleKind;
+
+    /// `max |a − b| / max |b|`.
+    fn rel_max_diff(a: &[f64], b: &[f64]) -> f64 {
+        let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
+    }
+
+    /// The lane-batched forces and tangent equal the point-by-point ones (the same
+    /// derivatives, summed in another order) on a distorted, bent element: nine points (a
+    /// block of eight and a one-point remainder), 25 points, and a split membrane rule.
+    fn batched_equals_pointwise<I: Interpolation>(options: ThinPlateOptions) {
+        let (l, w, h) = (0.9, 1.1, 0.05);
+        let quad = BilinearQuad {
+            corners: [
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(l * 1.03, w * 0.02, 0.0),
+                Vector3::new(l * 0.98, w * 1.04, 0.01),
+                Vector3::new(-l * 0.02, w * 0.97, 0.0),
+            ],
+            half_thickness: 0.5 * h,
+        };
+        let q0 = nodal_coordinates::<I, _>(&quad, [0.5 * l, 0.5 * w, 0.5 * h]);
+        let q: Vec<f64> = q0
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x + 0.03 * (1.7 * i as f64).sin())
+            .collect();
+        let material = Elastic::new(1e7, 0.3, 0.0).unwrap();
+        let el = thin_plate::<I>(material, h, l, w, q0, options).unwrap();
+        let model = el.model();
+        let terms: Vec<&KirchhoffTerm<I>> = match model {
+            KirchhoffModel::Combined(t) => vec![t],
+            KirchhoffModel::Split(_, b) => vec![b],
+        };
+        assert!(
+            terms.iter().all(|t| t.batch().is_some()),
+            "{}: not batched",
+            I::NAME
+        );
+        let n = 3 * I::N_SHAPE;
+        let (mut f, mut k, mut fp, mut kp) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n], vec![0.0; n * n]);
+        let wb = model.add_force_tangent_upper(&q, &mut f, &mut k);
+        let wp = model.add_force_tangent_pointwise(&q, &mut fp, &mut kp);
+        let mut fq = vec![0.0; n];
+        let wq = model.add_force(&q, &mut fq);
+        // round-off of the reordered sums over the points and of the GEMM: a few ulps of
+        // the largest entry (measured ≤ 1e-14)
+        let tol = 1e-12;
+        assert!((wb - wp).abs() <= tol * wp.abs() && (wq - wp).abs() <= tol * wp.abs());
+        for (what, e) in [
+            ("Q", rel_max_diff(&f, &fp)),
+            ("Q (force only)", rel_max_diff(&fq, &fp)),
+            ("K", rel_max_diff(&k, &kp)),
+        ] {
+            assert!(
+                e <= tol,
+                "{} {options:?}: batched {what} differs by {e:e}",
+                I::NAME
+            );
+        }
+    }
+
+    #[test]
+    fn batched_kirchhoff_terms_equal_the_pointwise_ones() {
+        batched_equals_pointwise::<Thin48C1>(ThinPlateOptions::gauss(3));
+        batched_equals_pointwise::<Thin36C1>(ThinPlateOptions::gauss(5));
+        batched_equals_pointwise::<Thin36C0>(ThinPlateOptions {
+            membrane_rule: RuleKind::Gauss(2),
+            curvature: CurvatureMeasure::UnitNormal,
+            ..ThinPlateOptions::gauss(3)
+        });
+    }
+}

@@ -21,7 +21,10 @@
 //! the same instruction for eight points, as for the quadratic dot-product terms of the
 //! parent module, whose gather, force rows and GEMM accumulation it shares.
 
-use super::{layout, reduce_forces, splat_coordinates, Batch, Block, Fixed, GemmRows, Lane, LANES, LANE_POOL, WORK, ZERO};
+use super::{
+    layout, reduce_forces, splat_coordinates, Batch, Block, Fixed, GemmRows, Lane, LANES, LANE_POOL, WORK,
+    ZERO,
+};
 use crate::density::Density;
 use crate::point::TermPoint;
 use crate::scratch;
