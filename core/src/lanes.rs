@@ -284,17 +284,16 @@ impl<const N: usize> Batch<N> {
             block.center = std::array::from_fn(|r| by_lane(&|l| ex(l).center[r]));
             block.value = by_lane(&|l| ex(l).value);
             block.gradient = std::array::from_fn(|r| by_lane(&|l| ex(l).gradient[r]));
-            block.hessian = Box::new(std::array::from_fn(|r| {
-                std::array::from_fn(|c| by_lane(&|l| ex(l).hessian[r][c]))
-            }));
+            *block.hessian =
+                std::array::from_fn(|r| std::array::from_fn(|c| by_lane(&|l| ex(l).hessian[r][c])));
             block.enhancement = (0..n_alpha * N)
                 .map(|jk| by_lane(&|l| density.enhancement(&pt(l).point)[jk]))
                 .collect();
-            block.pulled = Box::new(std::array::from_fn(|r| {
+            *block.pulled = std::array::from_fn(|r| {
                 std::array::from_fn(|c| {
                     by_lane(&|l| ex(l).pulled.as_deref().map_or(ex(l).hessian[r][c], |m| m[r][c]))
                 })
-            }));
+            });
             block.invariant_alpha = (0..N * n_alpha)
                 .map(|kj| by_lane(&|l| ex(l).invariant_alpha[kj]))
                 .collect();
