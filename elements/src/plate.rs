@@ -4,6 +4,7 @@ use crate::kirchhoff::{CurvatureMeasure, Kirchhoff, KirchhoffMembrane, Parts};
 use ancf_core::element::{AncfElement, EnergyModel};
 use ancf_core::geometry::StripLengths;
 use ancf_core::interpolation::Interpolation;
+use ancf_core::lanes::DualBatch;
 use ancf_core::material::Elastic;
 use ancf_core::nalgebra::Vector3;
 use ancf_core::quadrature::{CellRule, RuleKind};
@@ -64,6 +65,61 @@ impl ThinPlateOptions {
     }
 }
 
+/// A Kirchhoff term with its lane-batched forces and tangents ([`DualBatch`]: the invariants
+/// with their triple products, the chain rule and the tangent eight integration points at a
+/// time, the density on compact duals per point). Everything else — energy, the oracle,
+/// the point-by-point paths, stress recovery — is the term's, through [`Deref`](std::ops::Deref).
+#[derive(Clone, Debug)]
+pub struct KirchhoffTerm<I: Interpolation> {
+    term: Term<I, Kirchhoff, 6>,
+    batch: Option<DualBatch<6>>,
+}
+
+impl<I: Interpolation> KirchhoffTerm<I> {
+    /// The term with its batch.
+    pub fn new(term: Term<I, Kirchhoff, 6>) -> Self {
+        let batch = DualBatch::new(term.density(), term.points(), term.n_vec(), I::N_SHAPE);
+        Self { term, batch }
+    }
+
+    /// The term.
+    pub fn term(&self) -> &Term<I, Kirchhoff, 6> {
+        &self.term
+    }
+
+    /// The lane-batched evaluation, if the term has one.
+    pub fn batch(&self) -> Option<&DualBatch<6>> {
+        self.batch.as_ref()
+    }
+
+    /// Internal forces `Q = ∂W/∂q` by the fast path, accumulated into `f`; returns `W`
+    /// ([`Term::add_force`], lane-batched).
+    pub fn add_force(&self, q: &[f64], f: &mut [f64]) -> f64 {
+        let t = &self.term;
+        match &self.batch {
+            Some(b) => b.add_force(t.density(), t.points(), q, f),
+            None => t.add_force(q, f),
+        }
+    }
+
+    /// Forces and the upper block triangle of the tangent by the fast path, accumulated;
+    /// returns `W` ([`Term::add_force_tangent_upper`], lane-batched).
+    pub fn add_force_tangent_upper(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
+        let t = &self.term;
+        match &self.batch {
+            Some(b) => b.add_force_tangent(t.density(), t.points(), q, f, k),
+            None => t.add_force_tangent_upper(q, f, k),
+        }
+    }
+}
+
+impl<I: Interpolation> std::ops::Deref for KirchhoffTerm<I> {
+    type Target = Term<I, Kirchhoff, 6>;
+    fn deref(&self) -> &Self::Target {
+        &self.term
+    }
+}
+
 /// The Kirchhoff energy of a thin plate: one term when membrane and bending share a rule,
 /// two terms otherwise.
 // One model per element, both variants a few hundred bytes: boxing would add an indirection
@@ -72,9 +128,9 @@ impl ThinPlateOptions {
 #[derive(Clone, Debug)]
 pub enum KirchhoffModel<I: Interpolation> {
     /// Membrane and bending on one rule.
-    Combined(Term<I, Kirchhoff, 6>),
+    Combined(KirchhoffTerm<I>),
     /// Membrane and bending on their own rules.
-    Split(Term<I, KirchhoffMembrane, 3>, Term<I, Kirchhoff, 6>),
+    Split(Term<I, KirchhoffMembrane, 3>, KirchhoffTerm<I>),
 }
 
 impl<I: Interpolation> EnergyModel<I> for KirchhoffModel<I> {
@@ -175,7 +231,7 @@ pub fn thin_plate_on_strips<I: Interpolation>(
         parts,
     };
     let model = if options.membrane_rule == options.bending_rule {
-        KirchhoffModel::Combined(Term::with_strips_or_new(
+        KirchhoffModel::Combined(KirchhoffTerm::new(Term::with_strips_or_new(
             kirchhoff(Parts {
                 membrane: true,
                 bending: true,
@@ -184,7 +240,7 @@ pub fn thin_plate_on_strips<I: Interpolation>(
             half,
             strips.as_ref(),
             &q0,
-        )?)
+        )?))
     } else {
         KirchhoffModel::Split(
             Term::with_strips_or_new(
@@ -194,7 +250,7 @@ pub fn thin_plate_on_strips<I: Interpolation>(
                 strips.as_ref(),
                 &q0,
             )?,
-            Term::with_strips_or_new(
+            KirchhoffTerm::new(Term::with_strips_or_new(
                 kirchhoff(Parts {
                     membrane: false,
                     bending: true,
@@ -203,7 +259,7 @@ pub fn thin_plate_on_strips<I: Interpolation>(
                 half,
                 strips.as_ref(),
                 &q0,
-            )?,
+            )?),
         )
     };
     let name = format!(
@@ -218,4 +274,84 @@ pub fn thin_plate_on_strips<I: Interpolation>(
         Some(s) => element.with_strips(s),
         None => element,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Thin36C0, Thin36C1, Thin48C1};
+    use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
+    use ancf_core::quadrature::RuleKind;
+
+    /// `max |a − b| / max |b|`.
+    fn rel_max_diff(a: &[f64], b: &[f64]) -> f64 {
+        let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
+    }
+
+    /// The lane-batched forces and tangent equal the point-by-point ones (the same
+    /// derivatives, summed in another order) on a distorted, bent element: nine points (a
+    /// block of eight and a one-point remainder), 25 points, and a split membrane rule.
+    fn batched_equals_pointwise<I: Interpolation>(options: ThinPlateOptions) {
+        let (l, w, h) = (0.9, 1.1, 0.05);
+        let quad = BilinearQuad {
+            corners: [
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(l * 1.03, w * 0.02, 0.0),
+                Vector3::new(l * 0.98, w * 1.04, 0.01),
+                Vector3::new(-l * 0.02, w * 0.97, 0.0),
+            ],
+            half_thickness: 0.5 * h,
+        };
+        let q0 = nodal_coordinates::<I, _>(&quad, [0.5 * l, 0.5 * w, 0.5 * h]);
+        let q: Vec<f64> = q0
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x + 0.03 * (1.7 * i as f64).sin())
+            .collect();
+        let material = Elastic::new(1e7, 0.3, 0.0).unwrap();
+        let el = thin_plate::<I>(material, h, l, w, q0, options).unwrap();
+        let model = el.model();
+        let terms: Vec<&KirchhoffTerm<I>> = match model {
+            KirchhoffModel::Combined(t) => vec![t],
+            KirchhoffModel::Split(_, b) => vec![b],
+        };
+        assert!(
+            terms.iter().all(|t| t.batch().is_some()),
+            "{}: not batched",
+            I::NAME
+        );
+        let n = 3 * I::N_SHAPE;
+        let (mut f, mut k, mut fp, mut kp) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n], vec![0.0; n * n]);
+        let wb = model.add_force_tangent_upper(&q, &mut f, &mut k);
+        let wp = model.add_force_tangent_pointwise(&q, &mut fp, &mut kp);
+        let mut fq = vec![0.0; n];
+        let wq = model.add_force(&q, &mut fq);
+        // round-off of the reordered sums over the points and of the GEMM: a few ulps of
+        // the largest entry (measured ≤ 1e-14)
+        let tol = 1e-12;
+        assert!((wb - wp).abs() <= tol * wp.abs() && (wq - wp).abs() <= tol * wp.abs());
+        for (what, e) in [
+            ("Q", rel_max_diff(&f, &fp)),
+            ("Q (force only)", rel_max_diff(&fq, &fp)),
+            ("K", rel_max_diff(&k, &kp)),
+        ] {
+            assert!(
+                e <= tol,
+                "{} {options:?}: batched {what} differs by {e:e}",
+                I::NAME
+            );
+        }
+    }
+
+    #[test]
+    fn batched_kirchhoff_terms_equal_the_pointwise_ones() {
+        batched_equals_pointwise::<Thin48C1>(ThinPlateOptions::gauss(3));
+        batched_equals_pointwise::<Thin36C1>(ThinPlateOptions::gauss(5));
+        batched_equals_pointwise::<Thin36C0>(ThinPlateOptions {
+            membrane_rule: RuleKind::Gauss(2),
+            curvature: CurvatureMeasure::UnitNormal,
+            ..ThinPlateOptions::gauss(3)
+        });
+    }
 }
