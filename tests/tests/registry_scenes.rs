@@ -5,10 +5,13 @@
 use ancf_tests::scenes::{scene_with, solve_scene};
 
 /// B1 (thesis Section 9) as bundled: the registry, the layout mesher and the geometry-map
-/// builder reproduce the centre deflection bit for bit (−1.2463965375470777e-3 m at
-/// 283f900, printed by `ancf run scenes/ss-plate.toml` into `out/ss-plate/result.json`)
-/// when every element is built on its own and solved by the linear solver of that commit
-/// (the default one since agrees to 1e-14 relative). Built as `ancf run` builds it, the congruent
+/// builder reproduce the centre deflection bit for bit when every element is built on its
+/// own and solved by the linear solver of 283f900 (the default one since agrees to 1e-14
+/// relative). The bits are those of the lane-batched thin kernel (`ancf_core::lanes::dual`,
+/// −1.2463965375470452e-3 m); they differ from 283f900's −1.2463965375470777e-3 m (printed
+/// by `ancf run scenes/ss-plate.toml` into `out/ss-plate/result.json` then) by 2.6e-14
+/// relative, the batched kernel's summation order (its energy, forces and tangent move by
+/// at most 1.5e-14 relative against the point-by-point path), asserted below 1e-13. Built as `ancf run` builds it, the congruent
 /// elements share the first element's integration-point tables
 /// (`ancf_core::congruence`), which differ from those each element computed from its own
 /// absolute coordinates in the last bits: the deflection then agrees to `1e-12` relative
@@ -28,7 +31,11 @@ fn ss_plate_centre_deflection_is_unchanged_to_the_bit() {
     let r = ancf::run::solve(&old_solver, &built, 0.0, None).0;
     assert!(r.converged);
     let w = r.points["center"].displacement[2];
-    assert_eq!(w.to_bits(), (-0.0012463965375470777f64).to_bits(), "w = {w:e}");
+    assert_eq!(w.to_bits(), (-0.0012463965375470452f64).to_bits(), "w = {w:e}");
+    assert!(
+        (w / -0.0012463965375470777 - 1.0).abs() <= 1e-13,
+        "w = {w:e} against 283f900"
+    );
     // The default solver (nested dissection on the node graph, tree-parallel supernodal
     // factorization) eliminates in another order, so its sums round differently: a few
     // units in the last place (3 ulp, 5e-16 relative, when introduced).
