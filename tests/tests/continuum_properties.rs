@@ -254,12 +254,22 @@ fn accumulations_agree<I: Interpolation>(c: &Case, o: ContinuumOptions) -> Resul
         k2.iter_mut().for_each(|x| *x = 0.0);
         other.add_force_tangent_upper(&q, &mut f2, &mut k2);
         ancf_core::term::mirror_upper_blocks(&mut k2, n / 3);
-        let ef = rel_max_diff(&f1, &f2, 1e-300);
+        // Q is small where the perturbation is small, but every path computes it from a
+        // Green–Lagrange strain ½(FᵀF − I) formed at the full deformation gradient, so
+        // its round-off is absolute: about ε·|K|·|q| (the force of a strain of one ulp),
+        // whichever the accumulation order. Near the reference (amplitudes ~1e-5) that is
+        // 1e-11 of |Q|, so the force comparison is floored at 64 ε |K|_max |q|_max;
+        // far from it the 1e-12 relative bound governs.
+        let k_max = k1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let q_max = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let f_max = f1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let f_diff = f1.iter().zip(&f2).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let f_bound = (1e-12 * f_max).max(64.0 * f64::EPSILON * k_max * q_max);
         let ek = rel_max_diff(&k1, &k2, 1e-300);
         prop_assert!(
-            ef <= 1e-12 && ek <= 1e-12,
-            "{:?}: Q differ by {ef:e}, K by {ek:e}",
-            other.accumulation()
+            f_diff <= f_bound && ek <= 1e-12,
+            "{:?}: Q differ by {f_diff:e} (bound {f_bound:e}, |Q| {f_max:e}), K by {ek:e} relative",
+            other.accumulation(),
         );
     }
     Ok(())
