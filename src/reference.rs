@@ -302,6 +302,21 @@ pub fn scene_reference(registry: &Registry) -> String {
         }
     }
     let _ = writeln!(s, "```\n");
+    section::<crate::ale_run::AleSpec>(&mut s, "`[analysis.ale]`");
+    let _ = writeln!(
+        s,
+        "With `kind = \"ale\"`: `integrator` holds the fields of `ancf_solvers::lagrangian::LagrangianOptions` \
+         (generalized-α for coordinate-dependent inertia; see its documentation), with their defaults:\n\n\
+         ```toml\n[analysis.ale.integrator]"
+    );
+    if let Ok(serde_json::Value::Object(o)) =
+        serde_json::to_value(ancf_solvers::lagrangian::LagrangianOptions::default())
+    {
+        for (k, v) in &o {
+            let _ = writeln!(s, "{k} = {}", toml_literal(v));
+        }
+    }
+    let _ = writeln!(s, "```\n");
     section::<OutputSpec>(&mut s, "`[output]`");
     let _ = writeln!(s, "{}", crate::stress_output::REFERENCE);
     s
