@@ -26,3 +26,6 @@ pub use interpolations::{
 pub use plate::{thin_plate, thin_plate_on_strips, Kinematics, ThinPlate, ThinPlateOptions};
 pub use registry::{Registry, Variant};
 pub use shell::{shell, Remedy, Shell, ShellModel, ShellOptions};
+
+#[cfg(test)]
+mod composition_tests;
