@@ -14,8 +14,9 @@
 //! ([`Model::vector_frame`]), fixed or free like any other, and its element forces and
 //! tangent blocks are carried over exactly (`R f`, `R K Rᵀ`) when they are scattered.
 //!
-//! Assembly evaluates elements in parallel (rayon) in batches, then scatters each batch
-//! sequentially in element order, so the result is bit-identical for any thread count.
+//! Assembly evaluates elements in parallel (rayon) in batches, then scatters each batch in
+//! parallel over ranges of rows, each range receiving the elements' contributions in element
+//! order, so the result is bit-identical for any thread count.
 //! A model holds no mass matrix, velocities or accelerations: a static analysis needs
 //! none, and dynamic solvers build them from [`Element::scalar_mass_matrix`] themselves.
 
@@ -651,8 +652,121 @@ pub struct Model {
     load_norm: f64,
 }
 
-/// Elements evaluated together before a sequential scatter.
+/// Elements evaluated together before they are scattered.
 const BATCH: usize = 256;
+
+/// The evaluated elements of one batch: per element its coordinates, forces and tangent,
+/// `stride` values apart in `buffer`.
+struct Batch<'a> {
+    buffer: &'a [f64],
+    stride: usize,
+    max_n: usize,
+    elements: &'a [ModelElement],
+}
+
+/// The rows `first .. first + r.len()` of the residual and of the tangent's values (which
+/// start at position `k_offset` of the whole value array): the part of the global system
+/// one thread adds to during a scatter.
+struct RowPart<'a> {
+    first: usize,
+    r: &'a mut [f64],
+    k: Option<&'a mut [f64]>,
+    k_offset: usize,
+}
+
+/// Row boundaries `0 = b₀ < … < b_T = n` of `T` parts with about equal numbers of tangent
+/// entries (equal numbers of rows without a tangent).
+fn row_partition(n: usize, pattern: Option<&SparsityPattern>, parts: usize) -> Vec<usize> {
+    let mut bounds = vec![0];
+    for t in 1..parts {
+        let b = match pattern {
+            Some(p) => {
+                let target = t * p.nnz() / parts;
+                p.row_ptr.partition_point(|&x| x < target).min(n)
+            }
+            None => t * n / parts,
+        };
+        if b > *bounds.last().unwrap_or(&0) && b < n {
+            bounds.push(b);
+        }
+    }
+    bounds.push(n);
+    bounds
+}
+
+/// `r` and the tangent values cut at the row boundaries `rows`.
+fn split_rows<'a>(
+    mut r: &'a mut [f64],
+    mut k: Option<(&'a mut [f64], &SparsityPattern)>,
+    rows: &[usize],
+) -> Vec<RowPart<'a>> {
+    let mut parts = Vec::with_capacity(rows.len());
+    for w in rows.windows(2) {
+        let (r_part, r_rest) = std::mem::take(&mut r).split_at_mut(w[1] - w[0]);
+        r = r_rest;
+        let (k_part, k_offset) = match k.take() {
+            Some((values, pattern)) => {
+                let (from, to) = (pattern.row_ptr[w[0]], pattern.row_ptr[w[1]]);
+                let (part, rest) = values.split_at_mut(to - from);
+                k = Some((rest, pattern));
+                (Some(part), from)
+            }
+            None => (None, 0),
+        };
+        parts.push(RowPart {
+            first: w[0],
+            r: r_part,
+            k: k_part,
+            k_offset,
+        });
+    }
+    parts
+}
+
+impl Batch<'_> {
+    /// Add the batch's forces and tangents to the rows of `part`, element by element in
+    /// the batch's order: every entry receives its contributions in the order of a
+    /// sequential scatter, so the sums are bit-identical for any number of parts.
+    fn scatter(&self, part: &mut RowPart<'_>, unknown_of: &[usize], pattern: Option<&SparsityPattern>) {
+        let rows = part.first..part.first + part.r.len();
+        for (offset, me) in self.elements.iter().enumerate() {
+            let chunk = &self.buffer[offset * self.stride..(offset + 1) * self.stride];
+            let fe = &chunk[self.max_n..2 * self.max_n];
+            let ke = &chunk[2 * self.max_n..];
+            let n = me.coords.len();
+            for (a, ca) in me.coords.iter().enumerate() {
+                let ua = unknown_of[*ca];
+                if !rows.contains(&ua) {
+                    continue;
+                }
+                part.r[ua - part.first] += fe[a];
+                let (Some(k), Some(pattern)) = (part.k.as_deref_mut(), pattern) else {
+                    continue;
+                };
+                let base = pattern.row_ptr[ua];
+                let row = &pattern.col_idx[base..pattern.row_ptr[ua + 1]];
+                let k_row = &mut k[base - part.k_offset..];
+                // A node's coordinates are consecutive unknowns, so the entry after the
+                // previous one is usually the next: tried before a binary search.
+                let mut next = 0;
+                for (b, cb) in me.coords.iter().enumerate() {
+                    let ub = unknown_of[*cb];
+                    if ub == usize::MAX {
+                        continue;
+                    }
+                    // The pattern contains every pair of the element's unknowns.
+                    let pos = if row.get(next) == Some(&ub) {
+                        next
+                    } else {
+                        row.binary_search(&ub).unwrap_or_else(|_| unreachable!())
+                    };
+                    k_row[pos] += ke[a * n + b];
+                    next = pos + 1;
+                }
+            }
+        }
+    }
+}
 
 impl Model {
     /// Number of nodes.
@@ -836,7 +950,8 @@ impl Model {
                 .sum::<f64>())
     }
 
-    /// Evaluate elements in parallel batches and scatter sequentially (deterministic).
+    /// Evaluate elements in parallel batches and scatter them in parallel over row ranges,
+    /// bit-identical to a sequential scatter ([`Batch::scatter`]).
     fn assemble(
         &self,
         u: &[f64],
@@ -858,6 +973,7 @@ impl Model {
         let max_n = self.elements.iter().map(|me| me.coords.len()).max().unwrap_or(0);
         let stride = 2 * max_n + if want_k { max_n * max_n } else { 0 };
         let mut buffer = vec![0.0; BATCH.min(self.elements.len()) * stride];
+        let rows = row_partition(r.len(), pattern, rayon::current_num_threads().max(1));
         for start in (0..self.elements.len()).step_by(BATCH) {
             let end = (start + BATCH).min(self.elements.len());
             let t0 = Instant::now();
@@ -892,35 +1008,19 @@ impl Model {
             let batch_wall = t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
             let mut element_cpu = 0.0;
-            for (offset, res) in results.into_iter().enumerate() {
+            for res in results {
                 element_cpu += res?;
-                let chunk = &buffer[offset * stride..(offset + 1) * stride];
-                let fe = &chunk[max_n..2 * max_n];
-                let ke = &chunk[2 * max_n..];
-                let me = &self.elements[start + offset];
-                let n = me.coords.len();
-                for (a, ca) in me.coords.iter().enumerate() {
-                    let ua = self.unknown_of[*ca];
-                    if ua == usize::MAX {
-                        continue;
-                    }
-                    r[ua] += fe[a];
-                    if let Some(k) = k_values.as_deref_mut() {
-                        let pattern = pattern.unwrap_or_else(|| unreachable!("built when k is asked for"));
-                        let base = pattern.row_ptr[ua];
-                        let row = &pattern.col_idx[base..pattern.row_ptr[ua + 1]];
-                        for (b, cb) in me.coords.iter().enumerate() {
-                            let ub = self.unknown_of[*cb];
-                            if ub == usize::MAX {
-                                continue;
-                            }
-                            // The pattern contains every pair of the element's unknowns.
-                            let pos = row.binary_search(&ub).unwrap_or_else(|_| unreachable!());
-                            k[base + pos] += ke[a * n + b];
-                        }
-                    }
-                }
             }
+            let batch = Batch {
+                buffer: &buffer,
+                stride,
+                max_n,
+                elements: &self.elements[start..end],
+            };
+            let mut parts = split_rows(r, k_values.as_deref_mut().zip(pattern), &rows);
+            parts
+                .par_iter_mut()
+                .for_each(|part| batch.scatter(part, &self.unknown_of, pattern));
             timings.element_seconds += batch_wall.min(element_cpu / threads).max(0.0);
             timings.scatter_seconds += t1.elapsed().as_secs_f64();
         }
