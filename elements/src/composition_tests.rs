@@ -43,13 +43,16 @@ impl<I: Interpolation> EnergyModel<I> for Spring {
     }
 }
 
+/// Every kind of composition at once.
+type NamedParts = (Vec<Spring>, Option<Spring>, Either<Spring, (Spring, Spring)>);
+
 #[derive(Clone, Debug)]
 struct Named {
-    parts: (Vec<Spring>, Option<Spring>, Either<Spring, (Spring, Spring)>),
+    parts: NamedParts,
 }
 
 impl Composite for Named {
-    type Parts = (Vec<Spring>, Option<Spring>, Either<Spring, (Spring, Spring)>);
+    type Parts = NamedParts;
     fn parts(&self) -> &Self::Parts {
         &self.parts
     }
