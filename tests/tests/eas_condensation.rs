@@ -6,7 +6,9 @@
 //! flat and distorted references:
 //!
 //! * the batched path is taken, and it equals the iterated one (`W̃`, `Q̃`, `K̃`, 1e-10
-//!   relative);
+//!   relative); every path returns the same `W̃`;
+//! * it equals the oracle (hyper-dual numbers through the implicit `α*(q)`) along two
+//!   directions;
 //! * the condensed parameters make the energy stationary and minimal in `α`:
 //!   `∂W/∂α (q, α*) = 0` by central differences of `W(q, α)` (`Term::energy_with`, the
 //!   energy at given parameters, not the condensation) to 1e-6 of `|∂W/∂α (q, 0)|`, and
@@ -62,6 +64,14 @@ fn case(ndof: usize) -> impl Strategy<Value = Case> {
                 }
             },
         )
+        // A deformed state: shrinking a failure towards the undeformed reference (W̃ = 0
+        // up to round-off, where no relative comparison means anything) is not allowed.
+        // (The smallest element, Shell4, uses the first 36 components.)
+        .prop_filter("a deformed state", |c| {
+            c.perturbation[..3 * Shell4::N_SHAPE]
+                .iter()
+                .any(|x| x.abs() > 0.1)
+        })
 }
 
 /// Enough perturbation components for every interpolation used (9-node: 18 vectors).
@@ -127,8 +137,80 @@ fn check<I: Interpolation, const A: usize>(c: &Case, eas: EasSpace, ans: bool) -
     );
     let (mut kb, mut kp) = (vec![0.0; n * n], vec![0.0; n * n]);
     let (mut gb, mut gp) = (vec![0.0; n], vec![0.0; n]);
-    model.add_force_tangent_upper(&q, &mut gb, &mut kb);
-    model.add_force_tangent_pointwise(&q, &mut gp, &mut kp);
+    let wbt = model.add_force_tangent_upper(&q, &mut gb, &mut kb);
+    let wpt = model.add_force_tangent_pointwise(&q, &mut gp, &mut kp);
+    // Every path returns the condensed energy it differentiated, called directly and
+    // through the `EnergyModel` trait the element calls.
+    let through_trait = {
+        use ancf_core::element::EnergyModel;
+        let (mut f, mut k) = (vec![0.0; n], vec![0.0; n * n]);
+        [
+            ("EnergyModel::energy", EnergyModel::<I>::energy(model, &q)),
+            (
+                "EnergyModel::add_force",
+                EnergyModel::<I>::add_force(model, &q, &mut f),
+            ),
+            (
+                "EnergyModel::add_force_pointwise",
+                EnergyModel::<I>::add_force_pointwise(model, &q, &mut f),
+            ),
+            (
+                "EnergyModel::add_force_tangent_upper",
+                EnergyModel::<I>::add_force_tangent_upper(model, &q, &mut f, &mut k),
+            ),
+            (
+                "EnergyModel::add_force_tangent_pointwise",
+                EnergyModel::<I>::add_force_tangent_pointwise(model, &q, &mut f, &mut k),
+            ),
+        ]
+    };
+    for (path, w) in [
+        ("add_force_tangent_upper", wbt),
+        ("add_force_tangent_pointwise", wpt),
+        ("energy", model.energy(&q)),
+    ]
+    .into_iter()
+    .chain(through_trait)
+    {
+        prop_assert!(
+            (w - wp).abs() <= 1e-10 * wp.abs(),
+            "{what}: W̃ returned by {path} {w:e}, by add_force_pointwise {wp:e}"
+        );
+    }
+    // The oracle (hyper-dual numbers through the condensation's implicit α*(q), one
+    // Newton step of `H Δα = h` solved in the duals' arithmetic) along two random
+    // directions: W̃, Q̃·v, Q̃·w and wᵀK̃v of the batched path.
+    {
+        use ancf_core::element::Element;
+        let v: Vec<f64> = (0..n).map(|i| c.perturbation[i % c.perturbation.len()]).collect();
+        let w: Vec<f64> = (0..n)
+            .map(|i| c.perturbation[(7 * i + 3) % c.perturbation.len()])
+            .collect();
+        let o = el
+            .oracle_directional(&q, &v, &w)
+            .expect("the EAS element has an oracle");
+        let mut k = kb.clone();
+        ancf_core::term::mirror_upper_blocks(&mut k, n / 3);
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let kv: Vec<f64> = (0..n).map(|i| dot(&k[i * n..(i + 1) * n], &v)).collect();
+        let scale_q = fb.iter().fold(0.0f64, |m, x| m.max(x.abs())) * n as f64;
+        let scale_k = k.iter().fold(0.0f64, |m, x| m.max(x.abs())) * (n * n) as f64;
+        prop_assert!(
+            (o.energy - wb).abs() <= 1e-10 * wb.abs(),
+            "{what}: oracle W̃ {:e} vs {wb:e}",
+            o.energy
+        );
+        for (name, oracle, fast, scale) in [
+            ("Q̃·v", o.along_v, dot(&fb, &v), scale_q),
+            ("Q̃·w", o.along_w, dot(&fb, &w), scale_q),
+            ("wᵀK̃v", o.mixed, dot(&w, &kv), scale_k),
+        ] {
+            prop_assert!(
+                (oracle - fast).abs() <= 1e-9 * scale,
+                "{what}: oracle {name} {oracle:e}, batched {fast:e} (scale {scale:e})"
+            );
+        }
+    }
     prop_assert!(
         rel_max_diff(&gb, &gp, 0.0) <= 1e-10,
         "{what}: Q̃ (tangent pass) batched vs iterated"
