@@ -382,3 +382,21 @@ pub fn apply_functionals_node_local(
     }
     q
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{barycentric, chebyshev_lobatto, STRIP_SAMPLES};
+
+    /// The barycentric formula on the Chebyshev–Lobatto samples reproduces every polynomial
+    /// of degree below `STRIP_SAMPLES` exactly, at the samples and between them.
+    #[test]
+    fn barycentric_interpolation_reproduces_polynomials() {
+        let p = |t: f64| 1.5 - 0.3 * t + 0.7 * t.powi(3) - 0.2 * t.powi(8) + 0.05 * t.powi(16);
+        let values: [f64; STRIP_SAMPLES] = std::array::from_fn(|k| p(chebyshev_lobatto(k)));
+        for i in 0..=200 {
+            let t = -1.0 + 0.01 * i as f64;
+            let (got, want) = (barycentric(&values, t), p(t));
+            assert!((got - want).abs() <= 1e-13, "at t = {t}: {got} against {want}");
+        }
+    }
+}
