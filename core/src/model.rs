@@ -674,24 +674,61 @@ struct RowPart<'a> {
     k_offset: usize,
 }
 
-/// Row boundaries `0 = b₀ < … < b_T = n` of `T` parts with about equal numbers of tangent
-/// entries (equal numbers of rows without a tangent).
-fn row_partition(n: usize, pattern: Option<&SparsityPattern>, parts: usize) -> Vec<usize> {
+/// Row boundaries `0 ≤ lo = b₁ < … < b_T = hi ≤ n`, framed by `0` and `n`, of `parts` row
+/// ranges of `lo .. hi` (the rows one batch of elements touches) with about equal numbers of
+/// tangent entries (equal numbers of rows without a tangent). A batch of consecutive
+/// elements of a structured mesh touches a narrow band of rows, so the band is what is
+/// split between threads, not the whole system.
+fn row_partition(
+    n: usize,
+    band: std::ops::Range<usize>,
+    pattern: Option<&SparsityPattern>,
+    parts: usize,
+) -> Vec<usize> {
+    let (lo, hi) = (band.start.min(n), band.end.min(n));
     let mut bounds = vec![0];
+    if lo > 0 {
+        bounds.push(lo);
+    }
     for t in 1..parts {
         let b = match pattern {
             Some(p) => {
-                let target = t * p.nnz() / parts;
-                p.row_ptr.partition_point(|&x| x < target).min(n)
+                let (from, to) = (p.row_ptr[lo], p.row_ptr[hi]);
+                let target = from + t * (to - from) / parts;
+                p.row_ptr.partition_point(|&x| x < target).min(hi)
             }
-            None => t * n / parts,
+            None => lo + t * (hi - lo) / parts,
         };
-        if b > *bounds.last().unwrap_or(&0) && b < n {
+        if b > *bounds.last().unwrap_or(&0) && b < hi {
             bounds.push(b);
         }
     }
-    bounds.push(n);
+    if hi > *bounds.last().unwrap_or(&0) {
+        bounds.push(hi);
+    }
+    if n > hi {
+        bounds.push(n);
+    }
     bounds
+}
+
+/// The rows `lo .. hi` the elements' unknowns occupy (empty if they have none).
+fn row_band(elements: &[ModelElement], unknown_of: &[usize]) -> std::ops::Range<usize> {
+    let (mut lo, mut hi) = (usize::MAX, 0);
+    for me in elements {
+        for c in &me.coords {
+            let u = unknown_of[*c];
+            if u != usize::MAX {
+                lo = lo.min(u);
+                hi = hi.max(u + 1);
+            }
+        }
+    }
+    if lo > hi {
+        0..0
+    } else {
+        lo..hi
+    }
 }
 
 /// `r` and the tangent values cut at the row boundaries `rows`.
@@ -962,7 +999,8 @@ impl Model {
         let q = self.coordinates(u);
         r.iter_mut().for_each(|x| *x = 0.0);
         if let Some(k) = k_values.as_deref_mut() {
-            k.iter_mut().for_each(|x| *x = 0.0);
+            // Millions of entries on large models: cleared by all threads.
+            k.par_chunks_mut(1 << 15).for_each(|c| c.fill(0.0));
         }
         let want_k = k_values.is_some();
         let pattern = want_k.then(|| self.pattern());
@@ -973,7 +1011,7 @@ impl Model {
         let max_n = self.elements.iter().map(|me| me.coords.len()).max().unwrap_or(0);
         let stride = 2 * max_n + if want_k { max_n * max_n } else { 0 };
         let mut buffer = vec![0.0; BATCH.min(self.elements.len()) * stride];
-        let rows = row_partition(r.len(), pattern, rayon::current_num_threads().max(1));
+        let threads_n = rayon::current_num_threads().max(1);
         for start in (0..self.elements.len()).step_by(BATCH) {
             let end = (start + BATCH).min(self.elements.len());
             let t0 = Instant::now();
@@ -1017,9 +1055,12 @@ impl Model {
                 max_n,
                 elements: &self.elements[start..end],
             };
+            let band = row_band(batch.elements, &self.unknown_of);
+            let rows = row_partition(r.len(), band.clone(), pattern, threads_n);
             let mut parts = split_rows(r, k_values.as_deref_mut().zip(pattern), &rows);
             parts
                 .par_iter_mut()
+                .filter(|part| part.first >= band.start && part.first + part.r.len() <= band.end)
                 .for_each(|part| batch.scatter(part, &self.unknown_of, pattern));
             timings.element_seconds += batch_wall.min(element_cpu / threads).max(0.0);
             timings.scatter_seconds += t1.elapsed().as_secs_f64();

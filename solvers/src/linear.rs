@@ -383,15 +383,25 @@ fn validate_pattern(p: &SparsityPattern) -> Result<Vec<usize>, LinearSolverError
             return bad(format!("row {i} has no diagonal entry"));
         }
     }
-    for i in 0..n {
-        for &j in &p.col_idx[p.row_ptr[i]..p.row_ptr[i + 1]] {
-            let row = &p.col_idx[p.row_ptr[j]..p.row_ptr[j + 1]];
-            if row.binary_search(&i).is_err() {
-                return bad(format!(
-                    "not structurally symmetric: ({i}, {j}) present, ({j}, {i}) missing"
-                ));
-            }
-        }
+    // Rows in parallel (millions of entries on large models); the first asymmetric row
+    // is reported, whatever the thread count.
+    let asymmetric = (0..n)
+        .into_par_iter()
+        .with_min_len(ROWS_PER_TASK)
+        .find_map_first(|i| {
+            p.col_idx[p.row_ptr[i]..p.row_ptr[i + 1]]
+                .iter()
+                .find(|&&j| {
+                    p.col_idx[p.row_ptr[j]..p.row_ptr[j + 1]]
+                        .binary_search(&i)
+                        .is_err()
+                })
+                .map(|&j| (i, j))
+        });
+    if let Some((i, j)) = asymmetric {
+        return bad(format!(
+            "not structurally symmetric: ({i}, {j}) present, ({j}, {i}) missing"
+        ));
     }
     Ok(diag_pos)
 }
@@ -767,8 +777,6 @@ impl SparseSymmetricSolver {
         };
         self.stats.numeric_factorizations += 1;
         self.stats.ldlt_factorizations += 1;
-        let a_sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_ptr, None, &self.col_idx);
-        let a = SparseColMatRef::new(a_sym, &self.values);
         let fwd: Option<Vec<usize>> = sym.perm().map(|p| p.arrays().0.to_vec());
         let unknown_of = |k: usize| -> usize {
             match &fwd {
@@ -798,7 +806,17 @@ impl SparseSymmetricSolver {
             None => sym
                 .factorize_numeric_ldlt::<f64>(
                     &mut self.ldlt_values,
-                    a,
+                    // (checked here only: the tree path reads the CSR arrays directly)
+                    SparseColMatRef::new(
+                        SymbolicSparseColMatRef::new_checked(
+                            self.n,
+                            self.n,
+                            &self.row_ptr,
+                            None,
+                            &self.col_idx,
+                        ),
+                        &self.values,
+                    ),
                     Side::Upper,
                     regularization,
                     self.par,

@@ -6,6 +6,8 @@ use std::fmt;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use ancf_core::system::StaticSystem;
 use serde::{Deserialize, Serialize};
 
@@ -819,16 +821,20 @@ impl Ctx<'_, '_> {
     /// coordinates, so each equation carries an error of about `ε Σⱼ |Kᵢⱼ| |uⱼ|`.
     fn round_off_floor(&self, u: &[f64]) -> f64 {
         let p = self.system.pattern();
-        let mut s = 0.0;
-        for i in 0..p.n {
-            let mut acc = 0.0;
-            for q in p.row_ptr[i]..p.row_ptr[i + 1] {
-                acc += (self.ws.k[q] * u[p.col_idx[q]]).abs();
-            }
-            let v = acc * self.scales.w[i];
-            s += v * v;
-        }
-        f64::EPSILON * s.sqrt()
+        let (k, w) = (&self.ws.k, &self.scales.w);
+        // Rows in parallel, summed in order afterwards: the same at any thread count.
+        let rows: Vec<f64> = (0..p.n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|i| {
+                let acc: f64 = (p.row_ptr[i]..p.row_ptr[i + 1])
+                    .map(|q| (k[q] * u[p.col_idx[q]]).abs())
+                    .sum();
+                let v = acc * w[i];
+                v * v
+            })
+            .collect();
+        f64::EPSILON * rows.iter().sum::<f64>().sqrt()
     }
 
     /// Newton iterations at load factor `lambda` from `u` (updated in place).

@@ -180,8 +180,8 @@ fn amd(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> Result<Vec<usize>, Str
 
 /// Nested dissection (METIS `NodeND`) of a symmetric pattern `(row_ptr, col_idx)` whose
 /// vertex `v` stands for `weight[v]` unknowns: the forward permutation. METIS wants the
-/// graph without self loops; with its default options (a fixed seed) the ordering is the
-/// same on every run.
+/// graph without self loops; with its default options (a fixed seed) and one call at a
+/// time the ordering is the same on every run.
 fn nested_dissection(row_ptr: &[usize], col_idx: &[usize], weight: &[usize]) -> Result<Vec<usize>, String> {
     let n = weight.len();
     let idx =
@@ -206,6 +206,12 @@ fn nested_dissection(row_ptr: &[usize], col_idx: &[usize], weight: &[usize]) -> 
     let mut options = [0 as metis_sys::idx_t; metis_sys::METIS_NOPTIONS as usize];
     let mut perm = vec![0 as metis_sys::idx_t; n];
     let mut iperm = vec![0 as metis_sys::idx_t; n];
+    // METIS keeps its random number generator in global state (GKlib), reseeded at the
+    // start of each call: two calls at once (solves on several threads, e.g. a study's
+    // parallel jobs) interleave their draws and return different orderings from run to
+    // run. One call at a time makes the ordering the same on every run.
+    static METIS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = METIS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     // SAFETY: every pointer is to a live buffer of the length METIS reads or writes:
     // `xadj` n + 1, `adjncy` xadj[n], `vwgt`, `perm`, `iperm` n, `options`
     // METIS_NOPTIONS; METIS keeps none of them after returning.
@@ -392,6 +398,37 @@ mod tests {
             row_ptr.push(col_idx.len());
         }
         SparsityPattern { n, row_ptr, col_idx }
+    }
+
+    /// METIS's random number generator is global: orderings computed on several threads at
+    /// once must still be the one computed alone (it was not, before the calls were
+    /// serialized: the tree-parallel test failed in about a quarter of its runs).
+    #[test]
+    fn nested_dissection_is_the_same_from_concurrent_threads() {
+        let p = node_grid(30, 3);
+        let alone = fill_reducing_permutation(&p, FillOrdering::NodeNestedDissection)
+            .unwrap()
+            .forward;
+        std::thread::scope(|scope| {
+            let runs: Vec<_> = (0..4)
+                .map(|_| {
+                    scope.spawn(|| {
+                        (0..8)
+                            .map(|_| {
+                                fill_reducing_permutation(&p, FillOrdering::NodeNestedDissection)
+                                    .unwrap()
+                                    .forward
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            for run in runs {
+                for forward in run.join().unwrap() {
+                    assert!(forward == alone, "a concurrent nested dissection differs");
+                }
+            }
+        });
     }
 
     /// Nested dissection of a 2-D grid has `O(n log n)` fill against the band ordering's

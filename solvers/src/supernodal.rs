@@ -16,6 +16,12 @@
 //! factor has faer's layout (`SupernodalLdltRef`), so faer's triangular solves and the
 //! pivot check read it unchanged.
 //!
+//! At the top of the tree (the first separators of a nested dissection) there are too few
+//! subtrees to keep the threads busy, while the largest supernodes gather the updates of
+//! most of the tree: a supernode of at least [`CHUNKED_UPDATE_COLUMNS`] columns applies its
+//! updates in parallel over fixed chunks of its columns (on a 64 × 64 plate this took the
+//! two-thread speedup of the factorization from 1.56 to 1.67).
+//!
 //! faer's own numeric factorization is sequential over the supernodes and can parallelize
 //! only inside the dense kernels of a supernode, which at the block sizes of a plate mesh
 //! (tens of columns) cost more in task overhead than they gain: two threads were slower
@@ -39,6 +45,13 @@ const SEQUENTIAL_SUBTREE_FLOPS: f64 = 2.0e6;
 /// fixed degree [`crate::linear::FACTORIZATION_PARALLELISM`], so the partition of the sums
 /// does not depend on the thread count); smaller ones the sequential kernels.
 const PARALLEL_KERNEL_COLUMNS: usize = 192;
+
+/// Supernodes with at least this many columns apply their updates in parallel over
+/// chunks of [`UPDATE_CHUNK_COLUMNS`] columns.
+const CHUNKED_UPDATE_COLUMNS: usize = 384;
+
+/// Width of a column chunk of a large supernode's updates.
+const UPDATE_CHUNK_COLUMNS: usize = 128;
 
 const NONE: usize = usize::MAX;
 
@@ -305,68 +318,68 @@ fn factorize_supernode(
                 }
             }
         }
-        for &d in &tree.updates[s] {
-            let d_pattern = tree.pattern(d);
-            let d_ncols = tree.end[d] - tree.begin[d];
-            let d_nrows = d_ncols + d_pattern.len();
-            let ld = MatRef::from_column_major_slice(
-                &descendants[tree.val_ptr[d] - base..tree.val_ptr[d + 1] - base],
-                d_nrows,
-                d_ncols,
-            );
-            let start = d_pattern.partition_point(|&r| r < begin);
-            let mid = d_pattern[start..].partition_point(|&r| r < end);
-            let m = d_pattern.len() - start;
-            target.clear();
-            target.extend(d_pattern[start..].iter().map(|&r| local[r]));
-            // W = L_{mid,d} D_d, then T = L_{mid∪below,d} Wᵀ (both overwritten whole).
-            let l_update = ld.subrows(d_ncols + start, m);
-            let l_mid = l_update.subrows(0, mid);
-            if scaled.len() < mid * d_ncols {
-                scaled.resize(mid * d_ncols, 0.0);
-            }
-            let mut w = MatMut::from_column_major_slice_mut(&mut scaled[..mid * d_ncols], mid, d_ncols);
-            for c in 0..d_ncols {
-                let dc = ld[(c, c)];
-                let (src, dst) = (l_mid.col(c), w.rb_mut().col_mut(c));
-                for (x, &y) in dst.iter_mut().zip(src.iter()) {
-                    *x = y * dc;
-                }
-            }
-            if product.len() < m * mid {
-                product.resize(m * mid, 0.0);
-            }
-            let t = MatMut::from_column_major_slice_mut(&mut product[..m * mid], m, mid);
-            matmul(t, Accum::Replace, l_update, w.rb().transpose(), 1.0, Par::Seq);
-            // Runs of consecutive local rows (a node's unknowns stay together in the
-            // ordering, so runs are usually whole node blocks): each is one contiguous
-            // subtraction instead of an indexed scatter.
-            runs.clear();
-            let mut r0 = 0;
-            for r in 1..=m {
-                if r == m || target[r] != target[r - 1] + 1 {
-                    runs.push((r0, r, target[r0]));
-                    r0 = r;
-                }
-            }
-            // Lower part only: rows r ≥ c of update column c.
-            for c in 0..mid {
-                let column = &mut own[target[c] * nrows..(target[c] + 1) * nrows];
-                let src = &product[c * m..(c + 1) * m];
-                for &(r0, r1, t0) in runs.iter().filter(|run| run.1 > c) {
-                    let a = r0.max(c);
-                    let dst = &mut column[t0 + (a - r0)..t0 + (r1 - r0)];
-                    for (x, &v) in dst.iter_mut().zip(&src[a..r1]) {
-                        *x -= v;
-                    }
-                }
-            }
+        if ncols < CHUNKED_UPDATE_COLUMNS {
+            let cols = Columns {
+                first: begin,
+                end,
+                offset: 0,
+                nrows,
+            };
+            let work = Work {
+                scaled,
+                product,
+                target,
+                runs,
+            };
+            apply_updates(tree, s, &cols, &|r| local[r], descendants, base, own, work);
         }
         local[begin..end].fill(NONE);
         for &r in pattern {
             local[r] = NONE;
         }
     });
+    if ncols >= CHUNKED_UPDATE_COLUMNS {
+        // A large supernode (a top separator) gathers the updates of most of the tree,
+        // with nothing left to run beside it: its columns are updated in parallel, in
+        // chunks of a fixed width (the same chunks at any thread count, so the factor stays
+        // bit-identical). The local row of a global row is found by a binary search, so no
+        // task shares a map.
+        let local_row = |r: usize| {
+            if r < end {
+                r - begin
+            } else {
+                ncols + pattern.partition_point(|&p| p < r)
+            }
+        };
+        own.par_chunks_mut(UPDATE_CHUNK_COLUMNS * nrows)
+            .enumerate()
+            .for_each(|(k, chunk)| {
+                let first = begin + k * UPDATE_CHUNK_COLUMNS;
+                let cols = Columns {
+                    first,
+                    end: (first + UPDATE_CHUNK_COLUMNS).min(end),
+                    offset: first - begin,
+                    nrows,
+                };
+                SCRATCH.with(|scratch| {
+                    let mut scratch = scratch.borrow_mut();
+                    let Scratch {
+                        scaled,
+                        product,
+                        target,
+                        runs,
+                        ..
+                    } = &mut *scratch;
+                    let work = Work {
+                        scaled,
+                        product,
+                        target,
+                        runs,
+                    };
+                    apply_updates(tree, s, &cols, &local_row, descendants, base, chunk, work);
+                });
+            });
+    }
     let ls = MatMut::from_column_major_slice_mut(own, nrows, ncols);
     let par = if ncols >= PARALLEL_KERNEL_COLUMNS {
         Par::rayon(crate::linear::FACTORIZATION_PARALLELISM)
@@ -398,4 +411,106 @@ fn factorize_supernode(
         }
     }
     Ok(())
+}
+
+/// Columns `first .. end` (global, permuted) of a supernode with `nrows` rows, the first of
+/// them its local column `offset`.
+struct Columns {
+    first: usize,
+    end: usize,
+    offset: usize,
+    nrows: usize,
+}
+
+/// The work arrays [`apply_updates`] overwrites.
+struct Work<'a> {
+    scaled: &'a mut Vec<f64>,
+    product: &'a mut Vec<f64>,
+    target: &'a mut Vec<usize>,
+    runs: &'a mut Vec<(usize, usize, usize)>,
+}
+
+/// Subtracts from the columns `cols` of supernode `s` (`own`: those columns, column-major)
+/// the updates `L_{·,d} D_d L_{cols,d}ᵀ` of every supernode `d` that updates `s`, in
+/// ascending `d`, lower part only. `local` maps a global (permuted) row of `s` to its local
+/// row.
+#[allow(clippy::too_many_arguments)]
+fn apply_updates(
+    tree: &SupernodalTree,
+    s: usize,
+    cols: &Columns,
+    local: &dyn Fn(usize) -> usize,
+    descendants: &[f64],
+    base: usize,
+    own: &mut [f64],
+    work: Work<'_>,
+) {
+    let Work {
+        scaled,
+        product,
+        target,
+        runs,
+    } = work;
+    let nrows = cols.nrows;
+    for &d in &tree.updates[s] {
+        let d_pattern = tree.pattern(d);
+        let d_ncols = tree.end[d] - tree.begin[d];
+        let d_nrows = d_ncols + d_pattern.len();
+        let start = d_pattern.partition_point(|&r| r < cols.first);
+        let mid = d_pattern[start..].partition_point(|&r| r < cols.end);
+        if mid == 0 {
+            continue;
+        }
+        let ld = MatRef::from_column_major_slice(
+            &descendants[tree.val_ptr[d] - base..tree.val_ptr[d + 1] - base],
+            d_nrows,
+            d_ncols,
+        );
+        let m = d_pattern.len() - start;
+        target.clear();
+        target.extend(d_pattern[start..].iter().map(|&r| local(r)));
+        // W = L_{mid,d} D_d, then T = L_{mid∪below,d} Wᵀ (both overwritten whole).
+        let l_update = ld.subrows(d_ncols + start, m);
+        let l_mid = l_update.subrows(0, mid);
+        if scaled.len() < mid * d_ncols {
+            scaled.resize(mid * d_ncols, 0.0);
+        }
+        let mut w = MatMut::from_column_major_slice_mut(&mut scaled[..mid * d_ncols], mid, d_ncols);
+        for c in 0..d_ncols {
+            let dc = ld[(c, c)];
+            let (src, dst) = (l_mid.col(c), w.rb_mut().col_mut(c));
+            for (x, &y) in dst.iter_mut().zip(src.iter()) {
+                *x = y * dc;
+            }
+        }
+        if product.len() < m * mid {
+            product.resize(m * mid, 0.0);
+        }
+        let t = MatMut::from_column_major_slice_mut(&mut product[..m * mid], m, mid);
+        matmul(t, Accum::Replace, l_update, w.rb().transpose(), 1.0, Par::Seq);
+        // Runs of consecutive local rows (a node's unknowns stay together in the
+        // ordering, so runs are usually whole node blocks): each is one contiguous
+        // subtraction instead of an indexed scatter.
+        runs.clear();
+        let mut r0 = 0;
+        for r in 1..=m {
+            if r == m || target[r] != target[r - 1] + 1 {
+                runs.push((r0, r, target[r0]));
+                r0 = r;
+            }
+        }
+        // Lower part only: rows r ≥ c of update column c.
+        for c in 0..mid {
+            let j = target[c] - cols.offset;
+            let column = &mut own[j * nrows..(j + 1) * nrows];
+            let src = &product[c * m..(c + 1) * m];
+            for &(r0, r1, t0) in runs.iter().filter(|run| run.1 > c) {
+                let a = r0.max(c);
+                let dst = &mut column[t0 + (a - r0)..t0 + (r1 - r0)];
+                for (x, &v) in dst.iter_mut().zip(&src[a..r1]) {
+                    *x -= v;
+                }
+            }
+        }
+    }
 }

@@ -13,6 +13,12 @@ use common::LinearSystem;
 /// tangent.
 fn block_grid(m: usize) -> LinearSystem {
     let s = [[4.0, 1.0, 0.5], [1.0, 3.0, -0.7], [0.5, -0.7, 2.0]];
+    block_grid_with(m, &s.iter().map(|r| r.to_vec()).collect::<Vec<_>>())
+}
+
+/// [`block_grid`] with the node block `s` (SPD, `b × b`: `b` unknowns per node).
+fn block_grid_with(m: usize, s: &[Vec<f64>]) -> LinearSystem {
+    let b = s.len();
     let mut t = Vec::new();
     let mut w = 0.0_f64;
     let node = |x: usize, y: usize| y * m + x;
@@ -23,22 +29,22 @@ fn block_grid(m: usize) -> LinearSystem {
                 if xx < 0 || xx >= m as i64 || yy >= m as i64 {
                     continue;
                 }
-                let (a, b) = (node(x, y), node(xx as usize, yy as usize));
+                let (na, nb) = (node(x, y), node(xx as usize, yy as usize));
                 w += 0.61;
                 let k = 1.0 + 0.5 * w.sin();
                 for (i, row) in s.iter().enumerate() {
                     for (j, &sij) in row.iter().enumerate() {
                         if j >= i {
-                            t.push((3 * a + i, 3 * a + j, k * sij));
-                            t.push((3 * b + i, 3 * b + j, k * sij));
+                            t.push((b * na + i, b * na + j, k * sij));
+                            t.push((b * nb + i, b * nb + j, k * sij));
                         }
-                        t.push((3 * a + i, 3 * b + j, -k * sij));
+                        t.push((b * na + i, b * nb + j, -k * sij));
                     }
                 }
             }
         }
     }
-    let n = 3 * m * m;
+    let n = b * m * m;
     for p in 0..n {
         t.push((p, p, 1e-3));
     }
@@ -49,6 +55,16 @@ fn block_grid(m: usize) -> LinearSystem {
 }
 
 fn solve(sys: &LinearSystem, options: &LinearSolverOptions, threads: usize) -> (Vec<f64>, usize) {
+    let (x, negative, _) = solve_with_statistics(sys, options, threads);
+    (x, negative)
+}
+
+/// The solution, the number of negative pivots and the largest supernode's columns.
+fn solve_with_statistics(
+    sys: &LinearSystem,
+    options: &LinearSolverOptions,
+    threads: usize,
+) -> (Vec<f64>, usize, usize) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -64,7 +80,8 @@ fn solve(sys: &LinearSystem, options: &LinearSolverOptions, threads: usize) -> (
         s.factorize(&sys.values).unwrap();
         let mut x = vec![0.0; sys.pattern.n];
         s.solve(&sys.f, &mut x).unwrap();
-        (x, s.negative_pivots().unwrap())
+        let largest = s.factor_statistics().map_or(0, |f| f.largest_supernode);
+        (x, s.negative_pivots().unwrap(), largest)
     })
 }
 
@@ -102,4 +119,58 @@ fn tree_parallel_agrees_with_faer_and_is_bit_identical_across_threads() {
         let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(diff <= 1e-9 * scale, "{ordering:?}: {diff:e} of {scale:e}");
     }
+}
+
+/// With 9 unknowns per node (as the thin 36-dof plate) the first separator of a 48 × 48 grid
+/// is one supernode of over 400 columns, whose updates are applied in parallel over chunks
+/// of its columns: still bit-identical at 1, 2 and 3 threads and equal to faer's factor up
+/// to the order of the sums.
+#[test]
+fn large_separators_updated_in_chunks_stay_bit_identical() {
+    let b = 9;
+    let block: Vec<Vec<f64>> = (0..b)
+        .map(|i| {
+            (0..b)
+                .map(|j| {
+                    if i == j {
+                        4.0
+                    } else {
+                        0.4 * ((i + 2 * j) as f64).cos() / b as f64
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    // Symmetric: S_ij from the pair (min, max).
+    let block: Vec<Vec<f64>> = (0..b)
+        .map(|i| (0..b).map(|j| block[i.min(j)][i.max(j)]).collect())
+        .collect();
+    let sys = block_grid_with(48, &block);
+    let options = |numeric| LinearSolverOptions {
+        ordering: FillOrdering::NodeNestedDissection,
+        numeric,
+        supernodal: SupernodalMode::Always,
+        ..Default::default()
+    };
+    let tree = options(NumericFactorization::TreeParallel);
+    let (x1, neg1, largest) = solve_with_statistics(&sys, &tree, 1);
+    assert!(
+        largest >= 400,
+        "largest supernode has {largest} columns: the chunked path is not exercised"
+    );
+    for threads in [2, 3] {
+        let (x, neg, _) = solve_with_statistics(&sys, &tree, threads);
+        assert_eq!(neg, neg1);
+        let differing = x1
+            .iter()
+            .zip(&x)
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(differing, 0, "{differing} entries differ at {threads} threads");
+    }
+    let (xf, negf, _) = solve_with_statistics(&sys, &options(NumericFactorization::Faer), 1);
+    assert_eq!((negf, neg1), (0, 0));
+    let scale = xf.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(diff <= 1e-9 * scale, "{diff:e} of {scale:e}");
 }
