@@ -432,6 +432,60 @@ impl QuadMesh {
 mod tests {
     use super::*;
 
+    /// A layout must contain each corner of the reference square itself: a node sharing
+    /// one coordinate with a missing corner does not stand in for it.
+    #[test]
+    fn layout_without_a_corner_is_rejected() {
+        let m = QuadMesh::rectangle(1.0, 1.0, 2, 2);
+        let square = [
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+        ];
+        assert!(m.with_layout(&square).is_ok());
+        let missing = [
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 0.0, 0.0],
+        ];
+        let err = m.with_layout(&missing).unwrap_err();
+        assert!(err.contains("(ξ, η) = (-1, 1)"), "{err}");
+    }
+
+    /// `distort` moves each coordinate of an interior node by at most `amplitude · h`, with
+    /// `h = √(area / elements)` the mean element size, and (over hundreds of draws) by
+    /// nearly that much; boundary nodes stay on their edge.
+    #[test]
+    fn distortion_is_scaled_by_the_mean_element_size() {
+        let (nx, ny, amplitude) = (16, 16, 0.2);
+        let reference = QuadMesh::rectangle(1.0, 1.0, nx, ny);
+        let mut m = reference.clone();
+        m.distort(amplitude, 7);
+        let h = (1.0 / (nx * ny) as f64).sqrt();
+        let mut largest = 0.0_f64;
+        for (p, q) in m.nodes.iter().zip(&reference.nodes) {
+            for a in 0..2 {
+                let d = (p[a] - q[a]).abs();
+                assert!(
+                    d <= amplitude * h * (1.0 + 1e-12),
+                    "moved by {d} > {}",
+                    amplitude * h
+                );
+                largest = largest.max(d);
+                if q[a] == 0.0 || q[a] == 1.0 {
+                    assert_eq!(p[a], q[a], "a boundary node left its edge");
+                }
+            }
+        }
+        assert!(
+            largest >= 0.9 * amplitude * h,
+            "largest move {largest} of {}",
+            amplitude * h
+        );
+    }
+
     #[test]
     fn rectangle_sets() {
         let m = QuadMesh::rectangle(2.0, 1.0, 4, 2);

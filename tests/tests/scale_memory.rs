@@ -52,6 +52,15 @@ fn a_structured_mesh_keeps_at_most_3_kb_per_element() {
     assert_eq!(n, 48 * 48);
     let per_element = shared as f64 / n as f64;
     assert!(per_element <= 3072.0, "{per_element:.0} bytes per element");
+    // The model's own count (element data excluded; used by the Gmsh size estimate): at
+    // least its coordinate tables (q₀, values and loads, four per coordinate, and the
+    // unknown maps), at most what the allocator counted for the whole scene.
+    let model_bytes = built.model.heap_bytes();
+    let tables = 8 * 5 * built.model.n_coordinates();
+    assert!(
+        (tables..=shared).contains(&model_bytes),
+        "Model::heap_bytes = {model_bytes}: outside [{tables}, {shared}]"
+    );
     let (_, unshared) = built_bytes(&ss_plate(8, 1.0), false);
     let unshared_per_element = unshared as f64 / 64.0;
     eprintln!("bytes per element: shared {per_element:.0}, built one by one {unshared_per_element:.0}");
