@@ -432,8 +432,9 @@ impl QuadMesh {
 mod tests {
     use super::*;
 
-    /// A layout must contain each corner of the reference square itself: a node sharing
-    /// one coordinate with a missing corner does not stand in for it.
+    /// A layout must contain each corner of the reference square itself (a node sharing
+    /// one coordinate with a missing corner does not stand in for it), and no node outside
+    /// the square.
     #[test]
     fn layout_without_a_corner_is_rejected() {
         let m = QuadMesh::rectangle(1.0, 1.0, 2, 2);
@@ -452,6 +453,13 @@ mod tests {
         ];
         let err = m.with_layout(&missing).unwrap_err();
         assert!(err.contains("(ξ, η) = (-1, 1)"), "{err}");
+        // Outside the square in one coordinate only is outside.
+        for outside in [[0.0, 1.5, 0.0], [-1.5, 0.0, 0.0]] {
+            let mut layout = square.to_vec();
+            layout.push(outside);
+            let err = m.with_layout(&layout).unwrap_err();
+            assert!(err.contains("outside the reference square"), "{err}");
+        }
     }
 
     /// `distort` moves each coordinate of an interior node by at most `amplitude · h`, with
