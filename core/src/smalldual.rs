@@ -961,6 +961,10 @@ mod tests {
         compare!("product-quotient", 3, [0.7, -1.3, 2.1], |v| {
             v[0] * v[1] * v[2] / (v[0] * v[0] + v[2]) - v[1] / v[2] + v[0] * 3.0 - 1.5
         });
+        // Unary negation of non-linear terms (value, gradient and Hessian all negated).
+        compare!("negation", 3, [0.6, -0.9, 1.4], |v| {
+            -(v[0] * v[1] * v[2]) + (-(v[1] * v[2])).exp() * v[0] - (-v[0]).sin()
+        });
         compare!("sqrt-powf", 4, [1.2, 0.4, 0.9, 2.5], |v| {
             let n = v[0] * v[1] - v[2] * v[2] * 0.1 + v[3];
             n.powf(-1.5) * v[3] + (v[0] * v[0] + v[1] * v[1]).sqrt() * v[2] + n.powf(0.3) - n.powf(2.0)
