@@ -85,6 +85,14 @@ fn solve_with_statistics(
     })
 }
 
+/// The number of entries whose bits differ.
+fn differing_bits(a: &[f64], b: &[f64]) -> usize {
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
+        .count()
+}
+
 #[test]
 fn tree_parallel_agrees_with_faer_and_is_bit_identical_across_threads() {
     let sys = block_grid(48);
@@ -100,11 +108,7 @@ fn tree_parallel_agrees_with_faer_and_is_bit_identical_across_threads() {
         for threads in [2, 3] {
             let (x, neg) = solve(&sys, &tree, threads);
             assert_eq!(neg, neg1);
-            let differing = x1
-                .iter()
-                .zip(&x)
-                .filter(|(a, b)| a.to_bits() != b.to_bits())
-                .count();
+            let differing = differing_bits(&x1, &x);
             assert_eq!(
                 differing, 0,
                 "{ordering:?}: {differing} entries differ at {threads} threads"
@@ -161,11 +165,7 @@ fn large_separators_updated_in_chunks_stay_bit_identical() {
     for threads in [2, 3] {
         let (x, neg, _) = solve_with_statistics(&sys, &tree, threads);
         assert_eq!(neg, neg1);
-        let differing = x1
-            .iter()
-            .zip(&x)
-            .filter(|(a, b)| a.to_bits() != b.to_bits())
-            .count();
+        let differing = differing_bits(&x1, &x);
         assert_eq!(differing, 0, "{differing} entries differ at {threads} threads");
     }
     let (xf, negf, _) = solve_with_statistics(&sys, &options(NumericFactorization::Faer), 1);
