@@ -62,6 +62,13 @@ const NONE: usize = usize::MAX;
 struct Scratch {
     /// Global (permuted) row → local row of the current supernode, `NONE` elsewhere.
     local: Vec<usize>,
+    /// The arrays [`apply_updates`] overwrites.
+    work: Work,
+}
+
+/// The work arrays [`apply_updates`] overwrites.
+#[derive(Default)]
+struct Work {
     /// `L_{mid,d} D_d`.
     scaled: Vec<f64>,
     /// The update `L_{·,d} D_d L_{mid,d}ᵀ`.
@@ -289,13 +296,7 @@ fn factorize_supernode(
     own.fill(0.0);
     SCRATCH.with(|scratch| {
         let mut scratch = scratch.borrow_mut();
-        let Scratch {
-            local,
-            scaled,
-            product,
-            target,
-            runs,
-        } = &mut *scratch;
+        let Scratch { local, work } = &mut *scratch;
         // The local row of each global (permuted) row of the supernode; reset below, so
         // the map is all NONE between supernodes.
         if local.len() < a.forward.len() {
@@ -324,12 +325,6 @@ fn factorize_supernode(
                 end,
                 offset: 0,
                 nrows,
-            };
-            let work = Work {
-                scaled,
-                product,
-                target,
-                runs,
             };
             apply_updates(tree, s, &cols, &|r| local[r], descendants, base, own, work);
         }
@@ -362,20 +357,7 @@ fn factorize_supernode(
                     nrows,
                 };
                 SCRATCH.with(|scratch| {
-                    let mut scratch = scratch.borrow_mut();
-                    let Scratch {
-                        scaled,
-                        product,
-                        target,
-                        runs,
-                        ..
-                    } = &mut *scratch;
-                    let work = Work {
-                        scaled,
-                        product,
-                        target,
-                        runs,
-                    };
+                    let work = &mut scratch.borrow_mut().work;
                     apply_updates(tree, s, &cols, &local_row, descendants, base, chunk, work);
                 });
             });
@@ -422,14 +404,6 @@ struct Columns {
     nrows: usize,
 }
 
-/// The work arrays [`apply_updates`] overwrites.
-struct Work<'a> {
-    scaled: &'a mut Vec<f64>,
-    product: &'a mut Vec<f64>,
-    target: &'a mut Vec<usize>,
-    runs: &'a mut Vec<(usize, usize, usize)>,
-}
-
 /// Subtracts from the columns `cols` of supernode `s` (`own`: those columns, column-major)
 /// the updates `L_{·,d} D_d L_{cols,d}ᵀ` of every supernode `d` that updates `s`, in
 /// ascending `d`, lower part only. `local` maps a global (permuted) row of `s` to its local
@@ -443,7 +417,7 @@ fn apply_updates(
     descendants: &[f64],
     base: usize,
     own: &mut [f64],
-    work: Work<'_>,
+    work: &mut Work,
 ) {
     let Work {
         scaled,
