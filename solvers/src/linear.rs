@@ -944,6 +944,15 @@ impl SparseSymmetricSolver {
                 else {
                     return Err(LinearSolverError::NotFactorized);
                 };
+                if let Some((tree, forward, _)) = &self.ldlt_tree {
+                    let factor = supernodal::Factor {
+                        tree,
+                        values: &self.ldlt_values,
+                        forward,
+                    };
+                    factor.solve_in_place(x);
+                    return Ok(());
+                }
                 let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
                 // One right-hand side: the triangular solves are memory bound, and splitting
                 // their small per-supernode kernels between threads cost more than it gained.

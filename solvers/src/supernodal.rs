@@ -13,8 +13,8 @@
 //! Each supernode applies its updates in the same order (ascending `d`) and computes them
 //! with the same dense kernels whatever the number of threads, so the factor is
 //! bit-identical on any thread count: only which thread computes a subtree changes. The
-//! factor has faer's layout (`SupernodalLdltRef`), so faer's triangular solves and the
-//! pivot check read it unchanged.
+//! factor has faer's layout (`SupernodalLdltRef`), so the pivot check reads it unchanged;
+//! the solves with it are tree-parallel too ([`Factor::solve_in_place`]).
 //!
 //! At the top of the tree (the first separators of a nested dissection) there are too few
 //! subtrees to keep the threads busy, while the largest supernodes gather the updates of
@@ -37,6 +37,9 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
+
+mod solve;
+pub(crate) use solve::Factor;
 
 /// Subtrees with fewer flops than this are factorized by one task, without spawning.
 const SEQUENTIAL_SUBTREE_FLOPS: f64 = 2.0e6;

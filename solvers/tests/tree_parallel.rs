@@ -1,5 +1,6 @@
-//! The tree-parallel supernodal factorization (`ancf_solvers::supernodal`) against faer's
-//! sequential one, and bit-identical at any thread count, for every fill-reducing ordering.
+//! The tree-parallel supernodal factorization and solve (`ancf_solvers::supernodal`)
+//! against faer's sequential ones, and bit-identical at any thread count, for every
+//! fill-reducing ordering.
 mod common;
 
 use ancf_solvers::{
@@ -18,10 +19,17 @@ fn block_grid(m: usize) -> LinearSystem {
 
 /// [`block_grid`] with the node block `s` (SPD, `b × b`: `b` unknowns per node).
 fn block_grid_with(m: usize, s: &[Vec<f64>]) -> LinearSystem {
-    let b = s.len();
     let mut t = Vec::new();
+    grid_triplets(m, s, 0, &mut t);
+    system(s.len() * m * m, t)
+}
+
+/// The entries of [`block_grid_with`]'s `K` without the diagonal shift, its unknowns
+/// numbered from `offset`.
+fn grid_triplets(m: usize, s: &[Vec<f64>], offset: usize, t: &mut Vec<(usize, usize, f64)>) {
+    let b = s.len();
     let mut w = 0.0_f64;
-    let node = |x: usize, y: usize| y * m + x;
+    let node = |x: usize, y: usize| offset / b + y * m + x;
     for y in 0..m {
         for x in 0..m {
             for (dx, dy) in [(1i64, 0i64), (0, 1), (1, 1), (-1, 1)] {
@@ -44,7 +52,10 @@ fn block_grid_with(m: usize, s: &[Vec<f64>]) -> LinearSystem {
             }
         }
     }
-    let n = b * m * m;
+}
+
+/// `K = (the entries t) + 10⁻³ I`, `f_i = cos(0.3 i)`.
+fn system(n: usize, mut t: Vec<(usize, usize, f64)>) -> LinearSystem {
     for p in 0..n {
         t.push((p, p, 1e-3));
     }
@@ -80,6 +91,8 @@ fn solve_with_statistics(
         s.factorize(&sys.values).unwrap();
         let mut x = vec![0.0; sys.pattern.n];
         s.solve(&sys.f, &mut x).unwrap();
+        // The solve itself is accurate: no refinement step has to rescue it.
+        assert_eq!(s.stats().refinement_steps, 0, "{options:?}");
         let largest = s.factor_statistics().map_or(0, |f| f.largest_supernode);
         (x, s.negative_pivots().unwrap(), largest)
     })
@@ -170,6 +183,36 @@ fn large_separators_updated_in_chunks_stay_bit_identical() {
     }
     let (xf, negf, _) = solve_with_statistics(&sys, &options(NumericFactorization::Faer), 1);
     assert_eq!((negf, neg1), (0, 0));
+    let scale = xf.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(diff <= 1e-9 * scale, "{diff:e} of {scale:e}");
+}
+
+/// Two unconnected grids (offset so their unknowns interleave in no block): the
+/// elimination forest has several roots, each solved as its own tree; still bit-identical
+/// at 1, 2 and 3 threads and equal to faer's solve up to the order of the sums.
+#[test]
+fn disconnected_grids_are_solved_as_independent_trees() {
+    let s = [[4.0, 1.0, 0.5], [1.0, 3.0, -0.7], [0.5, -0.7, 2.0]];
+    let s: Vec<Vec<f64>> = s.iter().map(|r| r.to_vec()).collect();
+    let mut t = Vec::new();
+    grid_triplets(40, &s, 0, &mut t);
+    grid_triplets(24, &s, 3 * 40 * 40, &mut t);
+    let sys = system(3 * (40 * 40 + 24 * 24), t);
+    let options = |numeric| LinearSolverOptions {
+        ordering: FillOrdering::NodeNestedDissection,
+        numeric,
+        supernodal: SupernodalMode::Always,
+        ..Default::default()
+    };
+    let tree = options(NumericFactorization::TreeParallel);
+    let (x1, _) = solve(&sys, &tree, 1);
+    for threads in [2, 3] {
+        let (x, _) = solve(&sys, &tree, threads);
+        let differing = differing_bits(&x1, &x);
+        assert_eq!(differing, 0, "{differing} entries differ at {threads} threads");
+    }
+    let (xf, _) = solve(&sys, &options(NumericFactorization::Faer), 1);
     let scale = xf.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(diff <= 1e-9 * scale, "{diff:e} of {scale:e}");
