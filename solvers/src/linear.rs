@@ -333,6 +333,9 @@ pub struct SparseSymmetricSolver {
 /// Rows per rayon task in the row-parallel passes over the matrix (norms, residuals).
 const ROWS_PER_TASK: usize = 4096;
 
+/// Entries per rayon task in the entry-parallel passes over the matrix values (check, copy).
+const ENTRIES_PER_TASK: usize = 1 << 15;
+
 /// How many collapsed pivots [`SparseSymmetricSolver::collapsed_unknowns`] lists at most.
 pub const MAX_COLLAPSED_REPORTED: usize = 16;
 
@@ -697,14 +700,25 @@ impl SparseSymmetricSolver {
                 found: values.len(),
             });
         }
-        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        // Millions of entries on large models: checked and copied by all threads (the
+        // first non-finite entry is reported, whatever the thread count).
+        let finite = values
+            .par_chunks(ENTRIES_PER_TASK)
+            .all(|c| c.iter().fold(true, |all, v| all & v.is_finite()));
+        if let Some(k) = (!finite)
+            .then(|| values.iter().position(|v| !v.is_finite()))
+            .flatten()
+        {
             let row = self.row_ptr.partition_point(|&p| p <= k).saturating_sub(1);
             return Err(LinearSolverError::NonFiniteMatrix {
                 row,
                 col: self.col_idx[k],
             });
         }
-        self.values.copy_from_slice(values);
+        self.values
+            .par_chunks_mut(ENTRIES_PER_TASK)
+            .zip(values.par_chunks(ENTRIES_PER_TASK))
+            .for_each(|(to, from)| to.copy_from_slice(from));
         self.update_norms();
 
         match self.options.method {

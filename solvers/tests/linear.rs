@@ -279,11 +279,40 @@ fn bad_inputs_are_errors_not_panics() {
     ));
     let mut v = sys.values.clone();
     v[3] = f64::NAN;
-    assert!(matches!(
-        solver.factorize(&v),
-        Err(LinearSolverError::NonFiniteMatrix { .. })
-    ));
+    assert_eq!(
+        non_finite_entry(&mut solver, &v),
+        Some(entry_position(&sys.pattern, 3))
+    );
     assert!(solver.factorize(&v[1..]).is_err());
+
+    // Beyond the first of the chunks the check runs over in parallel: the first
+    // non-finite entry is the one named.
+    let big = grid(60, 60, 3, 0.0);
+    assert!(big.values.len() > 1 << 16, "{} entries", big.values.len());
+    let mut solver = SparseSymmetricSolver::new(&big.pattern, LinearSolverOptions::default()).unwrap();
+    let mut v = big.values.clone();
+    let (first, later) = (v.len() - 40_000, v.len() - 1);
+    v[later] = f64::NAN;
+    v[first] = f64::NEG_INFINITY;
+    assert_eq!(
+        non_finite_entry(&mut solver, &v),
+        Some(entry_position(&big.pattern, first))
+    );
+    solver.factorize(&big.values).unwrap();
+}
+
+/// The `(row, col)` of the non-finite entry `factorize` reports, if it reports one.
+fn non_finite_entry(solver: &mut SparseSymmetricSolver, values: &[f64]) -> Option<(usize, usize)> {
+    match solver.factorize(values) {
+        Err(LinearSolverError::NonFiniteMatrix { row, col }) => Some((row, col)),
+        _ => None,
+    }
+}
+
+/// `(row, col)` of the `k`-th stored entry of `pattern`.
+fn entry_position(pattern: &SparsityPattern, k: usize) -> (usize, usize) {
+    let row = pattern.row_ptr.partition_point(|&p| p <= k) - 1;
+    (row, pattern.col_idx[k])
 }
 
 #[test]
