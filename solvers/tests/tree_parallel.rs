@@ -65,11 +65,6 @@ fn system(n: usize, mut t: Vec<(usize, usize, f64)>) -> LinearSystem {
     LinearSystem::from_triplets(n, &t, f, vec![0.0; n])
 }
 
-fn solve(sys: &LinearSystem, options: &LinearSolverOptions, threads: usize) -> (Vec<f64>, usize) {
-    let (x, negative, _) = solve_with_statistics(sys, options, threads);
-    (x, negative)
-}
-
 /// The solution, the number of negative pivots and the largest supernode's columns.
 fn solve_with_statistics(
     sys: &LinearSystem,
@@ -106,35 +101,43 @@ fn differing_bits(a: &[f64], b: &[f64]) -> usize {
         .count()
 }
 
+/// Solves `sys` on the tree-parallel path at 1, 2 and 3 threads and on faer's, with
+/// `ordering`: the tree-parallel solutions are bit-identical and all factors positive
+/// definite; faer's factor is the same up to the order of the sums, so the solutions agree
+/// to round-off of the conditioning (K's condition number here is about 1e5). Returns the
+/// largest supernode's columns.
+fn assert_bit_identical_and_equal_to_faer(sys: &LinearSystem, ordering: FillOrdering) -> usize {
+    let options = |numeric| LinearSolverOptions {
+        ordering,
+        numeric,
+        supernodal: SupernodalMode::Always,
+        ..Default::default()
+    };
+    let tree = options(NumericFactorization::TreeParallel);
+    let (x1, neg1, largest) = solve_with_statistics(sys, &tree, 1);
+    assert_eq!(neg1, 0, "{ordering:?}");
+    for threads in [2, 3] {
+        let (x, neg, _) = solve_with_statistics(sys, &tree, threads);
+        assert_eq!(neg, neg1, "{ordering:?}");
+        let differing = differing_bits(&x1, &x);
+        assert_eq!(
+            differing, 0,
+            "{ordering:?}: {differing} entries differ at {threads} threads"
+        );
+    }
+    let (xf, negf, _) = solve_with_statistics(sys, &options(NumericFactorization::Faer), 1);
+    assert_eq!(negf, 0, "{ordering:?}");
+    let scale = xf.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(diff <= 1e-9 * scale, "{ordering:?}: {diff:e} of {scale:e}");
+    largest
+}
+
 #[test]
 fn tree_parallel_agrees_with_faer_and_is_bit_identical_across_threads() {
     let sys = block_grid(48);
     for ordering in FillOrdering::ALL {
-        let options = |numeric| LinearSolverOptions {
-            ordering,
-            numeric,
-            supernodal: SupernodalMode::Always,
-            ..Default::default()
-        };
-        let tree = options(NumericFactorization::TreeParallel);
-        let (x1, neg1) = solve(&sys, &tree, 1);
-        for threads in [2, 3] {
-            let (x, neg) = solve(&sys, &tree, threads);
-            assert_eq!(neg, neg1);
-            let differing = differing_bits(&x1, &x);
-            assert_eq!(
-                differing, 0,
-                "{ordering:?}: {differing} entries differ at {threads} threads"
-            );
-        }
-        // Same factor up to the order of the sums: the solutions agree to round-off of the
-        // conditioning (K's condition number here is about 1e5).
-        let (xf, negf) = solve(&sys, &options(NumericFactorization::Faer), 1);
-        assert_eq!(negf, 0);
-        assert_eq!(neg1, 0);
-        let scale = xf.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-        assert!(diff <= 1e-9 * scale, "{ordering:?}: {diff:e} of {scale:e}");
+        assert_bit_identical_and_equal_to_faer(&sys, ordering);
     }
 }
 
@@ -163,29 +166,11 @@ fn large_separators_updated_in_chunks_stay_bit_identical() {
         .map(|i| (0..b).map(|j| block[i.min(j)][i.max(j)]).collect())
         .collect();
     let sys = block_grid_with(48, &block);
-    let options = |numeric| LinearSolverOptions {
-        ordering: FillOrdering::NodeNestedDissection,
-        numeric,
-        supernodal: SupernodalMode::Always,
-        ..Default::default()
-    };
-    let tree = options(NumericFactorization::TreeParallel);
-    let (x1, neg1, largest) = solve_with_statistics(&sys, &tree, 1);
+    let largest = assert_bit_identical_and_equal_to_faer(&sys, FillOrdering::NodeNestedDissection);
     assert!(
         largest >= 400,
         "largest supernode has {largest} columns: the chunked path is not exercised"
     );
-    for threads in [2, 3] {
-        let (x, neg, _) = solve_with_statistics(&sys, &tree, threads);
-        assert_eq!(neg, neg1);
-        let differing = differing_bits(&x1, &x);
-        assert_eq!(differing, 0, "{differing} entries differ at {threads} threads");
-    }
-    let (xf, negf, _) = solve_with_statistics(&sys, &options(NumericFactorization::Faer), 1);
-    assert_eq!((negf, neg1), (0, 0));
-    let scale = xf.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-    assert!(diff <= 1e-9 * scale, "{diff:e} of {scale:e}");
 }
 
 /// Two unconnected grids (offset so their unknowns interleave in no block): the
@@ -199,21 +184,5 @@ fn disconnected_grids_are_solved_as_independent_trees() {
     grid_triplets(40, &s, 0, &mut t);
     grid_triplets(24, &s, 3 * 40 * 40, &mut t);
     let sys = system(3 * (40 * 40 + 24 * 24), t);
-    let options = |numeric| LinearSolverOptions {
-        ordering: FillOrdering::NodeNestedDissection,
-        numeric,
-        supernodal: SupernodalMode::Always,
-        ..Default::default()
-    };
-    let tree = options(NumericFactorization::TreeParallel);
-    let (x1, _) = solve(&sys, &tree, 1);
-    for threads in [2, 3] {
-        let (x, _) = solve(&sys, &tree, threads);
-        let differing = differing_bits(&x1, &x);
-        assert_eq!(differing, 0, "{differing} entries differ at {threads} threads");
-    }
-    let (xf, _) = solve(&sys, &options(NumericFactorization::Faer), 1);
-    let scale = xf.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    let diff = x1.iter().zip(&xf).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-    assert!(diff <= 1e-9 * scale, "{diff:e} of {scale:e}");
+    assert_bit_identical_and_equal_to_faer(&sys, FillOrdering::NodeNestedDissection);
 }

@@ -43,9 +43,24 @@ pub(crate) struct Factor<'a> {
 }
 
 impl Factor<'_> {
-    /// Supernode `s`'s block (`ncols + |pattern|` rows, `ncols` columns, column-major).
-    fn block(&self, s: usize) -> &[f64] {
-        &self.values[self.tree.val_ptr[s]..self.tree.val_ptr[s + 1]]
+    /// Supernode `d`'s factor block and its part of `v` (a vector over columns `base..`).
+    fn local<'v>(&self, d: usize, v: &'v mut [f64], base: usize) -> Local<'_, 'v> {
+        let t = self.tree;
+        let (begin, end) = (t.begin[d], t.end[d]);
+        let ncols = end - begin;
+        let pattern = t.pattern(d);
+        let block = &self.values[t.val_ptr[d]..t.val_ptr[d + 1]];
+        let (top, below) =
+            MatRef::from_column_major_slice(block, ncols + pattern.len(), ncols).split_at_row(ncols);
+        let (head, tail) = v.split_at_mut(end - base);
+        Local {
+            pattern,
+            end,
+            top,
+            below,
+            own: &mut head[begin - base..],
+            tail,
+        }
     }
 
     /// First (permuted) column of the subtree rooted at `s`.
@@ -158,15 +173,15 @@ impl Factor<'_> {
         outside_index: &dyn Fn(usize, usize) -> usize,
         outside: &mut [f64],
     ) {
-        let t = self.tree;
-        let (begin, end) = (t.begin[d], t.end[d]);
-        let ncols = end - begin;
-        let pattern = t.pattern(d);
-        let nrows = ncols + pattern.len();
-        let block = self.block(d);
-        let (head, tail) = y.split_at_mut(end - base);
-        let yd = &mut head[begin - base..];
-        let (top, below) = MatRef::from_column_major_slice(block, nrows, ncols).split_at_row(ncols);
+        let Local {
+            pattern,
+            end,
+            top,
+            below,
+            own: yd,
+            tail,
+        } = self.local(d, y, base);
+        let ncols = yd.len();
         let mut yd_mat = MatMut::from_column_major_slice_mut(yd, ncols, 1);
         solve_unit_lower_triangular_in_place(top, yd_mat.rb_mut(), Par::Seq);
         SOLVE_SCRATCH.with(|scratch| {
@@ -183,7 +198,7 @@ impl Factor<'_> {
             }
         });
         for (j, yj) in yd.iter_mut().enumerate() {
-            *yj /= block[j * nrows + j];
+            *yj /= top[(j, j)];
         }
     }
 
@@ -236,15 +251,15 @@ impl Factor<'_> {
         inside_end: usize,
         value_above: &dyn Fn(usize, usize) -> f64,
     ) {
-        let t = self.tree;
-        let (begin, end) = (t.begin[d], t.end[d]);
-        let ncols = end - begin;
-        let pattern = t.pattern(d);
-        let nrows = ncols + pattern.len();
-        let block = self.block(d);
-        let (head, tail) = x.split_at_mut(end - base);
-        let xd = &mut head[begin - base..];
-        let (top, below) = MatRef::from_column_major_slice(block, nrows, ncols).split_at_row(ncols);
+        let Local {
+            pattern,
+            end,
+            top,
+            below,
+            own: xd,
+            tail,
+        } = self.local(d, x, base);
+        let ncols = xd.len();
         let mut xd_mat = MatMut::from_column_major_slice_mut(xd, ncols, 1);
         SOLVE_SCRATCH.with(|scratch| {
             let mut gathered = scratch.borrow_mut();
@@ -268,6 +283,22 @@ impl Factor<'_> {
         });
         solve_unit_upper_triangular_in_place(top.transpose(), xd_mat, Par::Seq);
     }
+}
+
+/// One supernode `d` in a substitution: its factor block and its part of the vector.
+struct Local<'f, 'v> {
+    /// The rows below its diagonal block.
+    pattern: &'f [usize],
+    /// One past its last column.
+    end: usize,
+    /// `L_{dd}` (unit lower) with `D_d` on the diagonal.
+    top: MatRef<'f, f64>,
+    /// `L_{p,d}`, the rows of `pattern`.
+    below: MatRef<'f, f64>,
+    /// The vector on its columns.
+    own: &'v mut [f64],
+    /// The vector from column `end` on.
+    tail: &'v mut [f64],
 }
 
 thread_local! {
