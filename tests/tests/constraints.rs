@@ -267,6 +267,18 @@ fn bad_constraints_are_refused_with_the_cause() {
     )
     .unwrap_err();
     assert!(e.contains("reference values differ"), "{e}");
+    // A tie between two directors on the clamped edge: equal references, but nothing left
+    // to constrain; the message names the tie.
+    let (a, b) = (p["sw"], p["west-mid"]);
+    let tie = Tie::new(
+        model,
+        (a, Functional::new(0, 0, 1)),
+        (b, Functional::new(0, 0, 1)),
+    )
+    .unwrap();
+    let e = ConstraintSet::new(model, vec![Box::new(tie)]).unwrap_err();
+    let name = format!("tie of r_z at node {a} to r_z at node {b}: ");
+    assert!(e.starts_with(&name) && e.contains("fixed by supports"), "{e}");
     assert!(SphericalJoint::new(model, 10_000, [0.0; 3])
         .unwrap_err()
         .contains("does not exist"));
