@@ -344,6 +344,23 @@ mod tests {
         }
     }
 
+    /// `gauss(n)` gives both parts the `n`-point rule and leaves the rest at the defaults.
+    #[test]
+    fn gauss_sets_the_rule_of_both_parts() {
+        let defaults = ThinPlateOptions::default();
+        for n in [1, 2, 4, 5] {
+            let o = ThinPlateOptions::gauss(n);
+            assert_eq!(
+                (o.membrane_rule, o.bending_rule),
+                (RuleKind::Gauss(n), RuleKind::Gauss(n))
+            );
+            assert_eq!(
+                (o.curvature, o.kinematics),
+                (defaults.curvature, defaults.kinematics)
+            );
+        }
+    }
+
     #[test]
     fn batched_kirchhoff_terms_equal_the_pointwise_ones() {
         batched_equals_pointwise::<Thin48C1>(ThinPlateOptions::gauss(3));
