@@ -958,6 +958,7 @@ impl SparseSymmetricSolver {
                 else {
                     return Err(LinearSolverError::NotFactorized);
                 };
+                // The tree-parallel factor is solved over its tree (subtrees in parallel).
                 if let Some((tree, forward, _)) = &self.ldlt_tree {
                     let factor = supernodal::Factor {
                         tree,
