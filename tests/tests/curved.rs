@@ -443,3 +443,129 @@ fn scordelis_lo_roof_on_the_cylinder_map() {
     let w = -r.points["axial-end-arc-end"].displacement[2] * 100.0;
     assert!((w / 0.3024 - 1.0).abs() < 0.01, "w = {w:.5}, reference 0.3024");
 }
+
+/// The radial displacements at the two load points of the bundled pinched hemisphere
+/// (outward at longitude 0, inward at longitude 90°) with `variant`/`remedy` on `n × n`.
+fn pinched_hemisphere(element: &str, n: usize) -> [f64; 2] {
+    let mesh = format!("nx = {n}\nny = {n}");
+    let file = scene_with(
+        "pinched-hemisphere.toml",
+        &[
+            ("nx = 16\nny = 16", &mesh),
+            ("variant = \"shell9\"\nremedy = \"ans-shear\"", element),
+        ],
+    );
+    let r = solve_scene(&file);
+    assert!(r.converged, "{element} {n}×{n}: {:?}", r.error);
+    [
+        r.points["lon-start-lat-start"].displacement[0],
+        -r.points["lon-end-lat-start"].displacement[1],
+    ]
+}
+
+/// The pinched hemisphere with an 18° hole of MacNeal & Harder (1985): R = 10, h = 0.04
+/// (R/h = 250), E = 6.825e7, ν = 0.3, four radial loads of 2 on the equator alternately
+/// outward and inward, a quarter model with two symmetry planes. Reference: radial
+/// displacement 0.094 at the load points (linear), the bending-dominated,
+/// inextensional-deformation case of the obstacle course that exposes membrane locking.
+///
+/// Three independent element families on 16 × 16 (the MITC9-like 9-node shell, the
+/// unmodified bicubic 16-node shell and the thin 48 C1 plate element) against it. The
+/// tolerance 0.7 %: the reference has two digits (±0.53 %), and on 24 × 24 and 32 × 32
+/// the three families converge to 0.09351–0.09359 (within 0.1 % of their 16 × 16 values),
+/// 0.5 % below 0.094. Measured on 16 × 16: 0.09353, 0.09353, 0.09347. The three agree
+/// within 0.15 % (measured 0.07 %), and the outward and inward loads, equal by the
+/// symmetry of the quarter model under a rotation by 90° with the load signs reversed,
+/// give equal displacements to 1e-8. The unmodified 9-node shell locks (below 0.9 of the
+/// reference on the same mesh).
+#[test]
+fn pinched_hemisphere_with_hole() {
+    let reference = 0.094;
+    let mut values = Vec::new();
+    for element in [
+        "variant = \"shell9\"\nremedy = \"ans-shear\"",
+        "variant = \"shell16\"",
+        "variant = \"thin48-c1\"",
+    ] {
+        let [outward, inward] = pinched_hemisphere(element, 16);
+        println!(
+            "{}: radial displacements {outward:.6}, {inward:.6}",
+            element.replace('\n', ", ")
+        );
+        assert!(
+            (outward - inward).abs() <= 1e-8 * outward.abs(),
+            "{element}: load points {outward} and {inward} differ"
+        );
+        assert!(
+            (outward / reference - 1.0).abs() < 0.007,
+            "{element}: radial displacement {outward:.5}, reference {reference}"
+        );
+        values.push(outward);
+    }
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!(hi / lo - 1.0 < 0.0015, "families disagree: {values:?}");
+    // The case detects membrane locking: the unmodified 9-node shell (full membrane and
+    // shear rules) is far too stiff on the same mesh (measured 0.84 of the reference).
+    let [locked, _] = pinched_hemisphere("variant = \"shell9\"", 16);
+    assert!(locked / reference < 0.9, "unmodified shell9 16×16: {locked:.5}");
+}
+
+/// The radial displacement under the load of the bundled pinched cylinder with `element`
+/// on `n × n` (the diaphragm's slope kinds replaced by `diaphragm`).
+fn pinched_cylinder(element: &str, diaphragm: &str, n: usize) -> f64 {
+    let mesh = format!("nx = {n}\nny = {n}");
+    let file = scene_with(
+        "pinched-cylinder.toml",
+        &[
+            ("nx = 24\nny = 24", &mesh),
+            ("variant = \"thin48-c1\"", element),
+            ("kinds = [\"r\", \"r_y\"]", diaphragm),
+        ],
+    );
+    let r = solve_scene(&file);
+    assert!(r.converged, "{element} {n}×{n}: {:?}", r.error);
+    -r.points["axial-end-arc-start"].displacement[2]
+}
+
+/// The pinched cylinder with end diaphragms (Belytschko et al. 1985, MacNeal & Harder
+/// 1985): R = 300, L = 600, h = 3, E = 3e6, ν = 0.3, two opposite radial point loads
+/// P = 1 at the mid-section, an octant model. Reference: 1.8248e-5 under the load, a
+/// thin-shell (Kirchhoff–Love) value.
+///
+/// * The thin 48 C1 element (Kirchhoff kinematics, the reference's theory) on 24 × 24
+///   within 0.3 %: measured 0.9468, 0.9934, 0.9995 of the reference on 8, 16, 24, so the
+///   24 × 24 value is within about 0.1 % of its limit.
+/// * The MITC9-like 9-node shell is shear deformable: under a point load the transverse
+///   shear adds a deflection that grows (logarithmically) as the mesh resolves the load,
+///   so it passes the thin-shell value (measured 0.984, 1.0086, 1.0120 on 8, 16, 24). On
+///   16 × 16 it must lie between the thin-shell value and 1.5 % above it, and grow from
+///   16 × 16 to 24 × 24 by less than 1 %.
+#[test]
+fn pinched_cylinder_with_diaphragms() {
+    let reference = 1.8248e-5;
+    let thin = pinched_cylinder("variant = \"thin48-c1\"", "kinds = [\"r\", \"r_y\"]", 24) / reference;
+    println!("thin48-c1 24×24: {thin:.5} of the reference");
+    assert!(
+        (thin - 1.0).abs() < 0.003,
+        "thin48-c1 24×24: {thin:.5} of the reference"
+    );
+    let shell = |n| {
+        pinched_cylinder(
+            "variant = \"shell9\"\nremedy = \"ans-shear\"",
+            "kinds = [\"r\"]",
+            n,
+        ) / reference
+    };
+    let (w16, w24) = (shell(16), shell(24));
+    println!("shell9 MITC9: 16×16 {w16:.5}, 24×24 {w24:.5} of the reference");
+    assert!(
+        (1.0..1.015).contains(&w16),
+        "shell9 MITC9 16×16: {w16:.5} of the reference"
+    );
+    assert!(
+        w24 > w16 && w24 < 1.01 * w16,
+        "shell9 MITC9 24×24: {w24:.5} against {w16:.5}"
+    );
+}
