@@ -16,6 +16,7 @@ use ancf_core::model::{Model, ModelBuilder};
 use ancf_core::nalgebra::Vector3;
 use ancf_core::surfaces::{
     name_edges, parameter_mesh, AnnulusSector, AnySurface, CylinderPanel, SpherePatch, Surface, SurfacePatch,
+    TwistedStrip,
 };
 use ancf_elements::registry::{ParsedOptions, ReferenceElement, Registry, RegistryError, Variant};
 use ancf_solvers::dynamics::DynamicsOptions;
@@ -64,9 +65,10 @@ impl std::error::Error for SceneError {}
 /// curved surface meshed in its parameters (`ancf_core::surfaces`): `annulus` (`u` the
 /// radius from `inner_radius` to `outer_radius`, `v` the polar angle; edges `inner`,
 /// `outer`, `start`, `end`), `cylinder` (axis `x`, `u = x` over `length`, `v` the angle
-/// from the `z` axis; edges `axial-start`, `axial-end`, `arc-start`, `arc-end`) or `sphere`
+/// from the `z` axis; edges `axial-start`, `axial-end`, `arc-start`, `arc-end`), `sphere`
 /// (`u` the longitude, `v` the latitude; edges `lon-start`, `lon-end`, `lat-start`,
-/// `lat-end`). `mesh.nx` counts elements along `u`, `mesh.ny` along `v`; corner points are
+/// `lat-end`) or `twisted-strip` (a pretwisted strip `(x, y cos κx, y sin κx)`, `u = x`
+/// over `length`, `v = y` across `width`, `κ = twist / length`; edges `root`, `tip`). `mesh.nx` counts elements along `u`, `mesh.ny` along `v`; corner points are
 /// named by two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node. Or
 /// `gmsh`: a mesh read from `file` (MSH 4.1 ASCII, 4-, 8- or 9-node quadrilaterals for the
 /// shell variants of as many nodes; physical groups are the node sets, single-node groups
@@ -102,9 +104,16 @@ pub struct GeometrySpec {
     /// `cylinder`, `sphere`: radius [m].
     #[serde(default)]
     pub radius: Option<Spanned<f64>>,
-    /// `cylinder`: length along the axis [m].
+    /// `cylinder`: length along the axis [m]; `twisted-strip`: length along `x` [m].
     #[serde(default)]
     pub length: Option<Spanned<f64>>,
+    /// `twisted-strip`: width [m] (`v` from `−width/2` to `width/2`).
+    #[serde(default)]
+    pub width: Option<Spanned<f64>>,
+    /// `twisted-strip`: total twist from root to tip [degrees] (the width turns about the
+    /// `x` axis at a constant rate).
+    #[serde(default)]
+    pub twist: Option<Spanned<f64>>,
     /// `annulus`, `cylinder`: first angle of `v` [degrees] (annulus default 0); `sphere`:
     /// first longitude.
     #[serde(default)]
@@ -832,7 +841,7 @@ impl SceneFile {
                 g.kind.span(),
                 format!(
                     "geometry.kind = \"{}\": must be \"rectangle\", \"four-area\", \"annulus\", \
-                     \"cylinder\", \"sphere\" or \"gmsh\"",
+                     \"cylinder\", \"sphere\", \"twisted-strip\" or \"gmsh\"",
                     g.kind.get_ref()
                 ),
             );
@@ -1038,13 +1047,13 @@ impl SceneFile {
         }
     }
 
-    /// The curved reference surface of `annulus`, `cylinder` and `sphere` geometries
+    /// The curved reference surface of `annulus`, `cylinder`, `sphere` and `twisted-strip` geometries
     /// (`None` for the flat `rectangle` and `four-area`), its parameters validated: every
     /// field of another kind is refused by name.
     pub fn surface(&self) -> Result<Option<AnySurface>, SceneError> {
         let g = &self.scene.geometry;
         let kind = g.kind.get_ref().as_str();
-        let fields: [(&str, bool); 11] = [
+        let fields: [(&str, bool); 13] = [
             ("lx", g.lx.is_some()),
             ("ly", g.ly.is_some()),
             ("aspect_ratio", g.aspect_ratio.is_some()),
@@ -1052,6 +1061,8 @@ impl SceneFile {
             ("outer_radius", g.outer_radius.is_some()),
             ("radius", g.radius.is_some()),
             ("length", g.length.is_some()),
+            ("width", g.width.is_some()),
+            ("twist", g.twist.is_some()),
             ("angle_start", g.angle_start.is_some()),
             ("angle_end", g.angle_end.is_some()),
             ("latitude_start", g.latitude_start.is_some()),
@@ -1067,6 +1078,7 @@ impl SceneFile {
                 "latitude_start",
                 "latitude_end",
             ],
+            "twisted-strip" => &["length", "width", "twist"],
             "rectangle" | "four-area" => &["lx", "ly", "aspect_ratio"],
             // An unknown kind: [`SceneFile::mesh`] names the kinds there are.
             _ => return Ok(None),
@@ -1135,6 +1147,16 @@ impl SceneFile {
                     radius,
                     longitude: [l0, l1],
                     latitude: [b0, b1],
+                })
+            }
+            "twisted-strip" => {
+                let length = self.required(&g.length, "geometry.length")?;
+                let width = self.required(&g.width, "geometry.width")?;
+                let twist = self.degrees(&g.twist, "geometry.twist", None)?;
+                AnySurface::Twisted(TwistedStrip {
+                    length,
+                    width,
+                    twist_rate: twist / length,
                 })
             }
             _ => return Ok(None),

@@ -952,6 +952,37 @@ mod tests {
         assert!(e.contains("solid-shell9") && e.contains("singular"), "{e}");
     }
 
+    /// A continuum element whose transverse slopes point against the normal of its node
+    /// ordering has a negative Jacobian determinant: refused when built, with the point
+    /// named, never integrated with a negative volume.
+    #[test]
+    fn an_inverted_reference_is_refused_when_built() {
+        use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
+        let m = Elastic::new(2.1e11, 0.3, 0.0).unwrap();
+        let q0 = nodal_coordinates::<crate::Shell4, _>(
+            &BilinearQuad::rectangle(1.0, 1.0, 0.05),
+            [0.5, 0.5, 0.025],
+        );
+        assert!(
+            continuum::<crate::Shell4>(m, 0.05, 1.0, 1.0, q0.clone(), ContinuumOptions::default()).is_ok()
+        );
+        let mut flipped = q0;
+        for (k, d) in crate::Shell4::DOFS.iter().enumerate() {
+            if d.functional.dz == 1 {
+                for a in 0..3 {
+                    flipped[3 * k + a] = -flipped[3 * k + a];
+                }
+            }
+        }
+        let e = continuum::<crate::Shell4>(m, 0.05, 1.0, 1.0, flipped, ContinuumOptions::default())
+            .err()
+            .expect("refused");
+        assert!(
+            e.contains("inverted reference geometry") && e.contains("(ξ, η, ζ)"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn every_eas_space_satisfies_the_patch_condition() {
         for s in EasSpace::STANDARD {

@@ -36,6 +36,8 @@ impl SceneFile {
             (g.outer_radius.is_some(), "outer_radius"),
             (g.radius.is_some(), "radius"),
             (g.length.is_some(), "length"),
+            (g.width.is_some(), "width"),
+            (g.twist.is_some(), "twist"),
             (g.angle_start.is_some(), "angle_start"),
             (g.angle_end.is_some(), "angle_end"),
             (g.latitude_start.is_some(), "latitude_start"),

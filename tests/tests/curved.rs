@@ -4,7 +4,7 @@
 //! the curved scene geometries.
 
 use ancf::scene::SceneFile;
-use ancf_core::surfaces::{unit_normal, CylinderPanel, Surface};
+use ancf_core::surfaces::{unit_normal, CylinderPanel, Surface, TwistedStrip};
 use ancf_tests::scenes::{scene_with, solve_scene};
 use std::path::Path;
 
@@ -284,7 +284,53 @@ fn curved_geometries_build_and_bad_parameters_name_their_line() {
     let e = parse_error(&CYLINDER.replace("angle_end = 40.0", "angle_end = -50.0"));
     assert!(e.contains("must increase"), "{e}");
     let e = parse_error(&CYLINDER.replace("\"cylinder\"", "\"cone\""));
-    assert!(e.contains("t.toml:3:") && e.contains("\"annulus\""), "{e}");
+    assert!(
+        e.contains("t.toml:3:") && e.contains("\"annulus\"") && e.contains("\"twisted-strip\""),
+        "{e}"
+    );
+    // The twisted strip: its own fields, each required, others refused by name.
+    let strip = |geometry: &str| {
+        CYLINDER.replace(
+            "kind = \"cylinder\"\nradius = 25.0\nlength = 50.0\nangle_start = -40.0\nangle_end = 40.0",
+            geometry,
+        )
+    };
+    let built = parse(&strip("kind = \"twisted-strip\"\nlength = 12.0\nwidth = 1.1\ntwist = 90.0").replace(
+        "at = \"axial-start\"\nkinds = [\"r\"]\ncomponents = [\"y\", \"z\"]\n\n[[support]]\nat = \"axial-end\"",
+        "at = \"root\"\nkinds = [\"r\"]\ncomponents = [\"y\", \"z\"]\n\n[[support]]\nat = \"tip\"",
+    )
+    .replace("points = [\"arc-start-mid\"]", "points = [\"tip-mid\"]"))
+    .unwrap();
+    // The tip's width lies along z (90° of twist): the tip nodes have y = 0 and |z| ≤ 0.55.
+    let surface = TwistedStrip {
+        length: 12.0,
+        width: 1.1,
+        twist_rate: 90f64.to_radians() / 12.0,
+    };
+    let tip: Vec<_> = built
+        .mesh
+        .nodes
+        .iter()
+        .filter(|p| (p[0] - 12.0).abs() < 1e-12)
+        .map(|p| surface.point([p[0], p[1]]))
+        .collect();
+    assert_eq!(tip.len(), 5);
+    assert!(
+        tip.iter()
+            .all(|x| x[1].abs() < 1e-12 && x[2].abs() <= 0.55 + 1e-12),
+        "{tip:?}"
+    );
+    assert!(tip.iter().any(|x| (x[2].abs() - 0.55).abs() < 1e-12));
+    let e = parse_error(&strip("kind = \"twisted-strip\"\nlength = 12.0\ntwist = 90.0"));
+    assert!(e.contains("needs geometry.width"), "{e}");
+    let e = parse_error(&strip("kind = \"twisted-strip\"\nlength = 12.0\nwidth = 1.1"));
+    assert!(e.contains("needs geometry.twist"), "{e}");
+    let e = parse_error(&strip(
+        "kind = \"twisted-strip\"\nlength = 12.0\nwidth = 1.1\ntwist = 90.0\nradius = 2.0",
+    ));
+    assert!(e.contains("geometry.radius does not apply"), "{e}");
+    let e = parse_error(&CYLINDER.replace("length = 50.0", "length = 50.0\nwidth = 2.0"));
+    assert!(e.contains("geometry.width does not apply"), "{e}");
 }
 
 #[test]
@@ -568,4 +614,104 @@ fn pinched_cylinder_with_diaphragms() {
         w24 > w16 && w24 < 1.01 * w16,
         "shell9 MITC9 24×24: {w24:.5} against {w16:.5}"
     );
+}
+
+/// The tip displacement of the bundled twisted beam in the direction of a unit tip force
+/// along `direction` (1 = y, out of the tip's plane; 2 = z, in it), with `element` on
+/// 24 × 4, thick (h = 0.32, force 1) or thin (MacNeal & Harder's thin version: h = 0.0032,
+/// force 1e-6).
+fn twisted_beam(element: &str, direction: usize, thin: bool) -> f64 {
+    let p = if thin { 1e-6 } else { 1.0 };
+    let mut load = [0.0; 3];
+    load[direction] = p / 1.1;
+    let load = format!("force_per_length = [{:e}, {:e}, {:e}]", load[0], load[1], load[2]);
+    let thickness = if thin {
+        "thickness = 0.0032"
+    } else {
+        "thickness = 0.32"
+    };
+    let file = scene_with(
+        "twisted-beam.toml",
+        &[
+            ("variant = \"shell9\"\nremedy = \"ans-shear\"", element),
+            ("force_per_length = [0.0, 0.0, 0.9090909090909091]", &load),
+            ("thickness = 0.32", thickness),
+        ],
+    );
+    let r = solve_scene(&file);
+    assert!(r.converged, "{element}: {:?}", r.error);
+    r.points["tip-mid"].displacement[direction]
+}
+
+/// The twisted beam of MacNeal & Harder (1985): L = 12, width 1.1, twisted by 90° from
+/// the clamped root to the tip, E = 29e6, ν = 0.22 (a helicoid: the `twisted-strip`
+/// geometry). References in the direction of a unit tip force: h = 0.32, 5.424e-3 in the
+/// tip's plane and 1.754e-3 out of it; h = 0.0032 with a tip force of 1e-6, 5.256e-3 and
+/// 1.294e-3.
+///
+/// * Thick: the three shear-deformable families (MITC9-like 9-node, MITC8-like 8-node,
+///   unmodified 16-node) on 24 × 4 within 0.3 % of both (measured −0.15 % and −0.02 %;
+///   on 48 × 8 they converge to within 0.01 % of their 24 × 4 values, 0.13 % and 0.02 %
+///   below the four-digit references), and within 0.05 % of each other (measured
+///   0.015 %). The thin 48 C1 element, Kirchhoff kinematics without shear flexibility at
+///   h / width = 0.29, must be stiffer than all three and within 1 % (measured −0.5 %
+///   and −0.7 %).
+/// * Thin: the 9-node and 16-node shells and the thin 48 C1 element on 24 × 4 within
+///   0.3 % (measured −0.08 to −0.25 %; 48 × 8: −0.09 to −0.14 %).
+#[test]
+fn twisted_beam_macneal_harder() {
+    let shells = [
+        "variant = \"shell9\"\nremedy = \"ans-shear\"",
+        "variant = \"shell8\"\nremedy = \"ans-shear\"",
+        "variant = \"shell16\"",
+    ];
+    let thin48 = "variant = \"thin48-c1\"";
+    let label = |e: &str| e.replace('\n', ", ");
+    for (direction, reference) in [(2, 5.424e-3), (1, 1.754e-3)] {
+        let values: Vec<f64> = shells
+            .iter()
+            .map(|e| {
+                let w = twisted_beam(e, direction, false);
+                println!(
+                    "h = 0.32, {}: {w:.6e} ({:.5} of the reference)",
+                    label(e),
+                    w / reference
+                );
+                assert!(
+                    (w / reference - 1.0).abs() < 0.003,
+                    "h = 0.32, {}, load along {direction}: {w:e}, reference {reference:e}",
+                    label(e)
+                );
+                w
+            })
+            .collect();
+        let (lo, hi) = values
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        assert!(hi / lo - 1.0 < 5e-4, "families disagree: {values:?}");
+        let w = twisted_beam(thin48, direction, false);
+        println!(
+            "h = 0.32, thin48-c1: {w:.6e} ({:.5} of the reference)",
+            w / reference
+        );
+        assert!(
+            w < lo && (w / reference - 1.0).abs() < 0.01,
+            "h = 0.32, thin48-c1, load along {direction}: {w:e} (shells from {lo:e})"
+        );
+    }
+    for (direction, reference) in [(2, 5.256e-3), (1, 1.294e-3)] {
+        for e in [shells[0], shells[2], thin48] {
+            let w = twisted_beam(e, direction, true);
+            println!(
+                "h = 0.0032, {}: {w:.6e} ({:.5} of the reference)",
+                label(e),
+                w / reference
+            );
+            assert!(
+                (w / reference - 1.0).abs() < 0.003,
+                "h = 0.0032, {}, load along {direction}: {w:e}, reference {reference:e}",
+                label(e)
+            );
+        }
+    }
 }
