@@ -715,3 +715,79 @@ fn twisted_beam_macneal_harder() {
         }
     }
 }
+
+/// The displacement of the free end's middle of the bundled curved beam along a unit
+/// force in direction `direction` (1 = y, in the plane; 2 = z, out of it), with `element`
+/// on `nx × ny` (radially × along the ring).
+fn curved_beam(element: &str, direction: usize, nx: usize, ny: usize) -> f64 {
+    let mut load = [0.0; 3];
+    load[direction] = 1.0 / 0.2;
+    let load = format!("force_per_length = [{:e}, {:e}, {:e}]", load[0], load[1], load[2]);
+    let mesh = format!("nx = {nx}\nny = {ny}");
+    let file = scene_with(
+        "curved-beam.toml",
+        &[
+            ("variant = \"shell9\"\nremedy = \"ans-shear\"", element),
+            ("force_per_length = [0.0, 5.0, 0.0]", &load),
+            ("nx = 2\nny = 12", &mesh),
+        ],
+    );
+    let r = solve_scene(&file);
+    assert!(r.converged, "{element}: {:?}", r.error);
+    r.points["end-mid"].displacement[direction]
+}
+
+/// The curved beam of MacNeal & Harder (1985): a quarter ring, radii 4.12 to 4.32,
+/// thickness 0.1, E = 1e7, ν = 0.25, clamped at one end, a unit force at the other.
+///
+/// * In-plane (the force along the radius of the free end): elementary curved-beam
+///   theory by Castigliano, `δ = π R/4 · (P R²/(EI) + P/(EA) + P/(κGA))` with the mid
+///   radius R = 4.22, `I = t w³/12`, `A = w t`, `κ = 5/6`, gives 0.08860, and the three
+///   shear-deformable families on 2 × 12 agree with it within 0.3 % (measured −0.07 to −0.15 %;
+///   the theory neglects curvature corrections of order (w/R)² ≈ 0.2 %). MacNeal &
+///   Harder's value, 0.08734, is 1.4 % below that theory; the shells are 1.4 % above it
+///   (as quadratic shells of commercial codes are, e.g. 1.015 for OptiStruct's QUAD8), so
+///   the published value is asserted only as that: within 1.6 %.
+/// * Out-of-plane (bending and torsion of the 2:1 section): 0.5022. The 16-node shell,
+///   converged on 1 × 6 already (0.4983, 0.4979, 0.4984 on 1 × 6, 2 × 12, 4 × 24), and the
+///   MITC9-like 9-node shell on 4 × 24 are within 1 % (measured −0.75 % and −0.83 %: a
+///   shell represents the torsion of a section twice as wide as thick only
+///   approximately).
+#[test]
+fn curved_beam_macneal_harder() {
+    let (r, w, t, e, nu) = (4.22, 0.2, 0.1, 1e7, 0.25);
+    let (i, a, g) = (t * w * w * w / 12.0, w * t, e / (2.0 * (1.0 + nu)));
+    let theory =
+        std::f64::consts::FRAC_PI_4 * r * (r * r / (e * i) + 1.0 / (e * a) + 1.0 / (5.0 / 6.0 * g * a));
+    assert!((theory - 0.08860).abs() < 5e-6, "{theory}");
+    for element in [
+        "variant = \"shell9\"\nremedy = \"ans-shear\"",
+        "variant = \"shell8\"\nremedy = \"ans-shear\"",
+        "variant = \"shell16\"",
+    ] {
+        let d = curved_beam(element, 1, 2, 12);
+        println!(
+            "in-plane, {}: {d:.6} ({:.5} of the theory, {:.5} of MacNeal & Harder's 0.08734)",
+            element.replace('\n', ", "),
+            d / theory,
+            d / 0.08734
+        );
+        assert!(
+            (d / theory - 1.0).abs() < 0.003,
+            "{element}: {d}, theory {theory}"
+        );
+        assert!((d / 0.08734 - 1.0).abs() < 0.016, "{element}: {d}");
+    }
+    for element in [
+        "variant = \"shell16\"",
+        "variant = \"shell9\"\nremedy = \"ans-shear\"",
+    ] {
+        let d = curved_beam(element, 2, 4, 24);
+        println!(
+            "out-of-plane, {}: {d:.6} ({:.5} of 0.5022)",
+            element.replace('\n', ", "),
+            d / 0.5022
+        );
+        assert!((d / 0.5022 - 1.0).abs() < 0.01, "{element}: {d}");
+    }
+}
