@@ -14,11 +14,11 @@
 //! with the same dense kernels whatever the number of threads, so the factor is
 //! bit-identical on any thread count: only which thread computes a subtree changes. The
 //! factor has faer's layout (`SupernodalLdltRef`), so the pivot check reads it unchanged;
-//! the solves with it are tree-parallel too ([`Factor::solve_in_place`]).
+//! the solves with it are tree-parallel too (`Factor::solve_in_place`).
 //!
 //! At the top of the tree (the first separators of a nested dissection) there are too few
 //! subtrees to keep the threads busy, while the largest supernodes gather the updates of
-//! most of the tree: a supernode of at least [`CHUNKED_UPDATE_COLUMNS`] columns applies its
+//! most of the tree: a supernode of at least `CHUNKED_UPDATE_COLUMNS` columns applies its
 //! updates in parallel over fixed chunks of its columns (on a 64 × 64 plate this took the
 //! two-thread speedup of the factorization from 1.56 to 1.67).
 //!
