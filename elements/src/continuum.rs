@@ -934,14 +934,21 @@ pub fn continuum<I: Interpolation>(
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_singular_eas_space_is_refused_when_built() {
+    /// A steel-like material and the reference coordinates of a flat unit-square 4-node
+    /// element, h = 0.05.
+    fn unit_square_shell4() -> (Elastic, Vec<f64>) {
         use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
         let m = Elastic::new(2.1e11, 0.3, 0.0).unwrap();
         let q0 = nodal_coordinates::<crate::Shell4, _>(
             &BilinearQuad::rectangle(1.0, 1.0, 0.05),
             [0.5, 0.5, 0.025],
         );
+        (m, q0)
+    }
+
+    #[test]
+    fn a_singular_eas_space_is_refused_when_built() {
+        let (m, q0) = unit_square_shell4();
         let options = ContinuumOptions {
             eas: EasSpace::SOLID_SHELL9,
             ..Default::default()
@@ -957,12 +964,7 @@ mod tests {
     /// named, never integrated with a negative volume.
     #[test]
     fn an_inverted_reference_is_refused_when_built() {
-        use ancf_core::geometry::{nodal_coordinates, BilinearQuad};
-        let m = Elastic::new(2.1e11, 0.3, 0.0).unwrap();
-        let q0 = nodal_coordinates::<crate::Shell4, _>(
-            &BilinearQuad::rectangle(1.0, 1.0, 0.05),
-            [0.5, 0.5, 0.025],
-        );
+        let (m, q0) = unit_square_shell4();
         assert!(
             continuum::<crate::Shell4>(m, 0.05, 1.0, 1.0, q0.clone(), ContinuumOptions::default()).is_ok()
         );

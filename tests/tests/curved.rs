@@ -667,20 +667,24 @@ fn twisted_beam_macneal_harder() {
     ];
     let thin48 = "variant = \"thin48-c1\"";
     let label = |e: &str| e.replace('\n', ", ");
+    // Print the value and assert it within `tolerance` of `reference`.
+    let check = |w: f64, reference: f64, tolerance: f64, what: String| {
+        println!("{what}: {w:.6e} ({:.5} of the reference)", w / reference);
+        assert!(
+            (w / reference - 1.0).abs() < tolerance,
+            "{what}: {w:e}, reference {reference:e}"
+        );
+    };
     for (direction, reference) in [(2, 5.424e-3), (1, 1.754e-3)] {
         let values: Vec<f64> = shells
             .iter()
             .map(|e| {
                 let w = twisted_beam(e, direction, false);
-                println!(
-                    "h = 0.32, {}: {w:.6e} ({:.5} of the reference)",
-                    label(e),
-                    w / reference
-                );
-                assert!(
-                    (w / reference - 1.0).abs() < 0.003,
-                    "h = 0.32, {}, load along {direction}: {w:e}, reference {reference:e}",
-                    label(e)
+                check(
+                    w,
+                    reference,
+                    0.003,
+                    format!("h = 0.32, {}, load along {direction}", label(e)),
                 );
                 w
             })
@@ -690,27 +694,25 @@ fn twisted_beam_macneal_harder() {
             .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
         assert!(hi / lo - 1.0 < 5e-4, "families disagree: {values:?}");
         let w = twisted_beam(thin48, direction, false);
-        println!(
-            "h = 0.32, thin48-c1: {w:.6e} ({:.5} of the reference)",
-            w / reference
+        check(
+            w,
+            reference,
+            0.01,
+            format!("h = 0.32, thin48-c1, load along {direction}"),
         );
         assert!(
-            w < lo && (w / reference - 1.0).abs() < 0.01,
-            "h = 0.32, thin48-c1, load along {direction}: {w:e} (shells from {lo:e})"
+            w < lo,
+            "h = 0.32, thin48-c1: {w:e} not stiffer than the shells (from {lo:e})"
         );
     }
     for (direction, reference) in [(2, 5.256e-3), (1, 1.294e-3)] {
         for e in [shells[0], shells[2], thin48] {
             let w = twisted_beam(e, direction, true);
-            println!(
-                "h = 0.0032, {}: {w:.6e} ({:.5} of the reference)",
-                label(e),
-                w / reference
-            );
-            assert!(
-                (w / reference - 1.0).abs() < 0.003,
-                "h = 0.0032, {}, load along {direction}: {w:e}, reference {reference:e}",
-                label(e)
+            check(
+                w,
+                reference,
+                0.003,
+                format!("h = 0.0032, {}, load along {direction}", label(e)),
             );
         }
     }
@@ -760,34 +762,27 @@ fn curved_beam_macneal_harder() {
     let theory =
         std::f64::consts::FRAC_PI_4 * r * (r * r / (e * i) + 1.0 / (e * a) + 1.0 / (5.0 / 6.0 * g * a));
     assert!((theory - 0.08860).abs() < 5e-6, "{theory}");
-    for element in [
-        "variant = \"shell9\"\nremedy = \"ans-shear\"",
-        "variant = \"shell8\"\nremedy = \"ans-shear\"",
-        "variant = \"shell16\"",
+    let mitc9 = "variant = \"shell9\"\nremedy = \"ans-shear\"";
+    let mitc8 = "variant = \"shell8\"\nremedy = \"ans-shear\"";
+    let shell16 = "variant = \"shell16\"";
+    // (element, load direction, mesh, reference, tolerance): in-plane against the theory
+    // on 2 × 12, out-of-plane against MacNeal & Harder on 4 × 24.
+    for (element, direction, [nx, ny], reference, tolerance) in [
+        (mitc9, 1, [2, 12], theory, 0.003),
+        (mitc8, 1, [2, 12], theory, 0.003),
+        (shell16, 1, [2, 12], theory, 0.003),
+        (shell16, 2, [4, 24], 0.5022, 0.01),
+        (mitc9, 2, [4, 24], 0.5022, 0.01),
     ] {
-        let d = curved_beam(element, 1, 2, 12);
-        println!(
-            "in-plane, {}: {d:.6} ({:.5} of the theory, {:.5} of MacNeal & Harder's 0.08734)",
-            element.replace('\n', ", "),
-            d / theory,
-            d / 0.08734
-        );
+        let d = curved_beam(element, direction, nx, ny);
+        let what = format!("{}, load along {direction}", element.replace('\n', ", "));
+        println!("{what}: {d:.6} ({:.5} of {reference:.5})", d / reference);
         assert!(
-            (d / theory - 1.0).abs() < 0.003,
-            "{element}: {d}, theory {theory}"
+            (d / reference - 1.0).abs() < tolerance,
+            "{what}: {d}, reference {reference}"
         );
-        assert!((d / 0.08734 - 1.0).abs() < 0.016, "{element}: {d}");
-    }
-    for element in [
-        "variant = \"shell16\"",
-        "variant = \"shell9\"\nremedy = \"ans-shear\"",
-    ] {
-        let d = curved_beam(element, 2, 4, 24);
-        println!(
-            "out-of-plane, {}: {d:.6} ({:.5} of 0.5022)",
-            element.replace('\n', ", "),
-            d / 0.5022
-        );
-        assert!((d / 0.5022 - 1.0).abs() < 0.01, "{element}: {d}");
+        if direction == 1 {
+            assert!((d / 0.08734 - 1.0).abs() < 0.016, "{what}: {d} against 0.08734");
+        }
     }
 }
