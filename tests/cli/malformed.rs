@@ -133,7 +133,7 @@ const CASES: &[Case] = &[
         &[("kind = \"rectangle\"", "kind = \"circle\"")],
         &[
             "geometry.kind = \"circle\"",
-            "\"rectangle\", \"four-area\", \"annulus\", \"cylinder\", \"sphere\" or \"gmsh\"",
+            "\"rectangle\", \"four-area\", \"annulus\", \"cylinder\", \"sphere\", \"twisted-strip\" or \"gmsh\"",
         ],
         Some("kind = \"circle\""),
     ),
