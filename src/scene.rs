@@ -68,9 +68,9 @@ impl std::error::Error for SceneError {}
 /// from the `z` axis; edges `axial-start`, `axial-end`, `arc-start`, `arc-end`), `sphere`
 /// (`u` the longitude, `v` the latitude; edges `lon-start`, `lon-end`, `lat-start`,
 /// `lat-end`) or `twisted-strip` (a pretwisted strip `(x, y cos κx, y sin κx)`, `u = x`
-/// over `length`, `v = y` across `width`, `κ = twist / length`; edges `root`, `tip`). `mesh.nx` counts elements along `u`, `mesh.ny` along `v`; corner points are
-/// named by two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node. Or
-/// `gmsh`: a mesh read from `file` (MSH 4.1 ASCII, 4-, 8- or 9-node quadrilaterals for the
+/// over `length`, `v = y` across `width`, `κ = twist / length`; edges `root`, `tip`).
+/// `mesh.nx` counts elements along `u`, `mesh.ny` along `v`; corner points are named by
+/// two edges (`inner-start`, …) and `<edge>-mid` is an edge's middle node. Or `gmsh`: a mesh read from `file` (MSH 4.1 ASCII, 4-, 8- or 9-node quadrilaterals for the
 /// shell variants of as many nodes; physical groups are the node sets, single-node groups
 /// also points; directors are the midsurface normals averaged at shared nodes; no `[mesh]`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, ancf_derive::Documented)]
@@ -1047,8 +1047,8 @@ impl SceneFile {
         }
     }
 
-    /// The curved reference surface of `annulus`, `cylinder`, `sphere` and `twisted-strip` geometries
-    /// (`None` for the flat `rectangle` and `four-area`), its parameters validated: every
+    /// The curved reference surface of `annulus`, `cylinder`, `sphere` and `twisted-strip`
+    /// geometries (`None` for the flat `rectangle` and `four-area`), its parameters validated: every
     /// field of another kind is refused by name.
     pub fn surface(&self) -> Result<Option<AnySurface>, SceneError> {
         let g = &self.scene.geometry;

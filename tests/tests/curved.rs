@@ -490,16 +490,20 @@ fn scordelis_lo_roof_on_the_cylinder_map() {
     assert!((w / 0.3024 - 1.0).abs() < 0.01, "w = {w:.5}, reference 0.3024");
 }
 
+/// The `[element]` lines of the element families the obstacle-course tests compare (and
+/// the ones the bundled scenes carry, replaced by the others).
+const MITC9: &str = "variant = \"shell9\"\nremedy = \"ans-shear\"";
+const MITC8: &str = "variant = \"shell8\"\nremedy = \"ans-shear\"";
+const SHELL16: &str = "variant = \"shell16\"";
+const THIN48: &str = "variant = \"thin48-c1\"";
+
 /// The radial displacements at the two load points of the bundled pinched hemisphere
 /// (outward at longitude 0, inward at longitude 90°) with `variant`/`remedy` on `n × n`.
 fn pinched_hemisphere(element: &str, n: usize) -> [f64; 2] {
     let mesh = format!("nx = {n}\nny = {n}");
     let file = scene_with(
         "pinched-hemisphere.toml",
-        &[
-            ("nx = 16\nny = 16", &mesh),
-            ("variant = \"shell9\"\nremedy = \"ans-shear\"", element),
-        ],
+        &[("nx = 16\nny = 16", &mesh), (MITC9, element)],
     );
     let r = solve_scene(&file);
     assert!(r.converged, "{element} {n}×{n}: {:?}", r.error);
@@ -528,11 +532,7 @@ fn pinched_hemisphere(element: &str, n: usize) -> [f64; 2] {
 fn pinched_hemisphere_with_hole() {
     let reference = 0.094;
     let mut values = Vec::new();
-    for element in [
-        "variant = \"shell9\"\nremedy = \"ans-shear\"",
-        "variant = \"shell16\"",
-        "variant = \"thin48-c1\"",
-    ] {
+    for element in [MITC9, SHELL16, THIN48] {
         let [outward, inward] = pinched_hemisphere(element, 16);
         println!(
             "{}: radial displacements {outward:.6}, {inward:.6}",
@@ -566,7 +566,7 @@ fn pinched_cylinder(element: &str, diaphragm: &str, n: usize) -> f64 {
         "pinched-cylinder.toml",
         &[
             ("nx = 24\nny = 24", &mesh),
-            ("variant = \"thin48-c1\"", element),
+            (THIN48, element),
             ("kinds = [\"r\", \"r_y\"]", diaphragm),
         ],
     );
@@ -591,19 +591,13 @@ fn pinched_cylinder(element: &str, diaphragm: &str, n: usize) -> f64 {
 #[test]
 fn pinched_cylinder_with_diaphragms() {
     let reference = 1.8248e-5;
-    let thin = pinched_cylinder("variant = \"thin48-c1\"", "kinds = [\"r\", \"r_y\"]", 24) / reference;
+    let thin = pinched_cylinder(THIN48, "kinds = [\"r\", \"r_y\"]", 24) / reference;
     println!("thin48-c1 24×24: {thin:.5} of the reference");
     assert!(
         (thin - 1.0).abs() < 0.003,
         "thin48-c1 24×24: {thin:.5} of the reference"
     );
-    let shell = |n| {
-        pinched_cylinder(
-            "variant = \"shell9\"\nremedy = \"ans-shear\"",
-            "kinds = [\"r\"]",
-            n,
-        ) / reference
-    };
+    let shell = |n| pinched_cylinder(MITC9, "kinds = [\"r\"]", n) / reference;
     let (w16, w24) = (shell(16), shell(24));
     println!("shell9 MITC9: 16×16 {w16:.5}, 24×24 {w24:.5} of the reference");
     assert!(
@@ -633,7 +627,7 @@ fn twisted_beam(element: &str, direction: usize, thin: bool) -> f64 {
     let file = scene_with(
         "twisted-beam.toml",
         &[
-            ("variant = \"shell9\"\nremedy = \"ans-shear\"", element),
+            (MITC9, element),
             ("force_per_length = [0.0, 0.0, 0.9090909090909091]", &load),
             ("thickness = 0.32", thickness),
         ],
@@ -660,12 +654,7 @@ fn twisted_beam(element: &str, direction: usize, thin: bool) -> f64 {
 ///   0.3 % (measured −0.08 to −0.25 %; 48 × 8: −0.09 to −0.14 %).
 #[test]
 fn twisted_beam_macneal_harder() {
-    let shells = [
-        "variant = \"shell9\"\nremedy = \"ans-shear\"",
-        "variant = \"shell8\"\nremedy = \"ans-shear\"",
-        "variant = \"shell16\"",
-    ];
-    let thin48 = "variant = \"thin48-c1\"";
+    let shells = [MITC9, MITC8, SHELL16];
     let label = |e: &str| e.replace('\n', ", ");
     // Print the value and assert it within `tolerance` of `reference`.
     let check = |w: f64, reference: f64, tolerance: f64, what: String| {
@@ -693,7 +682,7 @@ fn twisted_beam_macneal_harder() {
             .iter()
             .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
         assert!(hi / lo - 1.0 < 5e-4, "families disagree: {values:?}");
-        let w = twisted_beam(thin48, direction, false);
+        let w = twisted_beam(THIN48, direction, false);
         check(
             w,
             reference,
@@ -706,7 +695,7 @@ fn twisted_beam_macneal_harder() {
         );
     }
     for (direction, reference) in [(2, 5.256e-3), (1, 1.294e-3)] {
-        for e in [shells[0], shells[2], thin48] {
+        for e in [shells[0], shells[2], THIN48] {
             let w = twisted_beam(e, direction, true);
             check(
                 w,
@@ -729,7 +718,7 @@ fn curved_beam(element: &str, direction: usize, nx: usize, ny: usize) -> f64 {
     let file = scene_with(
         "curved-beam.toml",
         &[
-            ("variant = \"shell9\"\nremedy = \"ans-shear\"", element),
+            (MITC9, element),
             ("force_per_length = [0.0, 5.0, 0.0]", &load),
             ("nx = 2\nny = 12", &mesh),
         ],
@@ -762,17 +751,14 @@ fn curved_beam_macneal_harder() {
     let theory =
         std::f64::consts::FRAC_PI_4 * r * (r * r / (e * i) + 1.0 / (e * a) + 1.0 / (5.0 / 6.0 * g * a));
     assert!((theory - 0.08860).abs() < 5e-6, "{theory}");
-    let mitc9 = "variant = \"shell9\"\nremedy = \"ans-shear\"";
-    let mitc8 = "variant = \"shell8\"\nremedy = \"ans-shear\"";
-    let shell16 = "variant = \"shell16\"";
     // (element, load direction, mesh, reference, tolerance): in-plane against the theory
     // on 2 × 12, out-of-plane against MacNeal & Harder on 4 × 24.
     for (element, direction, [nx, ny], reference, tolerance) in [
-        (mitc9, 1, [2, 12], theory, 0.003),
-        (mitc8, 1, [2, 12], theory, 0.003),
-        (shell16, 1, [2, 12], theory, 0.003),
-        (shell16, 2, [4, 24], 0.5022, 0.01),
-        (mitc9, 2, [4, 24], 0.5022, 0.01),
+        (MITC9, 1, [2, 12], theory, 0.003),
+        (MITC8, 1, [2, 12], theory, 0.003),
+        (SHELL16, 1, [2, 12], theory, 0.003),
+        (SHELL16, 2, [4, 24], 0.5022, 0.01),
+        (MITC9, 2, [4, 24], 0.5022, 0.01),
     ] {
         let d = curved_beam(element, direction, nx, ny);
         let what = format!("{}, load along {direction}", element.replace('\n', ", "));
