@@ -1226,6 +1226,12 @@ impl StaticSystem for Model {
     fn tangent_is_symmetric(&self) -> bool {
         !self.has_nonconservative_loads()
     }
+    /// Only the configuration-dependent loads (`λ f(x)`: the moments, which act through the
+    /// current slopes, dead or follower) put `λ` into the tangent; nodal forces and the
+    /// element loads (point, edge, surface, gravity) are dead.
+    fn tangent_depends_on_load_factor(&self) -> bool {
+        !self.loads.is_empty()
+    }
 }
 
 impl crate::system::InertialSystem for Model {

@@ -93,6 +93,14 @@ pub trait StaticSystem: Sync {
     fn tangent_is_symmetric(&self) -> bool {
         true
     }
+
+    /// Whether the tangent `∂r/∂u (u, λ)` depends on the load factor `λ` (default `true`,
+    /// the safe answer). It does not when every load is dead (`r = Q_int(u) − λ F − F₀`):
+    /// then the tangent at a converged state is also the tangent of the next load step's
+    /// first iteration, and a Newton solver may reuse its factorization.
+    fn tangent_depends_on_load_factor(&self) -> bool {
+        true
+    }
 }
 
 /// A model with inertia: the constant ANCF mass matrix in the unknowns.

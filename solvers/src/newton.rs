@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use ancf_core::system::StaticSystem;
+use ancf_core::system::{AssemblyTimings, StaticSystem};
 use serde::{Deserialize, Serialize};
 
 use crate::linear::{
@@ -463,6 +463,12 @@ pub struct SolveReport {
     pub seconds: Timings,
     /// Linear solver counters: symbolic analyses vs numeric factorizations, fallbacks.
     pub linear: LinearSolverStats,
+    /// Load steps whose first iteration was solved with the factorization of the previous
+    /// step's converged state instead of a new one (a tangent independent of the load
+    /// factor, [`StaticSystem::tangent_depends_on_load_factor`]): each saved one tangent
+    /// assembly and one numeric factorization.
+    #[serde(default)]
+    pub reused_factorizations: usize,
     /// The convergence tests and the final state's residual, increment and floor.
     #[serde(default)]
     pub convergence: ConvergenceSummary,
@@ -765,6 +771,13 @@ struct Ctx<'a, 'o> {
     scales: Scales,
     /// Whether the next factorization is the first of the solve (at the reference state).
     first_factorization: bool,
+    /// Whether the solver holds the factorization of the tangent at the last converged
+    /// state (and `ws.k` its values), valid at any load factor
+    /// ([`StaticSystem::tangent_depends_on_load_factor`] is false): the next step's first
+    /// iteration then reuses it.
+    start_factorized: bool,
+    /// First iterations of a step solved with the previous step's last factorization.
+    reused_factorizations: usize,
     /// Collapsed pivots of the first factorization that fell back to `LU`.
     lu_fallback_unknowns: Vec<usize>,
     /// Collapsed pivots of the tangent at the reference state.
@@ -874,7 +887,21 @@ impl Ctx<'_, '_> {
                 line_search_factor: 0.0,
                 seconds: Timings::default(),
             };
-            let assembled = system.residual_and_tangent(u, lambda, &mut self.ws.r, &mut self.ws.k);
+            // The first iteration of a step that starts from a converged state whose tangent
+            // is still factorized and does not depend on λ needs only the residual: its
+            // tangent, and so its factorization, are the previous step's last ones.
+            let reuse = k == 0 && std::mem::take(&mut self.start_factorized);
+            let assembled = if reuse {
+                let t = Instant::now();
+                system
+                    .residual(u, lambda, &mut self.ws.r)
+                    .map(|_| AssemblyTimings {
+                        element_seconds: t.elapsed().as_secs_f64(),
+                        scatter_seconds: 0.0,
+                    })
+            } else {
+                system.residual_and_tangent(u, lambda, &mut self.ws.r, &mut self.ws.k)
+            };
             let timings = match assembled {
                 Ok(t) => t,
                 Err(e) => {
@@ -940,8 +967,13 @@ impl Ctx<'_, '_> {
             for (n, r) in self.ws.neg_r.iter_mut().zip(&self.ws.r) {
                 *n = -r;
             }
-            let factorized = self.solver.factorize(&self.ws.k);
-            let first = std::mem::replace(&mut self.first_factorization, false);
+            let factorized = if reuse {
+                self.reused_factorizations += 1;
+                Ok(())
+            } else {
+                self.solver.factorize(&self.ws.k)
+            };
+            let first = !reuse && std::mem::replace(&mut self.first_factorization, false);
             let collapsed = self.solver.collapsed_unknowns().to_vec();
             if first && !collapsed.is_empty() && self.solver.options().method != LinearMethod::Lu {
                 // A stress-free reference state with a singular tangent: a rigid-body mode
@@ -1307,6 +1339,8 @@ pub fn solve_static_with_solver_controlled(
             f0_w: 0.0,
         },
         first_factorization: true,
+        start_factorized: false,
+        reused_factorizations: 0,
         lu_fallback_unknowns: Vec::new(),
         reference_collapsed: Vec::new(),
     };
@@ -1321,6 +1355,7 @@ pub fn solve_static_with_solver_controlled(
         |report: &mut SolveReport, ctx: &mut Ctx, last: Option<StepOutcome>, tally: &RoundOffTally| {
             report.seconds.total = t_total.elapsed().as_secs_f64();
             report.linear = ctx.solver.stats().clone();
+            report.reused_factorizations = ctx.reused_factorizations;
             let o = options;
             let mut c = ConvergenceSummary {
                 criterion: o.convergence,
@@ -1463,6 +1498,9 @@ pub fn solve_static_with_solver_controlled(
                 report.converged_steps += 1;
                 lambda = target;
                 u.copy_from_slice(&trial_u);
+                // The last factorization (if the step ended with one) is the tangent's at the
+                // returned state.
+                ctx.start_factorized = out.factorized && !system.tangent_depends_on_load_factor();
                 ctx.converged_lambda = lambda;
                 last = Some(out);
                 ctx.notify(Progress {

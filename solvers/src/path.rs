@@ -65,6 +65,9 @@ impl StaticSystem for LoadSegment<'_> {
     fn tangent_is_symmetric(&self) -> bool {
         self.system.tangent_is_symmetric()
     }
+    fn tangent_depends_on_load_factor(&self) -> bool {
+        self.system.tangent_depends_on_load_factor()
+    }
 }
 
 /// One converged level of a path.

@@ -4,7 +4,7 @@ mod common;
 use ancf_core::system::StaticSystem;
 use ancf_solvers::{
     convergence_orders, convergence_ratios, solve_static, NewtonOptions, Progress, ProgressEvent,
-    SolveErrorKind,
+    SolveErrorKind, StaticSolution,
 };
 use common::{LinearSystem, SpringChain, VonMisesTruss};
 
@@ -110,6 +110,93 @@ fn symbolic_analysis_reused_over_many_steps() {
         rep.total_iterations,
         rep.linear.numeric_factorizations,
         rep.linear.symbolic_analyses
+    );
+}
+
+/// Solves `chain` as it is (a tangent claimed to depend on λ) and claiming its dead load.
+fn with_and_without_reuse(chain: &SpringChain, opt: &NewtonOptions) -> (StaticSolution, StaticSolution) {
+    let mut dead = chain.clone();
+    dead.claims_dead_loads = true;
+    (
+        solve_static(chain, opt, None).expect("converges"),
+        solve_static(&dead, opt, None).expect("converges"),
+    )
+}
+
+/// With a tangent independent of the load factor, each step after the first starts from the
+/// factorization of the previous converged state (its last one, at the same state, which the
+/// increment test needed anyway): one tangent assembly and one factorization fewer per step,
+/// and the same iterates bit for bit, since the reused factor is of the same matrix.
+#[test]
+fn converged_factorization_is_reused_by_the_next_step() {
+    let chain = SpringChain::new(250, true, 2.0, 3.0);
+    let mut opt = NewtonOptions::default();
+    opt.stepping.initial_steps = 10;
+    opt.stepping.adaptive = false;
+    let (fresh, reused) = with_and_without_reuse(&chain, &opt);
+    let (a, b) = (&fresh.report, &reused.report);
+    assert_eq!(
+        a.reused_factorizations, 0,
+        "the default claims a λ-dependent tangent"
+    );
+    assert_eq!(b.reused_factorizations, 9, "every step but the first");
+    assert_eq!(b.converged_steps, 10);
+    assert_eq!(
+        b.linear.numeric_factorizations,
+        a.linear.numeric_factorizations - 9
+    );
+    assert_eq!(b.linear.numeric_factorizations, b.total_iterations + 1);
+    let iterations = |r: &ancf_solvers::SolveReport| r.steps.iter().map(|s| s.iterations).collect::<Vec<_>>();
+    assert_eq!(iterations(a), iterations(b));
+    assert_eq!(fresh.unknowns, reused.unknowns);
+    for (x, y) in a.steps.iter().zip(&b.steps) {
+        assert_eq!(x.negative_pivots, y.negative_pivots);
+        let norms =
+            |s: &ancf_solvers::StepRecord| s.records.iter().map(|r| r.residual_norm).collect::<Vec<_>>();
+        assert_eq!(norms(x), norms(y));
+    }
+    println!(
+        "{} steps, {} iterations: {} factorizations fresh, {} with reuse",
+        b.converged_steps,
+        b.total_iterations,
+        a.linear.numeric_factorizations,
+        b.linear.numeric_factorizations
+    );
+}
+
+/// A failed attempt overwrites the factorization of its starting state, so the retry from
+/// that state factorizes afresh: the cut steps reach the same solution as without reuse.
+#[test]
+fn reuse_survives_step_cutting() {
+    // k = c = 1, F = 2 in two steps: the step from λ = 0.5 (e = 0.68) to 1 predicts
+    // e = 1.10, beyond e_max = 1.05 (the solution is e* = 1), and is cut.
+    let mut chain = SpringChain::new(100, false, 1.0, 2.0);
+    chain.e_max = Some(1.05);
+    let mut opt = NewtonOptions::default();
+    opt.line_search.enabled = false;
+    opt.stepping.initial_steps = 2;
+    let (fresh, reused) = with_and_without_reuse(&chain, &opt);
+    let (a, b) = (&fresh.report, &reused.report);
+    assert!(b.cutbacks >= 1, "{b:#?}");
+    assert_eq!(a.cutbacks, b.cutbacks);
+    assert_eq!(a.total_iterations, b.total_iterations);
+    assert!(b.reused_factorizations >= 1);
+    assert_eq!(
+        b.linear.numeric_factorizations,
+        a.linear.numeric_factorizations - b.reused_factorizations
+    );
+    assert_eq!(fresh.unknowns, reused.unknowns);
+    assert!((reused.unknowns[99] - 100.0).abs() < 1e-6);
+    let attempts: Vec<(f64, f64, bool)> = b
+        .steps
+        .iter()
+        .map(|s| (s.start_load_factor, s.load_factor, s.converged))
+        .collect();
+    // A failed attempt from a converged state (after the first step), retried from it.
+    assert!(attempts.iter().any(|a| a.0 > 0.0 && !a.2), "{attempts:?}");
+    println!(
+        "attempts (from, to, converged) {attempts:?}: {} reused, {} factorizations (fresh {})",
+        b.reused_factorizations, b.linear.numeric_factorizations, a.linear.numeric_factorizations
     );
 }
 

@@ -202,3 +202,32 @@ fn thin_cantilever_converges_in_at_most_40_load_steps() {
     // Both are converged equilibria of the same (stable, monotonically loaded) path.
     assert!(diff <= 1e-8 * norm, "corner displacement {a:?} vs {b:?}");
 }
+
+/// Newton economy: with dead loads only (the end-shear strip, five load steps) the
+/// tangent does not depend on the load factor, and every step after the first starts from
+/// the factorization of the previous converged state; a configuration-dependent load (the
+/// rolled-up strip's end moment acts through the current slopes) puts `λ` into the tangent,
+/// and nothing is reused.
+#[test]
+fn dead_load_steps_reuse_the_converged_factorization() {
+    use ancf_core::system::StaticSystem;
+    let dead = scene_with("strip-end-shear.toml", &[]);
+    let built = dead.build().unwrap_or_else(|e| panic!("{e}"));
+    assert!(!built.model.tangent_depends_on_load_factor());
+    let (_, r) = solve_field(&dead);
+    assert!(r.converged, "{:?}", r.error);
+    let n = &r.newton;
+    assert_eq!(n.cutbacks, 0);
+    assert!(r.load_steps > 1);
+    assert_eq!(n.reused_factorizations, r.load_steps - 1);
+    // One factorization per Newton correction, plus the converged check of the last step
+    // only: the others' checks are the next steps' first factorizations.
+    assert_eq!(n.linear.numeric_factorizations, r.newton_iterations + 1);
+    let moment = scene_with("strip-end-moment.toml", &[("nx = 16", "nx = 4")]);
+    let built = moment.build().unwrap_or_else(|e| panic!("{e}"));
+    assert!(built.model.tangent_depends_on_load_factor());
+    let (_, r) = solve_field(&moment);
+    assert!(r.converged, "{:?}", r.error);
+    assert_eq!(r.newton.reused_factorizations, 0);
+    assert!(r.load_steps > 1);
+}

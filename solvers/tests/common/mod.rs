@@ -131,6 +131,10 @@ pub struct SpringChain {
     pub grounded: bool,
     pub e_max: Option<f64>,
     pub pattern: SparsityPattern,
+    /// Declare the tangent independent of the load factor (true of the chain, whose end
+    /// load is dead, but not claimed by default), so that a Newton solve may reuse the
+    /// converged state's factorization for the next load step.
+    pub claims_dead_loads: bool,
 }
 
 impl SpringChain {
@@ -148,6 +152,7 @@ impl SpringChain {
             grounded: true,
             e_max: None,
             pattern: pattern_from_entries(n, (1..n).map(|i| (i - 1, i))),
+            claims_dead_loads: false,
         }
     }
 
@@ -247,6 +252,9 @@ impl StaticSystem for SpringChain {
     }
     fn load_norm(&self) -> f64 {
         norm(&self.load)
+    }
+    fn tangent_depends_on_load_factor(&self) -> bool {
+        !self.claims_dead_loads
     }
 }
 
