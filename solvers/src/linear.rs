@@ -18,7 +18,7 @@
 //! `|dₖ| ≤ pivot_tolerance · |aₖₖ|` means the Schur complement lost (almost) all of that
 //! unknown's stiffness — a singular or nearly singular tangent, or an unlucky pivot of an
 //! indefinite but regular matrix. The solver then falls back to a sparse `LU`
-//! factorization with partial pivoting (`faer::sparse::linalg::solvers::SymbolicLu`,
+//! factorization with partial pivoting (faer's supernodal `faer::sparse::linalg::lu`,
 //! analysed lazily once and reused for every later `LU` factorization). If `LU` also
 //! produces a non-finite solution, or a solution whose size proves the tangent
 //! numerically singular (a lower bound of its condition number above
@@ -41,12 +41,11 @@ use crate::supernodal::{self, PermutedMatrix, SupernodalTree};
 use ancf_core::system::{SparsityPattern, StaticSystem};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
-use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams, LdltRef,
     SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu};
 use faer::sparse::linalg::{LuError, SupernodalThreshold};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
@@ -316,7 +315,10 @@ pub struct SparseSymmetricSolver {
     ldlt_factor_buffer: Option<MemBuffer>,
     ldlt_solve_buffer: Option<MemBuffer>,
     lu_symbolic: Option<SymbolicLu<usize>>,
-    lu: Option<Lu<usize, f64>>,
+    /// The numeric `LU` factors, valid when `active` is [`Active::Lu`].
+    lu: NumericLu<usize, f64>,
+    /// Scratch of the `LU` factorization and solves.
+    lu_buffer: Option<MemBuffer>,
     values: Vec<f64>,
     scale: Vec<f64>,
     scaled_norm: f64,
@@ -487,7 +489,8 @@ impl SparseSymmetricSolver {
             ldlt_factor_buffer: None,
             ldlt_solve_buffer: None,
             lu_symbolic: None,
-            lu: None,
+            lu: NumericLu::new(),
+            lu_buffer: None,
             values: vec![0.0; pattern.nnz()],
             scale: vec![1.0; n],
             scaled_norm: 0.0,
@@ -666,8 +669,21 @@ impl SparseSymmetricSolver {
     fn ensure_lu_symbolic(&mut self) -> Result<(), LinearSolverError> {
         if self.lu_symbolic.is_none() {
             let start = Instant::now();
-            let sym = SymbolicLu::try_new(self.symbolic_ref())
+            // Always the supernodal variant: faer's heuristic picks the simplicial one for
+            // small tangents, whose column-by-column scalar loops took 4–5 times as long
+            // (the 119 factorizations of `scenes/strip-end-moment.toml`, 384 unknowns:
+            // 0.40–0.58 s against 0.10–0.11 s); large tangents get it anyway.
+            let params = LuSymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            };
+            let sym = factorize_symbolic_lu(self.symbolic_ref(), params)
                 .map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?;
+            let scratch = sym
+                .factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default())
+                .or(sym.solve_in_place_scratch::<f64>(1, Par::Seq));
+            self.lu_buffer =
+                Some(MemBuffer::try_new(scratch).map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?);
             self.lu_symbolic = Some(sym);
             self.stats.lu_symbolic_analyses += 1;
             self.stats.symbolic_seconds += start.elapsed().as_secs_f64();
@@ -917,7 +933,7 @@ impl SparseSymmetricSolver {
     /// `LU` numeric factorization (symbolic analysis reused). Sets `active = Lu`.
     fn factorize_lu(&mut self) -> Result<(), LinearSolverError> {
         self.ensure_lu_symbolic()?;
-        let Some(sym) = self.lu_symbolic.clone() else {
+        let (Some(sym), Some(buffer)) = (self.lu_symbolic.as_ref(), self.lu_buffer.as_mut()) else {
             return Err(LinearSolverError::Backend("LU symbolic analysis missing".into()));
         };
         self.stats.numeric_factorizations += 1;
@@ -926,25 +942,27 @@ impl SparseSymmetricSolver {
         // The CSR arrays read as CSC describe Kᵀ; `solve` uses the transposed solve, so
         // the result is exact even for a slightly unsymmetric tangent.
         let a = SparseColMatRef::new(a_sym, &self.values);
-        match Lu::try_new_with_symbolic(sym, a) {
-            Ok(lu) => {
-                self.lu = Some(lu);
+        let factored = sym
+            .factorize_numeric_lu(
+                &mut self.lu,
+                a,
+                Par::Seq,
+                MemStack::new(buffer),
+                Default::default(),
+            )
+            .map(|_| ());
+        match factored {
+            Ok(()) => {
                 self.active = Active::Lu;
                 self.negative_pivots = None;
                 Ok(())
             }
-            Err(LuError::SymbolicSingular { index }) => {
-                self.lu = None;
-                Err(LinearSolverError::SingularTangent {
-                    unknown: self.collapsed.and_then(|c| c.unknown),
-                    pivot_ratio: self.collapsed.and_then(|c| c.ratio),
-                    detail: format!("LU found no nonzero pivot at elimination step {index}"),
-                })
-            }
-            Err(LuError::Generic(e)) => {
-                self.lu = None;
-                Err(LinearSolverError::Backend(format!("{e:?}")))
-            }
+            Err(LuError::SymbolicSingular { index }) => Err(LinearSolverError::SingularTangent {
+                unknown: self.collapsed.and_then(|c| c.unknown),
+                pivot_ratio: self.collapsed.and_then(|c| c.ratio),
+                detail: format!("LU found no nonzero pivot at elimination step {index}"),
+            }),
+            Err(LuError::Generic(e)) => Err(LinearSolverError::Backend(format!("{e:?}"))),
         }
     }
 
@@ -980,11 +998,18 @@ impl SparseSymmetricSolver {
                 Ok(())
             }
             Active::Lu => {
-                let Some(lu) = self.lu.as_ref() else {
+                let (Some(sym), Some(buffer)) = (self.lu_symbolic.as_ref(), self.lu_buffer.as_mut()) else {
                     return Err(LinearSolverError::NotFactorized);
                 };
                 let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
-                lu.solve_transpose_in_place_with_conj(Conj::No, rhs);
+                // `active == Lu` only after `factorize_numeric_lu` succeeded on this
+                // symbolic analysis.
+                LuRef::new_unchecked(sym, &self.lu).solve_transpose_in_place_with_conj(
+                    Conj::No,
+                    rhs,
+                    Par::Seq,
+                    MemStack::new(buffer),
+                );
                 Ok(())
             }
         }
