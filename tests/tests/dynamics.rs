@@ -2,7 +2,8 @@
 //! conservation laws: (a) a cantilever plate released from a small static deflection
 //! vibrates at its first eigenfrequency; (b) with ρ∞ = 1 and no damping its energy is
 //! conserved over 100 periods; (c) a free plate given a spin and a translation moves as a
-//! rigid body and conserves linear and angular momentum.
+//! rigid body and conserves linear and angular momentum (ρ∞ = 1), and with ρ∞ = 0 its strain
+//! energy is the physical centripetal stretch, below 1e-10 of its rotational kinetic energy.
 use ancf::scene::{BuiltScene, SceneFile};
 use ancf_core::interpolation::Functional;
 use ancf_core::model::Model;
@@ -120,6 +121,126 @@ fn undamped_energy_is_conserved_over_100_periods() {
     assert!(worst < 1e-3, "energy drift {worst:e}");
 }
 
+/// A free 2 × 2 plate with a spin `ω` about a skew axis through its centre and a
+/// translation, and the initial momenta `P₀ = m v`, `L₀` and rotational kinetic energy.
+struct SpinningPlate {
+    built: BuiltScene,
+    omega: [f64; 3],
+    d0: Vec<f64>,
+    v0: Vec<f64>,
+    p0: [f64; 3],
+    l0: [f64; 3],
+    /// `|L₀ − c × P₀|`: the spin part of `L₀`.
+    spin: f64,
+    rotational: f64,
+}
+
+fn norm3(x: [f64; 3]) -> f64 {
+    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+}
+
+impl SpinningPlate {
+    fn new() -> Self {
+        let built = scene(2, "");
+        let model = &built.model;
+        let n = model.n_unknowns();
+        let d0 = model.initial_unknowns();
+        let q0 = model.reference_coordinates();
+        let omega = [0.03, -0.05, 0.08];
+        let translation = [0.4, -0.2, 0.3];
+        let centre = [0.5, 0.5, 0.0];
+        let mut v0 = vec![0.0; n];
+        for (i, v) in v0.iter_mut().enumerate() {
+            let c = model.coordinate_of_unknown(i).unwrap();
+            let (k, a) = (c / 3, c % 3);
+            let position = model.nodal_vectors()[k].functional == (0, 0, 0);
+            let g: Vec<f64> = (0..3)
+                .map(|b| q0[3 * k + b] - if position { centre[b] } else { 0.0 })
+                .collect();
+            let cross = [
+                omega[1] * g[2] - omega[2] * g[1],
+                omega[2] * g[0] - omega[0] * g[2],
+                omega[0] * g[1] - omega[1] * g[0],
+            ];
+            *v = cross[a] + if position { translation[a] } else { 0.0 };
+        }
+        let mut plate = Self {
+            built,
+            omega,
+            d0,
+            v0,
+            p0: [0.0; 3],
+            l0: [0.0; 3],
+            spin: 0.0,
+            rotational: 0.0,
+        };
+        let model = &plate.built.model;
+        let (p0, l0) = model.momentum(RHO, &model.coordinates(&plate.d0), &plate.global(&plate.v0));
+        let mass = 1.0 * 1.0 * 0.01 * RHO;
+        assert!(
+            (norm3(p0) - mass * norm3(translation)).abs() < 1e-12 * norm3(p0),
+            "P0 = m v"
+        );
+        let spin = [
+            l0[0] - (centre[1] * p0[2] - centre[2] * p0[1]),
+            l0[1] - (centre[2] * p0[0] - centre[0] * p0[2]),
+            l0[2] - (centre[0] * p0[1] - centre[1] * p0[0]),
+        ];
+        plate.rotational = 0.5 * (spin[0] * omega[0] + spin[1] * omega[1] + spin[2] * omega[2]);
+        (plate.p0, plate.l0, plate.spin) = (p0, l0, norm3(spin));
+        plate
+    }
+
+    /// Unknowns to global coordinates (velocities of the supported-free model).
+    fn global(&self, u: &[f64]) -> Vec<f64> {
+        let model = &self.built.model;
+        let mut g = vec![0.0; model.n_coordinates()];
+        for (i, x) in u.iter().enumerate() {
+            g[model.coordinate_of_unknown(i).unwrap()] = *x;
+        }
+        g
+    }
+
+    /// Integrates `steps` steps of `h` with spectral radius `rho`; returns the largest
+    /// `|ΔP|/|P₀|`, `|ΔL|/|L₀|` and strain energy over rotational kinetic energy.
+    fn run(&self, h: f64, steps: usize, rho: f64) -> (f64, f64, f64) {
+        let model = &self.built.model;
+        let options = DynamicsOptions {
+            time_step: h,
+            end_time: h * steps as f64,
+            spectral_radius: rho,
+            // Momentum changes by h times the translational and rotational projections of
+            // the Newton residual: converge it well below the 1e-10 asserted.
+            residual_tolerance: 1e-12,
+            ..Default::default()
+        };
+        let (p0, l0) = (self.p0, self.l0);
+        let (mut worst_p, mut worst_l, mut worst_w, mut count) = (0.0f64, 0.0f64, 0.0f64, 0);
+        integrate(model, RHO, &self.d0, &self.v0, &|_| 0.0, &options, &mut |s, e| {
+            let (p, l) = model.momentum(
+                RHO,
+                &model.coordinates(&s.displacement),
+                &self.global(&s.velocity),
+            );
+            worst_p = worst_p.max(norm3([p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]]) / norm3(p0));
+            worst_l = worst_l.max(norm3([l[0] - l0[0], l[1] - l0[1], l[2] - l0[2]]) / norm3(l0));
+            worst_w = worst_w.max(e.strain / self.rotational);
+            count += 1;
+            StepControl::Continue
+        })
+        .unwrap();
+        assert_eq!(count, steps + 1);
+        eprintln!(
+            "ρ∞ = {rho}, h = {h}: {steps} steps, rotation {:.3} rad: max |ΔP|/|P| = {worst_p:.2e}, \
+             max |ΔL|/|L| = {worst_l:.2e} (|L| = {:.3e}, spin part {:.3e}), max W/T_rot = {worst_w:.2e}",
+            norm3(self.omega) * h * steps as f64,
+            norm3(l0),
+            self.spin,
+        );
+        (worst_p, worst_l, worst_w)
+    }
+}
+
 /// (c) A free plate with a spin about a skew axis and a translation, ρ∞ = 1 (the implicit
 /// midpoint rule): linear and angular momentum conserved to 1e-10 over 1000 steps, and the
 /// strain energy is the time-discretization defect only. A time-discrete ANCF body cannot
@@ -130,96 +251,52 @@ fn undamped_energy_is_conserved_over_100_periods() {
 /// below 1e-6 of the rotational kinetic energy at `θ = 1e-4`.
 #[test]
 fn free_plate_spins_and_translates_rigidly_and_conserves_momentum() {
-    let built = scene(2, "");
-    let model = &built.model;
-    let n = model.n_unknowns();
-    let d0 = model.initial_unknowns();
-    let q0 = model.reference_coordinates();
-    let omega = [0.03, -0.05, 0.08];
-    let translation = [0.4, -0.2, 0.3];
-    let centre = [0.5, 0.5, 0.0];
-    let mut v0 = vec![0.0; n];
-    for (i, v) in v0.iter_mut().enumerate() {
-        let c = model.coordinate_of_unknown(i).unwrap();
-        let (k, a) = (c / 3, c % 3);
-        let position = model.nodal_vectors()[k].functional == (0, 0, 0);
-        let g: Vec<f64> = (0..3)
-            .map(|b| q0[3 * k + b] - if position { centre[b] } else { 0.0 })
-            .collect();
-        let cross = [
-            omega[1] * g[2] - omega[2] * g[1],
-            omega[2] * g[0] - omega[0] * g[2],
-            omega[0] * g[1] - omega[1] * g[0],
-        ];
-        *v = cross[a] + if position { translation[a] } else { 0.0 };
-    }
-    let global = |u: &[f64]| {
-        let mut g = vec![0.0; model.n_coordinates()];
-        for (i, x) in u.iter().enumerate() {
-            g[model.coordinate_of_unknown(i).unwrap()] = *x;
-        }
-        g
-    };
-    let (p0, l0) = model.momentum(RHO, &model.coordinates(&d0), &global(&v0));
-    let mass = 1.0 * 1.0 * 0.01 * RHO;
-    // Spin part of L0: L0 − c × P0.
-    let spin = [
-        l0[0] - (centre[1] * p0[2] - centre[2] * p0[1]),
-        l0[1] - (centre[2] * p0[0] - centre[0] * p0[2]),
-        l0[2] - (centre[0] * p0[1] - centre[1] * p0[0]),
-    ];
-    let norm = |x: [f64; 3]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-    let rotational = 0.5 * (spin[0] * omega[0] + spin[1] * omega[1] + spin[2] * omega[2]);
-    assert!(
-        (norm(p0) - mass * norm(translation)).abs() < 1e-12 * norm(p0),
-        "P0 = m v"
-    );
-    let run = |h: f64, steps: usize| {
-        let options = DynamicsOptions {
-            time_step: h,
-            end_time: h * steps as f64,
-            spectral_radius: 1.0,
-            // Momentum changes by h times the translational and rotational projections of
-            // the Newton residual: converge it well below the 1e-10 asserted.
-            residual_tolerance: 1e-12,
-            ..Default::default()
-        };
-        let (mut worst_p, mut worst_l, mut worst_w, mut count) = (0.0f64, 0.0f64, 0.0f64, 0);
-        let mut worst_spin = 0.0f64;
-        integrate(model, RHO, &d0, &v0, &|_| 0.0, &options, &mut |s, e| {
-            let (p, l) = model.momentum(RHO, &model.coordinates(&s.displacement), &global(&s.velocity));
-            worst_p = worst_p.max(norm([p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]]) / norm(p0));
-            let dl = norm([l[0] - l0[0], l[1] - l0[1], l[2] - l0[2]]);
-            worst_l = worst_l.max(dl / norm(l0));
-            worst_spin = worst_spin.max(dl / norm(spin));
-            worst_w = worst_w.max(e.strain / rotational);
-            count += 1;
-            StepControl::Continue
-        })
-        .unwrap();
-        assert_eq!(count, steps + 1);
-        eprintln!(
-            "h = {h}: {steps} steps, rotation {:.3} rad, translation {:.3} m: max |ΔP|/|P| = {worst_p:.2e}, \
-             max |ΔL|/|L| = {worst_l:.2e} (|L| = {:.3e}; against the spin part |L − c × P| = {:.3e}: \
-             {worst_spin:.2e}), max W/T_rot = {worst_w:.2e}",
-            norm(omega) * h * steps as f64,
-            norm(translation) * h * steps as f64,
-            norm(l0),
-            norm(spin),
-        );
-        (worst_p, worst_l, worst_w)
-    };
-    let (dp, dl, w_fine) = run(1e-3, 1000);
+    let plate = SpinningPlate::new();
+    let (dp, dl, w_fine) = plate.run(1e-3, 1000, 1.0);
     assert!(dp < 1e-10, "linear momentum drift {dp:e}");
     assert!(dl < 1e-10, "angular momentum drift {dl:e}");
     assert!(
         w_fine < 1e-6,
         "strain energy / rotational kinetic energy {w_fine:e}"
     );
-    let (_, _, w_coarse) = run(2e-3, 500);
+    let (_, _, w_coarse) = plate.run(2e-3, 500, 1.0);
     assert!(
         w_coarse / w_fine > 8.0,
         "strain energy ratio under step halving {}",
         w_coarse / w_fine
+    );
+}
+
+/// (c), the strain energy: with ρ∞ = 0 the generalized-α method annihilates the stiff
+/// membrane oscillation that the chord defect excites under ρ∞ = 1 (the membrane period of
+/// a 0.5 m element of steel is 0.2 ms, below the step), and the strain energy falls to the
+/// physical stretch of the spinning plate: below 1e-10 of the rotational kinetic energy
+/// (the centripetal stretch gives `W/T ~ (ω R / c)² = 1.6e-10` with `R = 0.7 m`,
+/// `c = √(E/ρ)`) and independent of the step (measured 5.1e-11 and 5.0e-11 at `h` = 0.5 and
+/// 1 ms; with `ω` ten times larger, 5.0e-9 for steel and 5.0e-11 for `E` a hundred times
+/// larger: `W/T = 0.31 (ω R / c)²` throughout).
+/// Linear momentum is still conserved to 1e-10; angular momentum is not conserved by the
+/// dissipative scheme (its force is evaluated at the α-instant, not at the midpoint of the
+/// chord): the drift is second order in `h` (measured 2.0e-9, 4.9e-10 and 1.2e-10 at
+/// `h` = 2, 1 and 0.5 ms), so 1e-10 for both needs a momentum-conserving, energy-decaying
+/// scheme (Armero & Romero 2001), not generalized-α.
+#[test]
+fn free_plate_strain_energy_reaches_the_physical_stretch_with_numerical_dissipation() {
+    let plate = SpinningPlate::new();
+    let (dp, dl_fine, w_fine) = plate.run(5e-4, 1000, 0.0);
+    let (_, dl_coarse, w_coarse) = plate.run(1e-3, 1000, 0.0);
+    assert!(dp < 1e-10, "linear momentum drift {dp:e}");
+    for w in [w_fine, w_coarse] {
+        assert!(w < 1e-10, "strain energy / rotational kinetic energy {w:e}");
+    }
+    // The physical floor, not a discretization error: the same at both steps.
+    assert!(
+        (w_fine / w_coarse - 1.0).abs() < 0.1,
+        "{w_fine:e} vs {w_coarse:e}"
+    );
+    // Second order in h: the drift falls by about 4 when the step is halved.
+    assert!(
+        dl_coarse / dl_fine > 3.0 && dl_fine < 2e-10,
+        "angular momentum drift {dl_coarse:e} → {dl_fine:e}"
     );
 }
