@@ -292,7 +292,8 @@ pub fn scene_reference(registry: &Registry) -> String {
     let _ = writeln!(
         s,
         "### `[analysis.dynamic]`\n\nWith `kind = \"dynamic\"`: the fields of `ancf_solvers::dynamics::DynamicsOptions` \
-         (see its documentation), with their defaults:\n\n```toml\n[analysis.dynamic]"
+         (see its documentation), with their defaults; `scheme` is `generalized_alpha` or `energy_momentum` \
+         (`ancf_solvers::energy_momentum`: momenta conserved exactly, no constraints):\n\n```toml\n[analysis.dynamic]"
     );
     if let Ok(serde_json::Value::Object(o)) =
         serde_json::to_value(ancf_solvers::dynamics::DynamicsOptions::default())

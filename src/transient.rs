@@ -305,8 +305,12 @@ pub fn run_transient(
 impl TransientResult {
     /// A summary for the terminal.
     pub fn summary(&self) -> String {
+        let scheme = match self.options.scheme {
+            ancf_solvers::dynamics::Scheme::GeneralizedAlpha => "generalized-α",
+            ancf_solvers::dynamics::Scheme::EnergyMomentum => "energy–momentum",
+        };
         let mut s = format!(
-            "{}: {} ({} unknowns), dynamic analysis (generalized-α, ρ∞ = {}, h = {} s)\n",
+            "{}: {} ({} unknowns), dynamic analysis ({scheme}, ρ∞ = {}, h = {} s)\n",
             self.scene, self.variant, self.unknowns, self.options.spectral_radius, self.options.time_step
         );
         s += &format!(

@@ -113,6 +113,18 @@ macro_rules! compose_model {
             fn add_force_tangent_pointwise(&$self_, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
                 $parts.fold(0.0, |w, t| w + t.add_force_tangent_pointwise(q, f, k))
             }
+            fn add_discrete_gradient(
+                &$self_,
+                q0: &[f64],
+                q1: &[f64],
+                chi: f64,
+                f: &mut [f64],
+                mut k: Option<&mut [f64]>,
+            ) -> Result<f64, String> {
+                $parts.try_fold(0.0, |w, t| {
+                    Ok(w + t.add_discrete_gradient(q0, q1, chi, f, k.as_deref_mut())?)
+                })
+            }
             /// The first part that supports recovery.
             fn recover(&$self_, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
                 $parts.find_map(|t| t.recover(ctx, q))
@@ -170,6 +182,19 @@ impl<I: Interpolation, A: EnergyModel<I>, B: EnergyModel<I>> EnergyModel<I> for 
             Self::Right(b) => b.add_force_tangent_pointwise(q, f, k),
         }
     }
+    fn add_discrete_gradient(
+        &self,
+        q0: &[f64],
+        q1: &[f64],
+        chi: f64,
+        f: &mut [f64],
+        k: Option<&mut [f64]>,
+    ) -> Result<f64, String> {
+        match self {
+            Self::Left(a) => a.add_discrete_gradient(q0, q1, chi, f, k),
+            Self::Right(b) => b.add_discrete_gradient(q0, q1, chi, f, k),
+        }
+    }
     fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
         match self {
             Self::Left(a) => a.recover(ctx, q),
@@ -200,6 +225,16 @@ where
     }
     fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         self.parts().add_force_tangent_pointwise(q, f, k)
+    }
+    fn add_discrete_gradient(
+        &self,
+        q0: &[f64],
+        q1: &[f64],
+        chi: f64,
+        f: &mut [f64],
+        k: Option<&mut [f64]>,
+    ) -> Result<f64, String> {
+        self.parts().add_discrete_gradient(q0, q1, chi, f, k)
     }
     /// The model's own recovery ([`Composite::recover_parts`]), else that of the first part
     /// that supports it.

@@ -80,6 +80,16 @@ impl Element for CongruentElement {
     fn force_and_tangent(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> Result<f64, ElementError> {
         self.shared.element.force_and_tangent(q, f, k)
     }
+    fn discrete_gradient(
+        &self,
+        q0: &[f64],
+        q1: &[f64],
+        chi: f64,
+        f: &mut [f64],
+        k: Option<&mut [f64]>,
+    ) -> Result<f64, ElementError> {
+        self.shared.element.discrete_gradient(q0, q1, chi, f, k)
+    }
     fn shape_values(&self, xi: [f64; 3]) -> Vec<f64> {
         self.shared.element.shape_values(xi)
     }

@@ -153,6 +153,24 @@ pub trait Element: Send + Sync {
         let _ = (q, v, w);
         None
     }
+    /// The energy–momentum discrete gradient of the step `q₀ → q₁` with numerical dissipation
+    /// `chi` (overwrites `f`, and `k` with the full `n_dof × n_dof` tangent `∂Q/∂q₁` if
+    /// given): `Q · (q₁ − q₀) = W(q₁) − W(q₀) + dissipation`, no net force or torque (see
+    /// `Term::add_discrete_gradient`). Returns `W(q₁)`. The default: an error naming the
+    /// element.
+    fn discrete_gradient(
+        &self,
+        q0: &[f64],
+        q1: &[f64],
+        chi: f64,
+        f: &mut [f64],
+        k: Option<&mut [f64]>,
+    ) -> Result<f64, ElementError> {
+        let _ = (q0, q1, chi, f, k);
+        Err(ElementError {
+            message: format!("{}: no energy–momentum discrete gradient", self.name()),
+        })
+    }
     /// Strain and stress recovery at coordinates `q` ([`crate::stress`]): Green–Lagrange
     /// strain, second Piola–Kirchhoff stress, deformation gradient and energy density at the
     /// in-plane integration points and requested stations, and section forces. `None` for
@@ -204,6 +222,21 @@ pub trait EnergyModel<I: Interpolation>: Send + Sync + Clone + fmt::Debug + 'sta
         let _ = (ctx, q);
         None
     }
+    /// Add the energy–momentum discrete gradient `Q(q₀, q₁)` of the step `q₀ → q₁` with
+    /// numerical dissipation `chi` (Simo–Tarnow / Gonzalez; see `Term::add_discrete_gradient`)
+    /// to `f` and, if asked, its tangent `∂Q/∂q₁` (all entries, row-major) to `k`. Returns
+    /// `W(q₁)`. The default: an error, the model has no discrete gradient.
+    fn add_discrete_gradient(
+        &self,
+        q0: &[f64],
+        q1: &[f64],
+        chi: f64,
+        f: &mut [f64],
+        k: Option<&mut [f64]>,
+    ) -> Result<f64, String> {
+        let _ = (q0, q1, chi, f, k);
+        Err("the energy model has no energy–momentum discrete gradient".into())
+    }
 }
 
 impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EnergyModel<I>
@@ -226,6 +259,20 @@ impl<I: Interpolation, Den: Density<N>, const N: usize, const A: usize> EnergyMo
     }
     fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         EasTerm::add_force_tangent_pointwise(self, q, f, k)
+    }
+    fn add_discrete_gradient(
+        &self,
+        _q0: &[f64],
+        _q1: &[f64],
+        _chi: f64,
+        _f: &mut [f64],
+        _k: Option<&mut [f64]>,
+    ) -> Result<f64, String> {
+        Err(format!(
+            "{}: the energy–momentum discrete gradient is not available with enhanced assumed strains \
+             (the condensed parameters α(q) are not a function of the step's end states)",
+            self.term().density().name()
+        ))
     }
     /// The enhanced strains at the condensed parameters `α*(q)` included (thesis eq. 18.58).
     fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
@@ -258,6 +305,16 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> EnergyModel<I> for Term<
     fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
         Term::add_force_tangent_pointwise(self, q, f, k)
     }
+    fn add_discrete_gradient(
+        &self,
+        q0: &[f64],
+        q1: &[f64],
+        chi: f64,
+        f: &mut [f64],
+        k: Option<&mut [f64]>,
+    ) -> Result<f64, String> {
+        Ok(Term::add_discrete_gradient(self, q0, q1, chi, f, k))
+    }
     fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
         let inplane = crate::stress::inplane_points(&self.rule().points);
         crate::stress::recover_density::<I, Den, N>(self.density(), &inplane, ctx, q, &[], None)
@@ -284,6 +341,16 @@ macro_rules! tuple_model {
             }
             fn add_force_tangent_pointwise(&self, q: &[f64], f: &mut [f64], k: &mut [f64]) -> f64 {
                 0.0 $(+ self.$i.add_force_tangent_pointwise(q, f, k))+
+            }
+            fn add_discrete_gradient(
+                &self,
+                q0: &[f64],
+                q1: &[f64],
+                chi: f64,
+                f: &mut [f64],
+                mut k: Option<&mut [f64]>,
+            ) -> Result<f64, String> {
+                Ok(0.0 $(+ self.$i.add_discrete_gradient(q0, q1, chi, f, k.as_deref_mut())?)+)
             }
             /// The first part that supports recovery.
             fn recover(&self, ctx: &RecoveryContext<'_>, q: &[f64]) -> Option<Result<ElementRecovery, String>> {
@@ -446,6 +513,32 @@ impl<I: Interpolation, M: EnergyModel<I>> Element for AncfElement<I, M> {
         mirror_upper_blocks(k, I::N_SHAPE);
         check_finite("internal force", &self.name, f)?;
         check_finite("tangent stiffness", &self.name, k)?;
+        Ok(w)
+    }
+    fn discrete_gradient(
+        &self,
+        q0: &[f64],
+        q1: &[f64],
+        chi: f64,
+        f: &mut [f64],
+        mut k: Option<&mut [f64]>,
+    ) -> Result<f64, ElementError> {
+        check_finite("coordinates", &self.name, q0)?;
+        check_finite("coordinates", &self.name, q1)?;
+        f.iter_mut().for_each(|x| *x = 0.0);
+        if let Some(k) = k.as_deref_mut() {
+            k.iter_mut().for_each(|x| *x = 0.0);
+        }
+        let w = self
+            .model
+            .add_discrete_gradient(q0, q1, chi, f, k.as_deref_mut())
+            .map_err(|message| ElementError {
+                message: format!("{}: {message}", self.name),
+            })?;
+        check_finite("discrete gradient", &self.name, f)?;
+        if let Some(k) = k {
+            check_finite("discrete-gradient tangent", &self.name, k)?;
+        }
         Ok(w)
     }
     fn shape_values(&self, xi: [f64; 3]) -> Vec<f64> {

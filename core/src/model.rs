@@ -76,6 +76,18 @@ struct ModelElement {
     frames: Vec<(usize, LocalFrame)>,
 }
 
+/// An element evaluation of [`Model::assemble_with`]: from the element's index, the element
+/// and its coordinates, its forces and (if asked) its tangent; returns its energy.
+type ElementEvaluation<'a> = dyn Fn(
+        usize,
+        &ModelElement,
+        &[f64],
+        &mut [f64],
+        Option<&mut [f64]>,
+    ) -> Result<f64, crate::element::ElementError>
+    + Sync
+    + 'a;
+
 /// A configuration-dependent load and the nodal vectors it acts on, before numbering.
 type PendingLoad = (Vec<(usize, Functional)>, Box<dyn ConfigurationLoad>);
 
@@ -994,9 +1006,54 @@ impl Model {
         u: &[f64],
         lambda: f64,
         r: &mut [f64],
-        mut k_values: Option<&mut [f64]>,
+        k_values: Option<&mut [f64]>,
     ) -> Result<AssemblyTimings, SystemError> {
         let q = self.coordinates(u);
+        self.assemble_with(&q, lambda, r, k_values, &|_, me, qe, fe, ke| match ke {
+            Some(ke) => me.element.force_and_tangent(qe, fe, ke),
+            None => me.element.internal_force(qe, fe),
+        })
+    }
+
+    /// The energy–momentum residual of the step `u₀ → u₁` (see
+    /// [`crate::system::InertialSystem::discrete_gradient`]): every element's discrete
+    /// gradient with dissipation `chi`, minus the dead loads at `lambda`; the tangent
+    /// `∂r/∂u₁` (non-symmetric) if asked.
+    fn assemble_discrete_gradient(
+        &self,
+        u0: &[f64],
+        u1: &[f64],
+        chi: f64,
+        lambda: f64,
+        r: &mut [f64],
+        k_values: Option<&mut [f64]>,
+    ) -> Result<AssemblyTimings, SystemError> {
+        if let Some(l) = self.loads.first() {
+            return Err(SystemError {
+                message: format!(
+                    "the energy–momentum scheme takes dead loads only; {} depends on the configuration",
+                    l.load.describe()
+                ),
+            });
+        }
+        let q0 = self.coordinates(u0);
+        let q1 = self.coordinates(u1);
+        self.assemble_with(&q1, lambda, r, k_values, &|e, me, qe, fe, ke| {
+            let q0e = self.element_coordinates(e, &q0);
+            me.element.discrete_gradient(&q0e, qe, chi, fe, ke)
+        })
+    }
+
+    /// [`Model::assemble`] with the element evaluation `evaluate(e, element, q_e, f_e, K_e)`
+    /// at global coordinates `q`.
+    fn assemble_with(
+        &self,
+        q: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        mut k_values: Option<&mut [f64]>,
+        evaluate: &ElementEvaluation<'_>,
+    ) -> Result<AssemblyTimings, SystemError> {
         r.iter_mut().for_each(|x| *x = 0.0);
         if let Some(k) = k_values.as_deref_mut() {
             // Millions of entries on large models: cleared by all threads.
@@ -1028,12 +1085,7 @@ impl Model {
                     for (qa, c) in qe.iter_mut().zip(&me.coords) {
                         *qa = q[*c];
                     }
-                    let res = if want_k {
-                        me.element
-                            .force_and_tangent(&qe[..n], &mut fe[..n], &mut ke[..n * n])
-                    } else {
-                        me.element.internal_force(&qe[..n], &mut fe[..n])
-                    };
+                    let res = evaluate(e, me, &qe[..n], &mut fe[..n], want_k.then(|| &mut ke[..n * n]));
                     if !me.frames.is_empty() {
                         let k = if want_k { Some(&mut ke[..n * n]) } else { None };
                         to_local_components(&me.frames, n, fe, k);
@@ -1069,7 +1121,7 @@ impl Model {
             *rk -= lambda * f + d;
         }
         if lambda != 0.0 {
-            self.add_configuration_loads(&q, lambda, r, k_values)?;
+            self.add_configuration_loads(q, lambda, r, k_values)?;
         }
         if let Some((i, _)) = r.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(SystemError {
@@ -1235,6 +1287,19 @@ impl StaticSystem for Model {
 }
 
 impl crate::system::InertialSystem for Model {
+    fn discrete_gradient(
+        &self,
+        u0: &[f64],
+        u1: &[f64],
+        chi: f64,
+        lambda: f64,
+        r: &mut [f64],
+        k_values: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        self.assemble_discrete_gradient(u0, u1, chi, lambda, r, k_values)
+            .map(|_| ())
+    }
+
     /// Assembles `M = Σ_e m_e ⊗ I₃` (thesis eq. 6.13) over the free unknowns: element
     /// coordinate `3 I + a` is component `a` of the element's `I`-th nodal vector.
     fn mass_values(&self, density: f64, m_values: &mut [f64]) -> Result<(), SystemError> {

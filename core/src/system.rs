@@ -114,4 +114,26 @@ pub trait InertialSystem: StaticSystem {
     /// Mass matrix values in pattern order (overwrites `m_values`), for mass density
     /// `density` [kg/m³]: the rows and columns of the unknowns of `M = m ⊗ I₃`.
     fn mass_values(&self, density: f64, m_values: &mut [f64]) -> Result<(), SystemError>;
+
+    /// The residual of the energy–momentum scheme's step `u₀ → u₁`: the discrete gradient
+    /// `Q̄(u₀, u₁)` of the strain energy with numerical dissipation `chi`
+    /// (`Q̄ · (u₁ − u₀) = W(u₁) − W(u₀) + chi ΔA·(∇ψ(A₁) − ∇ψ(A₀))` summed over the
+    /// integration points, no net force or torque; `ancf_core::term`'s discrete-gradient
+    /// module) minus the dead loads at `lambda` (`r = Q̄ − λ Q_f − Q₀`, overwritten), and if
+    /// asked its tangent `∂r/∂u₁` in pattern order (overwritten; non-symmetric). The default:
+    /// an error, the system has no discrete gradient.
+    fn discrete_gradient(
+        &self,
+        u0: &[f64],
+        u1: &[f64],
+        chi: f64,
+        lambda: f64,
+        r: &mut [f64],
+        k_values: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        let _ = (u0, u1, chi, lambda, r, k_values);
+        Err(SystemError {
+            message: "the system has no energy–momentum discrete gradient".into(),
+        })
+    }
 }

@@ -53,6 +53,7 @@ use std::marker::PhantomData;
 use std::sync::Arc;
 
 mod accumulate;
+pub mod discrete_gradient;
 
 pub use crate::arguments::enhance;
 pub use crate::arguments::EnhancedTotals;

@@ -172,6 +172,22 @@ impl<I: Interpolation> EnergyModel<I> for KirchhoffModel<I> {
             }
         }
     }
+    fn add_discrete_gradient(
+        &self,
+        q0: &[f64],
+        q1: &[f64],
+        chi: f64,
+        f: &mut [f64],
+        mut k: Option<&mut [f64]>,
+    ) -> Result<f64, String> {
+        Ok(match self {
+            Self::Combined(t) => t.add_discrete_gradient(q0, q1, chi, f, k),
+            Self::Split(m, b) => {
+                m.add_discrete_gradient(q0, q1, chi, f, k.as_deref_mut())
+                    + b.add_discrete_gradient(q0, q1, chi, f, k)
+            }
+        })
+    }
     /// At the points of the bending rule: the bending term's density reads the membrane
     /// strain and the curvature from its invariants ([`Kirchhoff`]'s `local_state`).
     fn recover(

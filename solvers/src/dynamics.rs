@@ -80,12 +80,15 @@ use std::time::Instant;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsOptions {
+    /// The time integration scheme (default generalized-α).
+    pub scheme: Scheme,
     /// Time step `h` (s).
     pub time_step: f64,
     /// End time (s) (the integration starts at `t = 0`).
     pub end_time: f64,
     /// Spectral radius at infinite frequency `ρ∞ ∈ [0, 1]` (1: no numerical dissipation,
-    /// the midpoint rule; default 0.9).
+    /// the midpoint rule; default 0.9). For the energy–momentum scheme it sets the
+    /// dissipation `χ = (1 − ρ∞)/(2 (1 + ρ∞))` ([`crate::energy_momentum`]).
     pub spectral_radius: f64,
     /// Mass-proportional (Rayleigh) damping `C = c_M M` [1/s] (default 0).
     pub mass_damping: f64,
@@ -103,9 +106,24 @@ pub struct DynamicsOptions {
     pub increment_tolerance: f64,
 }
 
+/// A time integration scheme of [`integrate_constrained`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    /// Generalized-α (Chung and Hulbert 1993; the module docs): second order, controllable
+    /// high-frequency dissipation; momenta conserved exactly only for `ρ∞ = 1`.
+    #[default]
+    GeneralizedAlpha,
+    /// The energy–momentum scheme ([`crate::energy_momentum`]): linear and angular momentum
+    /// conserved exactly at any `ρ∞`, the energy exactly for `ρ∞ = 1`, no chord defect in
+    /// large rotations; no constraints, dead loads only.
+    EnergyMomentum,
+}
+
 impl Default for DynamicsOptions {
     fn default() -> Self {
         Self {
+            scheme: Scheme::GeneralizedAlpha,
             time_step: 1e-3,
             end_time: 1.0,
             spectral_radius: 0.9,
@@ -228,7 +246,9 @@ pub struct StepEnergy {
     /// Work of the loads `∫ λ Q_f · dd` (trapezoidal per step).
     pub external_work: f64,
     /// Energy dissipated by the damping `∫ vᵀ C v dt` (midpoint per step; Kelvin–Voigt
-    /// with `K` at the step's α-instant).
+    /// with `K` at the step's α-instant). With the energy–momentum scheme, the damping's
+    /// and the numerical dissipation together, exactly `Q̄ · Δd − ΔW` per step (plus the
+    /// mass damping's).
     pub dissipated: f64,
     /// `kinetic + strain − external_work + dissipated` (constant without numerical
     /// dissipation).
@@ -278,7 +298,11 @@ pub struct DynamicSolution {
 pub const ROUND_OFF_FACTOR: f64 = 10.0;
 
 /// `‖ |A| |x| ‖₂`: the size of the rounding errors of `A x`, divided by `ε`.
-fn abs_matvec_norm(pattern: &ancf_core::system::SparsityPattern, values: &[f64], x: &[f64]) -> f64 {
+pub(crate) fn abs_matvec_norm(
+    pattern: &ancf_core::system::SparsityPattern,
+    values: &[f64],
+    x: &[f64],
+) -> f64 {
     (0..pattern.n)
         .map(|i| {
             (pattern.row_ptr[i]..pattern.row_ptr[i + 1])
@@ -307,11 +331,11 @@ impl fmt::Display for DynamicsError {
 
 impl std::error::Error for DynamicsError {}
 
-fn norm(v: &[f64]) -> f64 {
+pub(crate) fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
@@ -346,6 +370,130 @@ pub fn integrate<S: InertialSystem>(
         options,
         observer,
     )
+}
+
+/// What every scheme does first: the options and the initial state checked (the message
+/// names what is wrong), the mass matrix values in pattern order and the load vector
+/// `Q_f = r(d₀, 0) − r(d₀, 1)` over the unknowns.
+pub(crate) fn check_and_set_up<S: InertialSystem>(
+    system: &S,
+    density: f64,
+    d0: &[f64],
+    v0: &[f64],
+    options: &DynamicsOptions,
+) -> Result<(Vec<f64>, Vec<f64>), DynamicsError> {
+    let fail = |message: String| DynamicsError { message, time: 0.0 };
+    options.validate().map_err(fail)?;
+    let n = system.n_unknowns();
+    if d0.len() != n || v0.len() != n {
+        return Err(fail(format!(
+            "initial state has {} displacements and {} velocities for {n} unknowns",
+            d0.len(),
+            v0.len()
+        )));
+    }
+    if let Some(i) = d0.iter().chain(v0).position(|x| !x.is_finite()) {
+        return Err(fail(format!("initial state entry {i} is not finite")));
+    }
+    let mut m = vec![0.0; system.pattern().nnz()];
+    system.mass_values(density, &mut m).map_err(|e| fail(e.message))?;
+    let mut r0 = vec![0.0; n];
+    let mut r1 = vec![0.0; n];
+    system.residual(d0, 0.0, &mut r0).map_err(|e| fail(e.message))?;
+    system.residual(d0, 1.0, &mut r1).map_err(|e| fail(e.message))?;
+    let q_f = r0.iter().zip(&r1).map(|(a, b)| a - b).collect();
+    Ok((m, q_f))
+}
+
+/// The Newton bookkeeping of one step, shared by the schemes: the convergence tests of the
+/// module docs (residual against the sizes of its parts, increment against the step, the
+/// round-off limits of the correction) and the failure message.
+pub(crate) struct StepNewton {
+    /// Newton iterations (corrections) so far.
+    pub iterations: usize,
+    /// `(‖d_{n+1} − d_n‖, ‖Δd‖)` after the last correction.
+    pub last: (f64, f64),
+    /// `(‖R‖, round-off floor, scale)` of the last round-off test.
+    pub last_floor: (f64, f64, f64),
+    previous_increment: f64,
+    trace: Vec<(f64, f64)>,
+}
+
+/// The outcome of [`StepNewton::test`].
+pub(crate) struct StepTests {
+    /// `‖R‖ ≤ residual_tolerance · scale`.
+    pub residual: bool,
+    /// The increment test, or the correction at round-off.
+    pub increment: bool,
+    /// The correction is at the rounding level of `d`, or has stopped shrinking while
+    /// negligible against the step.
+    pub round_off: bool,
+}
+
+impl StepNewton {
+    pub(crate) fn new() -> Self {
+        Self {
+            iterations: 0,
+            last: (f64::NAN, f64::NAN),
+            last_floor: (f64::NAN, f64::NAN, f64::NAN),
+            previous_increment: f64::INFINITY,
+            trace: Vec::new(),
+        }
+    }
+
+    /// The tests at the current iterate `d1` with residual norm `res_norm` of size `scale`.
+    pub(crate) fn test(
+        &mut self,
+        res_norm: f64,
+        scale: f64,
+        d1: &[f64],
+        options: &DynamicsOptions,
+    ) -> StepTests {
+        let last = self.last;
+        self.trace.push((res_norm / scale, last.1));
+        let residual = res_norm <= options.residual_tolerance * scale || res_norm == 0.0;
+        // Round-off: the correction is at the rounding level of d, or it has stopped
+        // shrinking (Newton's quadratic convergence lost) while negligible against the step.
+        let stagnant = last.1 >= 0.5 * self.previous_increment && last.1 <= 1e-8 * last.0;
+        let round_off = last.1 <= 4.0 * f64::EPSILON * norm(d1) || last.1 <= 1e-13 * last.0 || stagnant;
+        let increment = last.1 <= options.increment_tolerance * last.0 || round_off;
+        StepTests {
+            residual,
+            increment,
+            round_off,
+        }
+    }
+
+    /// Records the correction `delta` that made `d1` from the step's start `d_n`; `false`
+    /// when it is not finite.
+    pub(crate) fn corrected(&mut self, d1: &[f64], d_n: &[f64], delta: &[f64]) -> bool {
+        self.iterations += 1;
+        self.previous_increment = self.last.1;
+        let step_size = d1
+            .iter()
+            .zip(d_n)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        self.last = (step_size, norm(delta));
+        self.last.1.is_finite()
+    }
+
+    /// The message of a step that did not converge.
+    pub(crate) fn failure(&self, what: &str, t0: f64, t1: f64, options: &DynamicsOptions) -> String {
+        format!(
+            "Newton did not converge in {what} (t = {t0} → {t1}) within {} iterations \
+             (last increment {:.3e} of a step of {:.3e}; residual {:.3e}, round-off floor {:.3e}, \
+             scale {:.3e}; relative residual and increment per iteration {:?}); reduce time_step",
+            options.max_iterations,
+            self.last.1,
+            self.last.0,
+            self.last_floor.0,
+            self.last_floor.1,
+            self.last_floor.2,
+            self.trace
+        )
+    }
 }
 
 /// The saddle-point matrix `[S + H, s Φ_dᵀ; s Φ_d, 0]` of a constrained step: its pattern
@@ -449,38 +597,36 @@ pub fn integrate_constrained<S: InertialSystem>(
     options: &DynamicsOptions,
     observer: &mut dyn FnMut(&DynamicState, &StepEnergy) -> StepControl,
 ) -> Result<DynamicSolution, DynamicsError> {
+    if options.scheme == Scheme::EnergyMomentum {
+        if constraints.n_equations() > 0 {
+            return Err(DynamicsError {
+                message: format!(
+                    "the energy–momentum scheme does not take constraints ({:?}); use scheme = \"generalized_alpha\"",
+                    constraints.names()
+                ),
+                time: 0.0,
+            });
+        }
+        return crate::energy_momentum::integrate_energy_momentum(
+            system,
+            density,
+            d0,
+            v0,
+            load_factor,
+            options,
+            observer,
+        );
+    }
     let start = Instant::now();
     let fail = |message: String, time: f64| DynamicsError { message, time };
-    options.validate().map_err(|m| fail(m, 0.0))?;
+    let (m, q_f) = check_and_set_up(system, density, d0, v0, options)?;
     let n = system.n_unknowns();
-    if d0.len() != n || v0.len() != n {
-        return Err(fail(
-            format!(
-                "initial state has {} displacements and {} velocities for {n} unknowns",
-                d0.len(),
-                v0.len()
-            ),
-            0.0,
-        ));
-    }
-    if let Some(i) = d0.iter().chain(v0).position(|x| !x.is_finite()) {
-        return Err(fail(format!("initial state entry {i} is not finite"), 0.0));
-    }
     let pattern = system.pattern();
-    let mut m = vec![0.0; pattern.nnz()];
-    system
-        .mass_values(density, &mut m)
-        .map_err(|e| fail(e.message, 0.0))?;
     let c_m = options.mass_damping;
     let ga = GeneralizedAlpha::new(options.spectral_radius);
     let h = options.time_step;
     let sys_err = |e: ancf_core::system::SystemError, t: f64| fail(e.message, t);
-    // Load vector Q_f = r(d, 0) − r(d, 1) over the unknowns.
     let mut r0 = vec![0.0; n];
-    let mut r1 = vec![0.0; n];
-    system.residual(d0, 0.0, &mut r0).map_err(|e| sys_err(e, 0.0))?;
-    system.residual(d0, 1.0, &mut r1).map_err(|e| sys_err(e, 0.0))?;
-    let q_f: Vec<f64> = r0.iter().zip(&r1).map(|(a, b)| a - b).collect();
     // Initial acceleration: M a0 = −C v0 − r(d0, λ(0)) (with constraints, the saddle-point
     // system of the module docs with M for S).
     let m_c = constraints.n_equations();
@@ -625,12 +771,8 @@ pub fn integrate_constrained<S: InertialSystem>(
         let mut a1 = vec![0.0; n];
         let mut v1 = vec![0.0; n];
         let mut converged = false;
-        let mut iterations = 0;
-        let mut last = (f64::NAN, f64::NAN);
-        let mut last_floor = (f64::NAN, f64::NAN, f64::NAN);
-        let mut previous_increment = f64::INFINITY;
-        let mut trace: Vec<(f64, f64)> = Vec::new();
-        while iterations < options.max_iterations {
+        let mut newton = StepNewton::new();
+        while newton.iterations < options.max_iterations {
             for i in 0..n {
                 a1[i] = (d1[i] - d_n[i] - h * v_n[i]) / (ga.beta * h * h) - (0.5 / ga.beta - 1.0) * a_n[i];
                 v1[i] = v_n[i] + h * ((1.0 - ga.gamma) * a_n[i] + ga.gamma * a1[i]);
@@ -676,15 +818,9 @@ pub fn integrate_constrained<S: InertialSystem>(
             }
             let scale = norm(&mv) + c_m * norm(&cv) + norm(&r) + lambda_mid.abs() * norm(&q_f) + extra_norm;
             let res_norm = norm(&res);
-            trace.push((res_norm / scale, last.1));
-            let res_ok = res_norm <= options.residual_tolerance * scale || res_norm == 0.0;
-            // Round-off: the correction is at the rounding level of d, or it has stopped
-            // shrinking (Newton's quadratic convergence lost) while negligible against the step.
-            let stagnant = last.1 >= 0.5 * previous_increment && last.1 <= 1e-8 * last.0;
-            let at_round_off =
-                last.1 <= 4.0 * f64::EPSILON * norm(&d1) || last.1 <= 1e-13 * last.0 || stagnant;
-            let increment_ok = last.1 <= options.increment_tolerance * last.0 || at_round_off;
-            if res_ok && iterations > 0 && increment_ok && phi_ok {
+            let tests = newton.test(res_norm, scale, &d1, options);
+            let (res_ok, increment_ok, at_round_off) = (tests.residual, tests.increment, tests.round_off);
+            if res_ok && newton.iterations > 0 && increment_ok && phi_ok {
                 converged = true;
                 break;
             }
@@ -695,7 +831,7 @@ pub fn integrate_constrained<S: InertialSystem>(
             // tested against the round-off floor, not only once the correction has reached
             // the rounding level of d.
             let check_floor = at_round_off || ((m_c > 0 || eta > 0.0) && !(res_ok && increment_ok));
-            if iterations > 0 && check_floor {
+            if newton.iterations > 0 && check_floor {
                 // The correction is at the round-off level of d: the residual cannot fall
                 // further. Accepted (and counted) only when it is at its round-off floor
                 // ε (‖|K| |d|‖ + ‖|M| |a|‖ + ‖|r|‖), never above.
@@ -704,7 +840,7 @@ pub fn integrate_constrained<S: InertialSystem>(
                         + abs_matvec_norm(pattern, &m, &a_mid)
                         + norm(&r)
                         + extra_norm);
-                last_floor = (res_norm, floor, scale);
+                newton.last_floor = (res_norm, floor, scale);
                 if res_norm <= ROUND_OFF_FACTOR * floor && phi_ok {
                     round_off_steps += 1;
                     worst_floor = worst_floor.max(res_norm / scale);
@@ -762,41 +898,21 @@ pub fn integrate_constrained<S: InertialSystem>(
             for (d, x) in d1.iter_mut().zip(&delta) {
                 *d += x;
             }
-            iterations += 1;
-            previous_increment = last.1;
-            let step_size: f64 = d1
-                .iter()
-                .zip(d_n)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            last = (step_size, norm(&delta));
-            if !last.1.is_finite() {
+            if !newton.corrected(&d1, d_n, &delta) {
                 break;
             }
-            if last.1 == 0.0 && res_ok && phi_ok {
+            if newton.last.1 == 0.0 && res_ok && phi_ok {
                 converged = true;
                 break;
             }
         }
         if !converged {
             return Err(fail(
-                format!(
-                    "Newton did not converge in step {} (t = {t0} → {t1}) within {} iterations \
-                     (last increment {:.3e} of a step of {:.3e}; residual {:.3e}, round-off floor {:.3e}, \
-                     scale {:.3e}; relative residual and increment per iteration {:?}); reduce time_step",
-                    step + 1,
-                    options.max_iterations,
-                    last.1,
-                    last.0,
-                    last_floor.0,
-                    last_floor.1,
-                    last_floor.2,
-                    trace
-                ),
+                newton.failure(&format!("step {}", step + 1), t0, t1, options),
                 t0,
             ));
         }
+        let iterations = newton.iterations;
         // Final kinematics at the converged d1.
         for i in 0..n {
             a1[i] = (d1[i] - d_n[i] - h * v_n[i]) / (ga.beta * h * h) - (0.5 / ga.beta - 1.0) * a_n[i];

@@ -73,6 +73,7 @@
 pub mod arclength;
 pub mod dynamics;
 pub mod eigen;
+pub mod energy_momentum;
 pub mod factor_timing;
 pub mod lagrangian;
 pub mod linear;

@@ -77,14 +77,14 @@ fn eigen_and_dynamic_settings_are_checked() {
     );
 }
 
-#[test]
-fn dynamic_scene_writes_energies_and_a_series() {
+/// Runs the bundled scene `name` with `from` replaced by `to` (e.g. a shorter end time) in a
+/// temporary directory; returns the directory (kept alive) and the output folder.
+fn run_bundled(name: &str, from: &str, to: &str) -> (tempfile::TempDir, std::path::PathBuf) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(root.join("scenes/cantilever-release.toml"))
-        .unwrap()
-        .replace("end_time = 1.1", "end_time = 0.11");
+    let text = std::fs::read_to_string(root.join("scenes").join(name)).unwrap();
+    assert!(text.contains(from), "{name} has no `{from}`");
     let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "release.toml", &text);
+    let p = write(dir.path(), name, &text.replace(from, to));
     let out = dir.path().join("out");
     let o = run(&[
         "run",
@@ -94,6 +94,12 @@ fn dynamic_scene_writes_energies_and_a_series() {
         "--quiet",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (dir, out)
+}
+
+#[test]
+fn dynamic_scene_writes_energies_and_a_series() {
+    let (_dir, out) = run_bundled("cantilever-release.toml", "end_time = 1.1", "end_time = 0.11");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
     assert_eq!(json["status"], "converged");
@@ -107,4 +113,34 @@ fn dynamic_scene_writes_energies_and_a_series() {
     let csv = std::fs::read_to_string(out.join("energy.csv")).unwrap();
     assert_eq!(csv.lines().count(), 52, "header + initial state + 50 steps");
     assert!(out.join("dynamic.pvd").is_file() && out.join("step-000050.vtu").is_file());
+}
+
+/// The bundled `scenes/spinning-plate.toml` (energy–momentum scheme), cut to 100 steps of
+/// 10 ms: the linear and angular momentum written to `energy.csv` stay at their initial
+/// values to 1e-10 relative, and the strain energy stays below 1e-10 of the kinetic energy.
+#[test]
+fn spinning_plate_scene_conserves_its_momenta() {
+    let (_dir, out) = run_bundled("spinning-plate.toml", "end_time = 10.0", "end_time = 1.0");
+    let csv = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 101, "initial state + 100 steps");
+    let (p0, l0) = (&rows[0][6..9], &rows[0][9..12]);
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    for r in &rows {
+        let dp: Vec<f64> = r[6..9].iter().zip(p0).map(|(a, b)| a - b).collect();
+        let dl: Vec<f64> = r[9..12].iter().zip(l0).map(|(a, b)| a - b).collect();
+        assert!(norm(&dp) <= 1e-10 * norm(p0), "t = {}: ΔP {dp:?}", r[0]);
+        assert!(norm(&dl) <= 1e-10 * norm(l0), "t = {}: ΔL {dl:?}", r[0]);
+        assert!(
+            r[2] <= 1e-10 * r[1],
+            "t = {}: strain {} against kinetic {}",
+            r[0],
+            r[2],
+            r[1]
+        );
+    }
 }

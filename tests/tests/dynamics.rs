@@ -3,12 +3,14 @@
 //! vibrates at its first eigenfrequency; (b) with ρ∞ = 1 and no damping its energy is
 //! conserved over 100 periods; (c) a free plate given a spin and a translation moves as a
 //! rigid body and conserves linear and angular momentum (ρ∞ = 1), and with ρ∞ = 0 its strain
-//! energy is the physical centripetal stretch, below 1e-10 of its rotational kinetic energy.
+//! energy is the physical centripetal stretch, below 1e-10 of its rotational kinetic energy;
+//! the energy–momentum scheme does both at once and conserves the energy of a nonlinear
+//! vibration to round-off.
 use ancf::scene::{BuiltScene, SceneFile};
 use ancf_core::interpolation::Functional;
 use ancf_core::model::Model;
 use ancf_core::system::StaticSystem;
-use ancf_solvers::dynamics::{integrate, DynamicsOptions, StepControl};
+use ancf_solvers::dynamics::{integrate, DynamicsError, DynamicsOptions, Scheme, StepControl};
 use ancf_solvers::eigen::{solve_eigen, EigenOptions};
 use ancf_solvers::{solve_static, NewtonOptions};
 use std::path::Path;
@@ -35,19 +37,32 @@ fn unknown_of(model: &Model, node: usize, c: usize) -> usize {
         .unwrap()
 }
 
-/// A cantilever (clamped at x = 0) with a small line load on the free edge.
-fn cantilever() -> BuiltScene {
+/// A cantilever (clamped at x = 0) with a line load `force_per_length` (N/m, −z) on the
+/// free edge.
+fn cantilever(force_per_length: f64) -> BuiltScene {
     scene(
         2,
-        "[[support]]\nat = \"west\"\nkinds = [\"all\"]\n[[load]]\nkind = \"line\"\nat = \"east\"\n\
-         force_per_length = [0.0, 0.0, -1.0]\n",
+        &format!(
+            "[[support]]\nat = \"west\"\nkinds = [\"all\"]\n[[load]]\nkind = \"line\"\nat = \"east\"\n\
+             force_per_length = [0.0, 0.0, {}]\n",
+            -force_per_length
+        ),
     )
 }
 
-/// Static deflection under the load, released at t = 0 (λ(t) = 0), integrated with `ρ∞ = 1`.
-/// Returns the tip deflection history (t, w) and the energies' totals.
-fn release(steps_per_period: f64, periods: f64) -> (f64, Vec<(f64, f64)>, Vec<f64>) {
-    let built = cantilever();
+/// A release's first eigenfrequency, tip deflection history `(t, w)` and energies `T + W`.
+type Release = (f64, Vec<(f64, f64)>, Vec<f64>);
+
+/// Static deflection under the load, released at t = 0 (λ(t) = 0), integrated by `scheme`
+/// with `ρ∞ = 1`. Returns the first eigenfrequency, the tip deflection history (t, w) and
+/// the energies `T + W` of every state.
+fn release(
+    scheme: Scheme,
+    force_per_length: f64,
+    steps_per_period: f64,
+    periods: f64,
+) -> Result<Release, DynamicsError> {
+    let built = cantilever(force_per_length);
     let model = &built.model;
     let f1 = solve_eigen(
         model,
@@ -70,6 +85,7 @@ fn release(steps_per_period: f64, periods: f64) -> (f64, Vec<(f64, f64)>, Vec<f6
     let tip = unknown_of(model, built.mesh.points["ne"], 2);
     let w0 = model.initial_unknowns()[tip];
     let options = DynamicsOptions {
+        scheme,
         time_step: 1.0 / (f1 * steps_per_period),
         end_time: periods / f1,
         spectral_radius: 1.0,
@@ -80,17 +96,16 @@ fn release(steps_per_period: f64, periods: f64) -> (f64, Vec<(f64, f64)>, Vec<f6
     let v0 = vec![0.0; d0.len()];
     integrate(model, RHO, &d0, &v0, &|_| 0.0, &options, &mut |s, e| {
         history.push((s.time, s.displacement[tip] - w0));
-        totals.push(e.total);
+        totals.push(e.kinetic + e.strain);
         StepControl::Continue
-    })
-    .unwrap();
-    (f1, history, totals)
+    })?;
+    Ok((f1, history, totals))
 }
 
 /// (a) Period from the zero crossings of the tip deflection (linear interpolation).
 #[test]
 fn released_cantilever_vibrates_at_its_first_eigenfrequency() {
-    let (f1, history, _) = release(50.0, 10.0);
+    let (f1, history, _) = release(Scheme::GeneralizedAlpha, 1.0, 50.0, 10.0).unwrap();
     let crossings: Vec<f64> = history
         .windows(2)
         .filter(|w| w[0].1 * w[1].1 < 0.0)
@@ -111,7 +126,7 @@ fn released_cantilever_vibrates_at_its_first_eigenfrequency() {
 /// (b) Total energy (kinetic + strain) of the free vibration, ρ∞ = 1, no damping.
 #[test]
 fn undamped_energy_is_conserved_over_100_periods() {
-    let (_, _, totals) = release(20.0, 100.0);
+    let (_, _, totals) = release(Scheme::GeneralizedAlpha, 1.0, 20.0, 100.0).unwrap();
     let e0 = totals[0];
     let worst = totals.iter().map(|e| (e - e0).abs() / e0).fold(0.0, f64::max);
     eprintln!(
@@ -204,8 +219,15 @@ impl SpinningPlate {
     /// Integrates `steps` steps of `h` with spectral radius `rho`; returns the largest
     /// `|ΔP|/|P₀|`, `|ΔL|/|L₀|` and strain energy over rotational kinetic energy.
     fn run(&self, h: f64, steps: usize, rho: f64) -> (f64, f64, f64) {
-        let model = &self.built.model;
-        let options = DynamicsOptions {
+        let (dp, dl, w, _) = self.run_with(Scheme::GeneralizedAlpha, h, steps, rho);
+        (dp, dl, w)
+    }
+
+    /// [`SpinningPlate::run`] with the given scheme; also returns the largest change of the
+    /// energy `T + W` relative to its initial value.
+    fn run_with(&self, scheme: Scheme, h: f64, steps: usize, rho: f64) -> (f64, f64, f64, f64) {
+        self.run_options(&DynamicsOptions {
+            scheme,
             time_step: h,
             end_time: h * steps as f64,
             spectral_radius: rho,
@@ -213,10 +235,26 @@ impl SpinningPlate {
             // the Newton residual: converge it well below the 1e-10 asserted.
             residual_tolerance: 1e-12,
             ..Default::default()
-        };
+        })
+    }
+
+    /// [`SpinningPlate::run_with`] with all options given.
+    fn run_options(&self, options: &DynamicsOptions) -> (f64, f64, f64, f64) {
+        let model = &self.built.model;
+        let (h, steps, rho, scheme) = (
+            options.time_step,
+            options.steps(),
+            options.spectral_radius,
+            options.scheme,
+        );
         let (p0, l0) = (self.p0, self.l0);
         let (mut worst_p, mut worst_l, mut worst_w, mut count) = (0.0f64, 0.0f64, 0.0f64, 0);
-        integrate(model, RHO, &self.d0, &self.v0, &|_| 0.0, &options, &mut |s, e| {
+        let (mut total0, mut worst_e) = (f64::NAN, 0.0f64);
+        integrate(model, RHO, &self.d0, &self.v0, &|_| 0.0, options, &mut |s, e| {
+            if count == 0 {
+                total0 = e.kinetic + e.strain;
+            }
+            worst_e = worst_e.max((e.kinetic + e.strain - total0).abs() / total0);
             let (p, l) = model.momentum(
                 RHO,
                 &model.coordinates(&s.displacement),
@@ -231,13 +269,14 @@ impl SpinningPlate {
         .unwrap();
         assert_eq!(count, steps + 1);
         eprintln!(
-            "ρ∞ = {rho}, h = {h}: {steps} steps, rotation {:.3} rad: max |ΔP|/|P| = {worst_p:.2e}, \
-             max |ΔL|/|L| = {worst_l:.2e} (|L| = {:.3e}, spin part {:.3e}), max W/T_rot = {worst_w:.2e}",
+            "{scheme:?}, ρ∞ = {rho}, h = {h}: {steps} steps, rotation {:.3} rad: max |ΔP|/|P| = {worst_p:.2e}, \
+             max |ΔL|/|L| = {worst_l:.2e} (|L| = {:.3e}, spin part {:.3e}), max W/T_rot = {worst_w:.2e}, \
+             max |ΔE|/E = {worst_e:.2e}",
             norm3(self.omega) * h * steps as f64,
             norm3(l0),
             self.spin,
         );
-        (worst_p, worst_l, worst_w)
+        (worst_p, worst_l, worst_w, worst_e)
     }
 }
 
@@ -298,5 +337,99 @@ fn free_plate_strain_energy_reaches_the_physical_stretch_with_numerical_dissipat
     assert!(
         dl_coarse / dl_fine > 3.0 && dl_fine < 2e-10,
         "angular momentum drift {dl_coarse:e} → {dl_fine:e}"
+    );
+}
+
+/// (c) with the energy–momentum scheme (`scheme = "energy_momentum"`): linear and angular
+/// momentum conserved to 1e-10 over 1000 steps *and* the strain energy at the physical
+/// stretch, below 1e-10 of the rotational kinetic energy, at once, also at ten times the
+/// step (a rotation of one radian): the scheme's force is the discrete gradient of the
+/// invariants of the end states, orthogonal to the rotations of the midpoint (no net torque)
+/// and free of the chord defect, and `ρ∞ = 0` annihilates the membrane oscillation the
+/// spin-up excites. Measured: |ΔP|/|P| = 2.3e-12 and 1.3e-12, |ΔL|/|L| = 2.0e-12 and 6.4e-12,
+/// W/T = 2.3e-11 and 2.2e-11 at h = 1 and 10 ms. With `ρ∞ = 1` (no dissipation) the
+/// membrane mode keeps oscillating about the stretched state and W/T peaks near four times
+/// the static stretch (8.8e-11, `W ∝ (2 u_eq)²`).
+#[test]
+fn energy_momentum_scheme_conserves_momenta_and_stays_strain_free() {
+    let plate = SpinningPlate::new();
+    let mut stretch = Vec::new();
+    for h in [1e-3, 1e-2] {
+        let (dp, dl, w, _) = plate.run_with(Scheme::EnergyMomentum, h, 1000, 0.0);
+        assert!(dp < 1e-10, "h = {h}: linear momentum drift {dp:e}");
+        assert!(dl < 1e-10, "h = {h}: angular momentum drift {dl:e}");
+        assert!(
+            w < 1e-10,
+            "h = {h}: strain energy / rotational kinetic energy {w:e}"
+        );
+        stretch.push(w);
+    }
+    // The physical floor, not a discretization error: the same at both steps.
+    assert!(
+        (stretch[0] / stretch[1] - 1.0).abs() < 0.1,
+        "{:e} vs {:e}",
+        stretch[0],
+        stretch[1]
+    );
+}
+
+/// (b) with the energy–momentum scheme and `ρ∞ = 1`: a cantilever released from a large
+/// static deflection (tip amplitude 0.30 m on a 1 m plate) vibrates nonlinearly, and `T + W`
+/// is conserved to round-off over three periods at 20 steps per period (measured 2.1e-14:
+/// the discrete gradient's energy statement `Q̄ · Δd = ΔW`). The midpoint rule of
+/// generalized-α at `ρ∞ = 1`, energy conserving only for linear systems, does not survive
+/// the same run: its energy grows until Newton fails (measured: in step 34 of 60); the
+/// test accepts it either failing or drifting a hundred times more.
+#[test]
+fn energy_momentum_scheme_conserves_the_energy_of_a_nonlinear_vibration() {
+    let (_, history, energies) = release(Scheme::EnergyMomentum, 2e4, 20.0, 3.0).unwrap();
+    let drift = |energies: &[f64]| {
+        let e0 = energies[0];
+        energies.iter().map(|e| (e - e0).abs() / e0).fold(0.0, f64::max)
+    };
+    let tip = history.iter().fold(0.0f64, |m, (_, w)| m.max(w.abs()));
+    let em = drift(&energies);
+    eprintln!("energy–momentum: tip amplitude {tip:.3} m, largest relative change of T + W {em:.2e}");
+    assert!(tip > 0.25, "the deflection is large: {tip} m");
+    assert!(em < 1e-9, "energy–momentum: energy drift {em:e}");
+    match release(Scheme::GeneralizedAlpha, 2e4, 20.0, 3.0) {
+        Err(e) => eprintln!(
+            "generalized-α, ρ∞ = 1: {}",
+            &e.message[..e.message.len().min(120)]
+        ),
+        Ok((_, _, energies)) => {
+            let ga = drift(&energies);
+            eprintln!("generalized-α, ρ∞ = 1: largest relative change of T + W {ga:.2e}");
+            assert!(ga > 100.0 * em, "generalized-α drift {ga:e} against {em:e}");
+        }
+    }
+}
+
+/// Kelvin–Voigt damping in the energy–momentum scheme is objective: its viscous stress acts
+/// on the increments of the invariants (`η (∇ψ(A₁) − ∇ψ(A₀))/h`), so the damped spinning
+/// plate still conserves angular momentum to 1e-10, where generalized-α's `η K(d) ḋ` (which
+/// includes the geometric stiffness, and is not frame-indifferent) does not (measured with
+/// `η = 1e-4 s`: |ΔL|/|L| = 2.5e-12 against 4.5e-6). The damping also removes the membrane
+/// oscillation without numerical dissipation (`ρ∞ = 1`; W/T = 6.0e-11).
+#[test]
+fn energy_momentum_kelvin_voigt_damping_conserves_angular_momentum() {
+    let plate = SpinningPlate::new();
+    let options = |scheme| DynamicsOptions {
+        scheme,
+        time_step: 1e-3,
+        end_time: 1.0,
+        spectral_radius: 1.0,
+        stiffness_damping: 1e-4,
+        residual_tolerance: 1e-12,
+        ..Default::default()
+    };
+    let (dp, dl, w, _) = plate.run_options(&options(Scheme::EnergyMomentum));
+    assert!(dp < 1e-10, "linear momentum drift {dp:e}");
+    assert!(dl < 1e-10, "angular momentum drift {dl:e}");
+    assert!(w < 1e-10, "strain energy / rotational kinetic energy {w:e}");
+    let (_, dl_ga, _, _) = plate.run_options(&options(Scheme::GeneralizedAlpha));
+    assert!(
+        dl_ga > 100.0 * dl,
+        "generalized-α with η K ḋ: {dl_ga:e} against {dl:e}"
     );
 }

@@ -8,7 +8,11 @@
 //! * the fast path equals the oracle (second-order AD over all coordinates,
 //!   [`oracle_dense`]) for `W`, `Q` and `K` within 1e-10 relative;
 //! * `K` is symmetric within 1e-12 relative;
-//! * `Q` and `K` agree with central differences of `W` and `Q` within 1e-6 relative.
+//! * `Q` and `K` agree with central differences of `W` and `Q` within 1e-6 relative;
+//! * the energy–momentum discrete gradient `Q̄(q₀, q₁)` changes the energy by exactly
+//!   `W(q₁) − W(q₀)`, exerts no net force or torque, equals `Q` at coinciding states and
+//!   vanishes over a rigid step, and its tangent agrees with central differences
+//!   ([`check_discrete_gradient`]; the EAS variants refuse it by name).
 //!
 //! References are random distorted quadrilaterals in random orientations; deformations are
 //! random perturbations of up to 5 % of each coordinate's scale.
@@ -187,7 +191,11 @@ impl Subject {
             .collect()
     }
     fn rigid(&self) -> Vec<f64> {
-        let q0 = self.element.reference_coordinates();
+        self.rotate(self.element.reference_coordinates())
+    }
+    /// `q` moved by the subject's rigid motion (positions rotated and translated, slopes
+    /// rotated).
+    fn rotate(&self, q0: &[f64]) -> Vec<f64> {
         let mut q = Vec::with_capacity(q0.len());
         for (k, v) in q0.chunks_exact(3).enumerate() {
             let r = self.rotation * Vector3::new(v[0], v[1], v[2]);
@@ -283,8 +291,120 @@ fn check_variant(variant: &dyn Variant, c: &Case, registry: &Registry) -> Result
         );
         let err_k = rel_diff(&fd_k, &k);
         prop_assert!(err_k <= 1e-6, "{what}: K vs FD {err_k:e}");
+        check_discrete_gradient(&s, c, &what)?;
     }
     Ok(built)
+}
+
+/// The energy–momentum discrete gradient `Q̄(q₀, q₁)` (`ancf_core::term`'s
+/// discrete-gradient module) of every variant that has one (the EAS variants refuse it with
+/// an error naming the reason), over a step from a deformed state to another deformed state
+/// in a rotated position (a large rotation per step):
+///
+/// * the energy statement `Q̄ · (q₁ − q₀) = W(q₁) − W(q₀)` (`χ = 0`) within 1e-9 of the
+///   energies and the work;
+/// * no net torque `Σ_I q̄_I × Q̄_I` and no net force `Σ_positions Q̄_I`, within 1e-10 of
+///   `Σ |q̄_I| |Q̄_I|` and `Σ |Q̄_I|`;
+/// * at coinciding states it is the internal force, `Q̄(q, q) = Q(q)`, within 1e-10;
+/// * a rigid motion of the stress-free reference gives zero, as the static force does;
+/// * its tangent `∂Q̄/∂q₁` (with dissipation `χ = 0.3`) agrees with central differences
+///   within 1e-6 relative.
+fn check_discrete_gradient(s: &Subject, c: &Case, what: &str) -> Result<(), TestCaseError> {
+    let el = s.element.as_ref();
+    let n = el.n_dof();
+    let q0 = s.deformed(c);
+    let mut f = vec![0.0; n];
+    match el.discrete_gradient(&q0, &q0, 0.0, &mut f, None) {
+        Ok(_) => {}
+        Err(e) if e.message.contains("enhanced assumed strains") => return Ok(()),
+        Err(e) => return Err(TestCaseError::fail(format!("{what}: discrete gradient: {e}"))),
+    }
+    let (_, fq) = s.force(&q0);
+    prop_assert!(
+        rel_diff(&f, &fq) <= 1e-10,
+        "{what}: Q̄(q, q) vs Q(q) {:e}",
+        rel_diff(&f, &fq)
+    );
+    // q₁: the reference deformed by the reversed perturbation, rotated and translated.
+    let reversed = Case {
+        perturbation: c.perturbation.iter().rev().copied().collect(),
+        ..c.clone()
+    };
+    let q1 = s.rotate(&s.deformed(&reversed));
+    let w0 = el.energy(&q0).unwrap();
+    let w1 = el.discrete_gradient(&q0, &q1, 0.0, &mut f, None).unwrap();
+    prop_assert!((w1 - el.energy(&q1).unwrap()).abs() <= 1e-12 * w1.abs().max(1e-300));
+    let work: f64 = f
+        .iter()
+        .zip(q1.iter().zip(&q0))
+        .map(|(fi, (a, b))| fi * (a - b))
+        .sum();
+    let size: f64 = f
+        .iter()
+        .zip(q1.iter().zip(&q0))
+        .map(|(fi, (a, b))| (fi * (a - b)).abs())
+        .sum::<f64>()
+        + w0.abs()
+        + w1.abs();
+    prop_assert!(
+        (work - (w1 - w0)).abs() <= 1e-9 * size,
+        "{what}: Q̄·Δq = {work:e} vs ΔW = {:e}",
+        w1 - w0
+    );
+    let (mut torque, mut torque_size) = (Vector3::zeros(), 0.0);
+    let (mut net, mut net_size) = (Vector3::zeros(), 0.0);
+    for (k, (fv, (a, b))) in f
+        .chunks_exact(3)
+        .zip(q0.chunks_exact(3).zip(q1.chunks_exact(3)))
+        .enumerate()
+    {
+        let fv = Vector3::new(fv[0], fv[1], fv[2]);
+        let mid = 0.5 * (Vector3::new(a[0], a[1], a[2]) + Vector3::new(b[0], b[1], b[2]));
+        torque += mid.cross(&fv);
+        torque_size += mid.norm() * fv.norm();
+        if s.is_position[k] {
+            net += fv;
+            net_size += fv.norm();
+        }
+    }
+    prop_assert!(
+        torque.norm() <= 1e-10 * torque_size,
+        "{what}: net torque {:e} of {torque_size:e}",
+        torque.norm()
+    );
+    prop_assert!(
+        net.norm() <= 1e-10 * net_size,
+        "{what}: net force {:e} of {net_size:e}",
+        net.norm()
+    );
+    let reference = el.reference_coordinates().to_vec();
+    el.discrete_gradient(&reference, &s.rigid(), 0.0, &mut f, None)
+        .unwrap();
+    prop_assert!(
+        max_abs(&f) <= 1e-9 * s.force_scale(),
+        "{what}: rigid step |Q̄| = {:e}",
+        max_abs(&f)
+    );
+    // The tangent against central differences over q₁.
+    let chi = 0.3;
+    let mut k = vec![0.0; n * n];
+    el.discrete_gradient(&q0, &q1, chi, &mut f, Some(&mut k)).unwrap();
+    let mut fd_k = vec![0.0; n * n];
+    let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+    for j in 0..n {
+        let h = 1e-6 * s.scales[j];
+        let (mut qp, mut qm) = (q1.clone(), q1.clone());
+        qp[j] += h;
+        qm[j] -= h;
+        el.discrete_gradient(&q0, &qp, chi, &mut fp, None).unwrap();
+        el.discrete_gradient(&q0, &qm, chi, &mut fm, None).unwrap();
+        for i in 0..n {
+            fd_k[i * n + j] = (fp[i] - fm[i]) / (2.0 * h);
+        }
+    }
+    let err_k = rel_diff(&fd_k, &k);
+    prop_assert!(err_k <= 1e-6, "{what}: ∂Q̄/∂q₁ vs FD {err_k:e}");
+    Ok(())
 }
 
 proptest! {
