@@ -1610,7 +1610,7 @@ impl SceneFile {
                         );
                     }
                     let n = Vector3::from(*normal.get_ref());
-                    if !(n.iter().all(|x| x.is_finite()) && n.norm() > 0.0) {
+                    if ancf_core::local_supports::unit_direction(&n).is_none() {
                         return self.err(
                             normal.span(),
                             format!(

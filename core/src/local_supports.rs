@@ -59,12 +59,8 @@ impl LocalFrame {
     /// plane normal to it: the first is `normal × e` for the global axis `e` least aligned
     /// with `normal`, normalized).
     pub fn from_normal(normal: [f64; 3]) -> Result<Self, String> {
-        let n = Vector3::from(normal);
-        let len = n.norm();
-        if !(len.is_finite() && len > 0.0) {
-            return Err(format!("the normal {normal:?} is zero or not finite"));
-        }
-        let n = n / len;
+        let n = unit_direction(&Vector3::from(normal))
+            .ok_or_else(|| format!("the normal {normal:?} is zero or not finite"))?;
         let (e1, e2) = plane_basis(&n);
         Ok(Self { axes: [e1, e2, n] })
     }
@@ -198,6 +194,18 @@ fn classify(g: &Vector3<f64>, n: &Vector3<f64>) -> Option<bool> {
     }
 }
 
+/// The unit vector along `v`, scaled by its largest component first so that a finite vector
+/// of any magnitude (`[1e300, 0, 1]`, or subnormal components) has a direction; `None` for a
+/// zero or non-finite vector.
+pub fn unit_direction(v: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let scale = v.amax();
+    if !(v.iter().all(|x| x.is_finite()) && scale > 0.0) {
+        return None;
+    }
+    let u = v / scale;
+    Some(u / u.norm())
+}
+
 /// The constraints a symmetry plane of unit normal `normal` through a node puts on its
 /// nodal vector `functional` (see the module docs), given the reference values of the
 /// node's nodal vectors (`vectors`: functional and reference value; they must include
@@ -211,14 +219,12 @@ pub fn symmetry_directions(
     vectors: &[(Functional, Vector3<f64>)],
     normal: &Vector3<f64>,
 ) -> Result<Vec<DirectionConstraint>, String> {
-    let len = normal.norm();
-    if !(len.is_finite() && len > 0.0) {
-        return Err(format!(
+    let n = unit_direction(normal).ok_or_else(|| {
+        format!(
             "the symmetry plane's normal {:?} is zero or not finite",
             normal.as_slice()
-        ));
-    }
-    let n = normal / len;
+        )
+    })?;
     let reference = |f: Functional| vectors.iter().find(|(g, _)| *g == f).map(|(_, v)| *v);
     let g = reference(functional).ok_or_else(|| format!("the node has no {}", functional.name()))?;
     let odd = if functional == Functional::new(0, 0, 0) {
@@ -281,6 +287,18 @@ pub fn symmetry_directions(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A finite normal of any magnitude has a direction; zero and non-finite ones have none.
+    #[test]
+    fn unit_direction_of_huge_tiny_zero_and_infinite_vectors() {
+        let u = unit_direction(&Vector3::new(1e300, 0.0, 1e300)).unwrap();
+        assert!((u - Vector3::new(1.0, 0.0, 1.0) / 2f64.sqrt()).norm() < 1e-15);
+        let u = unit_direction(&Vector3::new(0.0, 5e-320, 0.0)).unwrap();
+        assert_eq!(u, Vector3::new(0.0, 1.0, 0.0));
+        assert!(unit_direction(&Vector3::zeros()).is_none());
+        assert!(unit_direction(&Vector3::new(f64::INFINITY, 0.0, 0.0)).is_none());
+        assert!(unit_direction(&Vector3::new(f64::NAN, 1.0, 0.0)).is_none());
+    }
 
     #[test]
     fn global_axes_stay_global_and_skew_directions_make_a_frame() {

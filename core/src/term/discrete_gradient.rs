@@ -138,8 +138,9 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
         let abar: [D; N] = std::array::from_fn(|i| (a0[i] + a1[i]) * 0.5);
         let da: [D; N] = std::array::from_fn(|i| a1[i] - a0[i]);
         let mut sigma = self.argument_gradient_generic(p, &abar);
-        let psi1 = den.density(&a1, &p.point);
+        let psi1_re = den.density(&a1.map(|x| x.re()), &p.point);
         if !den.quadratic() {
+            let psi1 = den.density(&a1, &p.point);
             let da2 = da.iter().fold(D::zero(), |s, x| s + *x * *x);
             let scale: f64 = a0.iter().chain(&a1).map(|x| x.re().abs()).sum();
             if da2.re().sqrt() > GONZALEZ_THRESHOLD * scale {
@@ -208,12 +209,24 @@ impl<I: Interpolation, Den: Density<N>, const N: usize> Term<I, Den, N> {
                 }
             }
         }
-        (force, psi1.re())
+        (force, psi1_re)
     }
 
-    /// `∇ψ(A)` over the arguments on any scalar (nested first-order duals, one argument at a
-    /// time).
+    /// `∇ψ(A)` over the arguments on any scalar: from the exact expansion of a quadratic
+    /// density (`∇ψ = g + H (A − A_c)`), else by nested first-order duals, one argument at a
+    /// time.
     fn argument_gradient_generic<D: Scalar>(&self, p: &TermPoint<Den::Point>, args: &[D; N]) -> [D; N] {
+        if let Some(e) = self.expansion(p) {
+            return std::array::from_fn(|i| {
+                let mut s = D::from(e.gradient[i]);
+                for (j, &hij) in e.hessian[i].iter().enumerate() {
+                    if hij != 0.0 {
+                        s += (args[j] - e.center[j]) * hij;
+                    }
+                }
+                s
+            });
+        }
         std::array::from_fn(|i| {
             let seeded: [Dual<D>; N] =
                 std::array::from_fn(|j| Dual::new(args[j], if i == j { D::one() } else { D::zero() }));
