@@ -346,7 +346,7 @@ fn free_plate_strain_energy_reaches_the_physical_stretch_with_numerical_dissipat
 /// step (a rotation of one radian): the scheme's force is the discrete gradient of the
 /// invariants of the end states, orthogonal to the rotations of the midpoint (no net torque)
 /// and free of the chord defect, and `ρ∞ = 0` annihilates the membrane oscillation the
-/// spin-up excites. Measured: |ΔP|/|P| = 2.3e-12 and 1.3e-12, |ΔL|/|L| = 2.0e-12 and 6.4e-12,
+/// spin-up excites. Measured: |ΔP|/|P| = 2.6e-12 and 8.6e-13, |ΔL|/|L| = 1.6e-12 and 4.6e-12,
 /// W/T = 2.3e-11 and 2.2e-11 at h = 1 and 10 ms. With `ρ∞ = 1` (no dissipation) the
 /// membrane mode keeps oscillating about the stretched state and W/T peaks near four times
 /// the static stretch (8.8e-11, `W ∝ (2 u_eq)²`).
@@ -375,7 +375,7 @@ fn energy_momentum_scheme_conserves_momenta_and_stays_strain_free() {
 
 /// (b) with the energy–momentum scheme and `ρ∞ = 1`: a cantilever released from a large
 /// static deflection (tip amplitude 0.30 m on a 1 m plate) vibrates nonlinearly, and `T + W`
-/// is conserved to round-off over three periods at 20 steps per period (measured 2.1e-14:
+/// is conserved to round-off over three periods at 20 steps per period (measured 1.2e-14:
 /// the discrete gradient's energy statement `Q̄ · Δd = ΔW`). The midpoint rule of
 /// generalized-α at `ρ∞ = 1`, energy conserving only for linear systems, does not survive
 /// the same run: its energy grows until Newton fails (measured: in step 34 of 60); the
@@ -409,7 +409,7 @@ fn energy_momentum_scheme_conserves_the_energy_of_a_nonlinear_vibration() {
 /// on the increments of the invariants (`η (∇ψ(A₁) − ∇ψ(A₀))/h`), so the damped spinning
 /// plate still conserves angular momentum to 1e-10, where generalized-α's `η K(d) ḋ` (which
 /// includes the geometric stiffness, and is not frame-indifferent) does not (measured with
-/// `η = 1e-4 s`: |ΔL|/|L| = 2.5e-12 against 4.5e-6). The damping also removes the membrane
+/// `η = 1e-4 s`: |ΔL|/|L| = 1.4e-12 against 4.5e-6). The damping also removes the membrane
 /// oscillation without numerical dissipation (`ρ∞ = 1`; W/T = 6.0e-11).
 #[test]
 fn energy_momentum_kelvin_voigt_damping_conserves_angular_momentum() {
