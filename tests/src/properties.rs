@@ -127,7 +127,7 @@ impl<'a, I: Interpolation, M: EnergyModel<I>> Subject<'a, I, M> {
     }
 
     /// A generalized force conjugate to a coordinate of scale `s` has scale `E h L² / s`.
-    fn force_scale(&self, i: usize) -> f64 {
+    pub fn force_scale(&self, i: usize) -> f64 {
         self.young * self.thickness * self.length * self.length / self.scales[i]
     }
 }
@@ -170,6 +170,17 @@ pub fn rigid_body<I: Interpolation, M: EnergyModel<I>>(
 
 /// The fast path equals the oracle for `W`, `Q` (force-only and force-and-tangent paths)
 /// and `K` within 1e-10 relative; both `K` are symmetric within 1e-12 relative.
+///
+/// `Q` is compared relative to `max(max|Q_oracle|, 1e-4 F)`, with `F` the largest
+/// [`Subject::force_scale`] (the generalized force of a unit strain), and `W` relative to
+/// `max(|W_oracle|, 1e-8 E h A)` (about the energy of a 1e-4 strain). Both are computed from
+/// strains whose absolute round-off is ~ε, so in a nearly strain-free state of strain `e`
+/// (the reference itself and states 1e-7 from it are generated cases) their relative
+/// round-off is ~ε/e, and the two paths round differently with the order of the operations
+/// (fused multiply–adds where the target has them: measured 1.6e-16 F at the reference of a
+/// shell9 case, 2.2e-9 relative in `W` at a strain of 6e-8 of a shell4 case). Below a strain
+/// of 1e-4 the test therefore bounds the difference by 1e-14 F and 1e-18 E h A, the
+/// round-off of that strain's force and energy, instead of comparing noise with noise.
 pub fn fast_equals_oracle<I: Interpolation, M: EnergyModel<I>>(
     s: &Subject<I, M>,
     q: &[f64],
@@ -186,21 +197,23 @@ where
     let w = el.force_and_tangent(q, &mut f, &mut k).unwrap();
     let w_scale = s.young * s.thickness * s.area;
     prop_assert!(
-        (w - w_or).abs() <= 1e-10 * w_or.abs().max(1e-30 * w_scale),
+        (w - w_or).abs() <= 1e-10 * w_or.abs().max(1e-8 * w_scale),
         "W {w:e} vs oracle {w_or:e}"
     );
-    let e_f = rel_max_diff(&f, &q_or, 1e-300);
+    let f_floor = 1e-4 * (0..n).map(|i| s.force_scale(i)).fold(0.0, f64::max);
+    let e_f = rel_max_diff(&f, &q_or, f_floor);
     prop_assert!(e_f <= 1e-10, "Q differs from the oracle by {e_f:e}");
     let e_k = rel_max_diff(&k, &k_or, 1e-300);
     prop_assert!(e_k <= 1e-10, "K differs from the oracle by {e_k:e}");
     let mut f2 = vec![0.0; n];
     let w2 = el.internal_force(q, &mut f2).unwrap();
     prop_assert!(
-        rel_max_diff(&f2, &q_or, 1e-300) <= 1e-10,
-        "force-only path differs from the oracle"
+        rel_max_diff(&f2, &q_or, f_floor) <= 1e-10,
+        "force-only path differs from the oracle by {:e}",
+        rel_max_diff(&f2, &q_or, f_floor)
     );
     prop_assert!(
-        (w2 - w_or).abs() <= 1e-10 * w_or.abs().max(1e-30 * w_scale),
+        (w2 - w_or).abs() <= 1e-10 * w_or.abs().max(1e-8 * w_scale),
         "force-only W {w2:e} vs oracle {w_or:e}"
     );
     let transpose = |m: &[f64]| -> Vec<f64> { (0..n * n).map(|ij| m[(ij % n) * n + ij / n]).collect() };

@@ -577,7 +577,13 @@ const B1: &[B1Row] = &[
 ];
 
 /// B2 (`b2.md`): variant, mesh, aspect ratio, unknowns, deflection of corner a [m],
-/// normalized, Newton iterations, load steps.
+/// normalized, Newton iterations, load steps. In three rows (thin48-c1 6×6 AR 21, thin36-c1
+/// 2×2 AR 15 and 6×6 AR 21) the last iterates end near the residual's round-off floor
+/// (noted for two of them when their counts changed at 2f01649), so whether one more
+/// correction is needed depends on the rounding: 11 / 12 / 11 with the
+/// fused multiply–adds of the x86-64-v3 build (`.cargo/config.toml`, document regenerated
+/// 2026-12-25), 12 / 13 / 12 with the baseline build, the deflections equal to the printed
+/// digits in both.
 #[rustfmt::skip]
 const B2: &[B2Row] = &[
     ("thin48-c1", 2, "3.0", 72, -0.742063, 1.0000, 16, 1),
@@ -594,11 +600,11 @@ const B2: &[B2Row] = &[
     ("thin48-c1", 6, "5.0", 504, -0.784969, 0.99676, 11, 1),
     ("thin48-c1", 6, "9.0", 504, -0.781017, 0.99175, 11, 1),
     ("thin48-c1", 6, "15.0", 504, -0.777755, 0.98760, 11, 1),
-    ("thin48-c1", 6, "21.0", 504, -0.775955, 0.98532, 12, 1),
+    ("thin48-c1", 6, "21.0", 504, -0.775955, 0.98532, 11, 1),
     ("thin36-c1", 2, "3.0", 54, -0.735336, 1.0000, 16, 1),
     ("thin36-c1", 2, "5.0", 54, -0.723815, 0.98433, 12, 1),
     ("thin36-c1", 2, "9.0", 54, -0.693027, 0.94246, 12, 1),
-    ("thin36-c1", 2, "15.0", 54, -0.663393, 0.90216, 13, 1),
+    ("thin36-c1", 2, "15.0", 54, -0.663393, 0.90216, 12, 1),
     ("thin36-c1", 2, "21.0", 54, -0.645938, 0.87842, 13, 1),
     ("thin36-c1", 4, "3.0", 180, -0.777283, 1.0000, 11, 1),
     ("thin36-c1", 4, "5.0", 180, -0.772010, 0.99322, 12, 1),
@@ -609,7 +615,7 @@ const B2: &[B2Row] = &[
     ("thin36-c1", 6, "5.0", 378, -0.783407, 0.99617, 11, 1),
     ("thin36-c1", 6, "9.0", 378, -0.778914, 0.99045, 11, 1),
     ("thin36-c1", 6, "15.0", 378, -0.775167, 0.98569, 11, 1),
-    ("thin36-c1", 6, "21.0", 378, -0.773019, 0.98296, 12, 1),
+    ("thin36-c1", 6, "21.0", 378, -0.773019, 0.98296, 11, 1),
     ("thin36-c0", 2, "3.0", 54, -0.735549, 1.0000, 14, 1),
     ("thin36-c0", 2, "5.0", 54, -0.723803, 0.98403, 13, 1),
     ("thin36-c0", 2, "9.0", 54, -0.692978, 0.94212, 12, 1),

@@ -7,9 +7,11 @@ use ancf_tests::scenes::{scene_with, solve_scene};
 /// B1 (thesis Section 9) as bundled: the registry, the layout mesher and the geometry-map
 /// builder reproduce the centre deflection bit for bit when every element is built on its
 /// own and solved by the linear solver of 283f900 (the default one since agrees to 1e-14
-/// relative). The bits are those of the lane-batched thin kernel (`ancf_core::lanes::dual`,
-/// −1.2463965375470452e-3 m); they differ from 283f900's −1.2463965375470777e-3 m (printed
-/// by `ancf run scenes/ss-plate.toml` into `out/ss-plate/result.json` then) by 2.6e-14
+/// relative). The bits are those of the lane-batched thin kernel (`ancf_core::lanes::dual`)
+/// built for the x86-64-v3 target of `.cargo/config.toml`, whose fused multiply–adds round
+/// once: −1.246396537547058e-3 m (the baseline x86-64 build gave −1.2463965375470452e-3 m,
+/// 1.0e-14 relative away). They differ from 283f900's −1.2463965375470777e-3 m (printed by
+/// `ancf run scenes/ss-plate.toml` into `out/ss-plate/result.json` then) by 1.6e-14
 /// relative, the batched kernel's summation order (its energy, forces and tangent move by
 /// at most 1.5e-14 relative against the point-by-point path), asserted below 1e-13. Built as `ancf run` builds it, the congruent
 /// elements share the first element's integration-point tables
@@ -31,7 +33,7 @@ fn ss_plate_centre_deflection_is_unchanged_to_the_bit() {
     let r = ancf::run::solve(&old_solver, &built, 0.0, None).0;
     assert!(r.converged);
     let w = r.points["center"].displacement[2];
-    assert_eq!(w.to_bits(), (-0.0012463965375470452f64).to_bits(), "w = {w:e}");
+    assert_eq!(w.to_bits(), (-0.001246396537547058f64).to_bits(), "w = {w:e}");
     assert!(
         (w / -0.0012463965375470777 - 1.0).abs() <= 1e-13,
         "w = {w:e} against 283f900"
