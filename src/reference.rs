@@ -298,11 +298,21 @@ pub fn scene_reference(registry: &Registry) -> String {
     if let Ok(serde_json::Value::Object(o)) =
         serde_json::to_value(ancf_solvers::dynamics::DynamicsOptions::default())
     {
-        for (k, v) in &o {
+        for (k, v) in o.iter().filter(|(_, v)| !v.is_null()) {
             let _ = writeln!(s, "{k} = {}", toml_literal(v));
         }
     }
     let _ = writeln!(s, "```\n");
+    let _ = writeln!(
+        s,
+        "Adaptive steps (generalized-α; `ancf_solvers::dynamics::AdaptiveStepping`): `time_step` is then the \
+         first step, each step's local error estimate `(β − 1/6) h² (a_{{n+1}} − a_n)` must stay below `tolerance` \
+         times the largest displacement from the reference configuration plus `absolute_tolerance` (in the units of the unknowns; for \
+         a body starting at rest in its reference configuration), else the step is repeated smaller:\n\n```toml\n\
+         [analysis.dynamic.adaptive]\ntolerance = 1e-4   # required, in (0, 1)\n\
+         absolute_tolerance = 0.0   # default 0\n\
+         min_step = 1e-6    # s; default time_step / 1000\nmax_step = 0.1     # s; default end_time / 10\n```\n"
+    );
     section::<crate::ale_run::AleSpec>(&mut s, "`[analysis.ale]`");
     let _ = writeln!(
         s,

@@ -45,6 +45,10 @@ pub struct TransientResult {
     pub newton_iterations: usize,
     /// Steps accepted at the residual's round-off floor (see `ancf_solvers::dynamics`).
     pub round_off_limited_steps: usize,
+    /// Steps rejected and repeated with a smaller step (`adaptive`; 0 with fixed steps).
+    pub rejected_steps: usize,
+    /// The smallest and largest accepted step [s].
+    pub step_range: (f64, f64),
     /// Energies at the start.
     pub initial_energy: Option<StepEnergy>,
     /// Energies at the end.
@@ -143,6 +147,8 @@ pub fn run_transient(
         time: 0.0,
         newton_iterations: 0,
         round_off_limited_steps: 0,
+        rejected_steps: 0,
+        step_range: (0.0, 0.0),
         initial_energy: None,
         final_energy: None,
         energy_drift: 0.0,
@@ -268,6 +274,8 @@ pub fn run_transient(
             result.time = sol.state.time;
             result.newton_iterations = sol.iterations;
             result.round_off_limited_steps = sol.round_off_limited_steps;
+            result.rejected_steps = sol.rejected_steps;
+            result.step_range = sol.step_range;
             result.initial_energy = sol.energies.first().copied();
             result.final_energy = sol.energies.last().copied();
             result.seconds_per_step = sol.seconds_per_step;
@@ -327,6 +335,12 @@ impl TransientResult {
                 "  energy: kinetic {:.6e} → {:.6e}, strain {:.6e} → {:.6e}, work of loads {:.6e}, dissipated {:.6e}; \
                  largest drift of the total {:.2e}\n",
                 a.kinetic, b.kinetic, a.strain, b.strain, b.external_work, b.dissipated, self.energy_drift
+            );
+        }
+        if let Some(a) = &self.options.adaptive {
+            s += &format!(
+                "  adaptive steps (tolerance {:e}): {:.3e} to {:.3e} s, {} rejected\n",
+                a.tolerance, self.step_range.0, self.step_range.1, self.rejected_steps
             );
         }
         if self.round_off_limited_steps > 0 {

@@ -104,6 +104,81 @@ pub struct DynamicsOptions {
     pub residual_tolerance: f64,
     /// Relative increment tolerance (default 1e-10).
     pub increment_tolerance: f64,
+    /// Adaptive time steps with local error control ([`AdaptiveStepping`]; generalized-α
+    /// only); `None` (default): fixed steps `time_step`.
+    pub adaptive: Option<AdaptiveStepping>,
+}
+
+/// Adaptive time stepping of generalized-α (`[analysis.dynamic.adaptive]`): `time_step` is
+/// the first step; every step's local error is estimated and the step is accepted only if
+/// the estimate meets `tolerance`, otherwise repeated with a smaller one.
+///
+/// **Estimate** (Zienkiewicz and Xie 1991, for the Newmark family, which the displacement
+/// update of generalized-α is): the update `d_{n+1} = d_n + h v_n + h² ((½ − β) a_n +
+/// β a_{n+1})` matches the Taylor series of the motion to `h² a/2` and its cubic term
+/// `h³ d⃛/6` with `β h² (a_{n+1} − a_n) ≈ β h³ d⃛`, so its local error is
+///
+/// ```text
+/// e_{n+1} ≈ (β − 1/6) h² (a_{n+1} − a_n),
+/// ```
+///
+/// measured against the motion: `ε = ‖e‖ / (absolute_tolerance + tolerance · X)` with
+/// `X = max_k ‖d_k − d̂‖` the largest displacement from the reference configuration `d̂`
+/// so far (the initial state and `d_{n+1}` included), so `tolerance` has no units and does
+/// not depend on the amplitude (Zienkiewicz and Xie measure against `‖d‖` likewise). A
+/// body at rest in its reference configuration has no displacement yet, where a load that
+/// sets in at once makes the relative error of order one at any step: `absolute_tolerance`
+/// (in the units of the unknowns, default 0) is then the error accepted while the
+/// displacement is smaller than `absolute_tolerance / tolerance`. A step is accepted when
+/// `ε ≤ 1`; the
+/// next step is `h · min(2, max(0.2, 0.9 ε^{−1/3}))` (the local error is `O(h³)`), within
+/// `[min_step, max_step]`. A rejected step is repeated with that smaller step, and so is a
+/// step whose Newton iterations do not converge (half the step). A step that cannot meet
+/// the tolerance at `min_step` stops the integration with an error naming the time and
+/// the estimate: no step is ever accepted above the tolerance. The norm runs over all
+/// unknowns, as the Newton tests do. Unresolved high-frequency content of the
+/// acceleration (undamped, `spectral_radius = 1`) counts as error and makes the steps
+/// small: take `spectral_radius < 1` to damp it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveStepping {
+    /// Largest accepted local error per step, relative to the largest displacement from
+    /// the reference configuration, in (0, 1) (e.g. 1e-4).
+    pub tolerance: f64,
+    /// Accepted local error when the motion is small, in the units of the unknowns
+    /// (default 0: purely relative).
+    #[serde(default)]
+    pub absolute_tolerance: f64,
+    /// Smallest step (s) (default `time_step / 1000`).
+    #[serde(default)]
+    pub min_step: Option<f64>,
+    /// Largest step (s) (default `end_time / 10`).
+    #[serde(default)]
+    pub max_step: Option<f64>,
+}
+
+impl AdaptiveStepping {
+    /// `(min_step, max_step)` of `options`, defaults filled in.
+    pub fn bounds(&self, options: &DynamicsOptions) -> (f64, f64) {
+        (
+            self.min_step.unwrap_or(options.time_step / 1000.0),
+            self.max_step.unwrap_or(options.end_time / 10.0),
+        )
+    }
+
+    /// The step after one with `h` and error ratio `ε`, within the bounds.
+    pub fn next_step(&self, options: &DynamicsOptions, h: f64, ratio: f64) -> f64 {
+        let (lo, hi) = self.bounds(options);
+        let factor = if ratio > 0.0 {
+            (0.8 * ratio.powf(-1.0 / 3.0)).clamp(0.2, 2.0)
+        } else {
+            2.0
+        };
+        // A step that would grow by less than half is kept: every change of h disturbs the
+        // algorithmic acceleration of the stiff components, which the estimate then sees.
+        let factor = if (1.0..1.5).contains(&factor) { 1.0 } else { factor };
+        (h * factor).clamp(lo, hi)
+    }
 }
 
 /// A time integration scheme of [`integrate_constrained`].
@@ -133,6 +208,7 @@ impl Default for DynamicsOptions {
             max_iterations: 25,
             residual_tolerance: 1e-10,
             increment_tolerance: 1e-10,
+            adaptive: None,
         }
     }
 }
@@ -179,6 +255,41 @@ impl DynamicsOptions {
         ] {
             if !(v.is_finite() && v > 0.0 && v < 1.0) {
                 return Err(format!("{name} = {v}: must lie in (0, 1)"));
+            }
+        }
+        if let Some(a) = &self.adaptive {
+            if self.scheme != Scheme::GeneralizedAlpha {
+                return Err(
+                    "adaptive: adaptive time steps are available with scheme = \"generalized_alpha\" only"
+                        .into(),
+                );
+            }
+            if !(a.tolerance.is_finite() && a.tolerance > 0.0 && a.tolerance < 1.0) {
+                return Err(format!(
+                    "adaptive.tolerance = {}: must lie in (0, 1)",
+                    a.tolerance
+                ));
+            }
+            if !(a.absolute_tolerance.is_finite() && a.absolute_tolerance >= 0.0) {
+                return Err(format!(
+                    "adaptive.absolute_tolerance = {}: must be non-negative",
+                    a.absolute_tolerance
+                ));
+            }
+            let (lo, hi) = a.bounds(self);
+            if !(lo.is_finite() && lo > 0.0) {
+                return Err(format!("adaptive.min_step = {lo}: must be positive"));
+            }
+            if !(hi.is_finite() && hi >= lo) {
+                return Err(format!(
+                    "adaptive.max_step = {hi}: must be at least min_step = {lo}"
+                ));
+            }
+            if !(lo..=hi).contains(&self.time_step) {
+                return Err(format!(
+                    "time_step = {} (the first step): must lie in [min_step, max_step] = [{lo}, {hi}]",
+                    self.time_step
+                ));
             }
         }
         Ok(())
@@ -291,6 +402,11 @@ pub struct DynamicSolution {
     /// Factorizations that fell back from `LDLᵀ` to `LU` (a collapsed pivot; 0 when the
     /// `LDLᵀ`, also of the constrained saddle-point systems, was reliable).
     pub lu_fallbacks: usize,
+    /// Steps rejected and repeated with a smaller step ([`AdaptiveStepping`]: local error
+    /// above the tolerance, or Newton not converging); 0 with fixed steps.
+    pub rejected_steps: usize,
+    /// The smallest and largest accepted step (s).
+    pub step_range: (f64, f64),
 }
 
 /// A step whose Newton correction is at round-off is accepted when its residual is within
@@ -740,6 +856,8 @@ pub fn integrate_constrained<S: InertialSystem>(
             multipliers: lambda_c,
             max_constraint_violation: max_violation,
             lu_fallbacks: solver.stats().lu_fallbacks,
+            rejected_steps: 0,
+            step_range: (0.0, 0.0),
         });
     }
     let mut k = vec![0.0; pattern.nnz()];
@@ -753,16 +871,67 @@ pub fn integrate_constrained<S: InertialSystem>(
     let mut steps_done = 0;
     let mut round_off_steps = 0;
     let mut worst_floor = 0.0f64;
-    let mass_factor = (1.0 - ga.alpha_m) / ((1.0 - ga.alpha_f) * ga.beta * h * h);
-    let damping_factor = ga.gamma / (ga.beta * h);
-    // The multiplier and constraint-row scale s (module docs) and the multipliers μ = λ/((1 − α_f) s).
-    let s_scale = mass_factor * mass_scale;
+    let adaptive = options.adaptive.as_ref();
+    // The scales of the effective tangent for a step h: the inertia and damping factors
+    // and the multiplier and constraint-row scale s (module docs).
+    let factors = |h: f64| {
+        let mass_factor = (1.0 - ga.alpha_m) / ((1.0 - ga.alpha_f) * ga.beta * h * h);
+        (mass_factor, ga.gamma / (ga.beta * h), mass_factor * mass_scale)
+    };
+    let (mut mass_factor, mut damping_factor, mut s_scale) = factors(h);
+    // The multipliers μ = λ/((1 − α_f) s).
     for (u, l) in mu.iter_mut().zip(&lambda_c) {
         *u = l / ((1.0 - ga.alpha_f) * s_scale);
     }
-    for step in 0..steps {
+    // Adaptive steps: the next step to try, the rejected attempts, the largest displacement
+    // max_k ‖d_k − d̂‖ from the reference so far, the accepted steps' range.
+    let mut h_next = h;
+    let mut rejected_steps = 0;
+    let reference = if adaptive.is_some() {
+        system.initial_unknowns()
+    } else {
+        Vec::new()
+    };
+    let distance = |d: &[f64]| {
+        d.iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut excursion = if adaptive.is_some() { distance(d0) } else { 0.0 };
+    let (mut smallest_step, mut largest_step) = (f64::INFINITY, 0.0f64);
+    let end_time = options.end_time;
+    let mut step = 0;
+    loop {
         let t0 = state.time;
-        let t1 = (step + 1) as f64 * h;
+        let (h, t1) = match adaptive {
+            None if step == steps => break,
+            None => (h, (step + 1) as f64 * h),
+            Some(_) if t0 >= end_time * (1.0 - 1e-12) => break,
+            Some(_) => {
+                // The last step ends at end_time (a remainder of less than a hundredth of a
+                // step is taken with the step before it).
+                let h = if t0 + 1.01 * h_next >= end_time {
+                    end_time - t0
+                } else {
+                    h_next
+                };
+                (h, if h == end_time - t0 { end_time } else { t0 + h })
+            }
+        };
+        if adaptive.is_some() {
+            (mass_factor, damping_factor, s_scale) = factors(h);
+            for (u, l) in mu.iter_mut().zip(&lambda_c) {
+                *u = l / ((1.0 - ga.alpha_f) * s_scale);
+            }
+        }
+        let lambda_saved = if adaptive.is_some() && m_c > 0 {
+            lambda_c.clone()
+        } else {
+            Vec::new()
+        };
+        let mut at_floor = None;
         let lambda_mid = load_factor((1.0 - ga.alpha_f) * t1 + ga.alpha_f * t0);
         let (d_n, v_n, a_n) = (&state.displacement, &state.velocity, &state.acceleration);
         // Predictor: constant velocity, d_{n+1} = d_n + h v_n (the acceleration variable of
@@ -842,8 +1011,7 @@ pub fn integrate_constrained<S: InertialSystem>(
                         + extra_norm);
                 newton.last_floor = (res_norm, floor, scale);
                 if res_norm <= ROUND_OFF_FACTOR * floor && phi_ok {
-                    round_off_steps += 1;
-                    worst_floor = worst_floor.max(res_norm / scale);
+                    at_floor = Some(res_norm / scale);
                     converged = true;
                     break;
                 }
@@ -906,6 +1074,17 @@ pub fn integrate_constrained<S: InertialSystem>(
                 break;
             }
         }
+        // Adaptive steps: a step whose Newton iterations fail is repeated with half the
+        // step, down to min_step.
+        if let (false, Some(control)) = (converged, adaptive) {
+            let (min_step, _) = control.bounds(options);
+            if h > min_step {
+                rejected_steps += 1;
+                h_next = (0.5 * h).max(min_step);
+                lambda_c.copy_from_slice(&lambda_saved);
+                continue;
+            }
+        }
         if !converged {
             return Err(fail(
                 newton.failure(&format!("step {}", step + 1), t0, t1, options),
@@ -918,6 +1097,54 @@ pub fn integrate_constrained<S: InertialSystem>(
             a1[i] = (d1[i] - d_n[i] - h * v_n[i]) / (ga.beta * h * h) - (0.5 / ga.beta - 1.0) * a_n[i];
             v1[i] = v_n[i] + h * ((1.0 - ga.gamma) * a_n[i] + ga.gamma * a1[i]);
         }
+        // Adaptive steps: the local error estimate e ≈ (β − 1/6) h² (a_{n+1} − a_n)
+        // against the tolerances and the largest displacement ([`AdaptiveStepping`]).
+        if let Some(control) = adaptive {
+            let excursion_now = excursion.max(distance(&d1));
+            let error = (ga.beta - 1.0 / 6.0).abs()
+                * h
+                * h
+                * a1.iter()
+                    .zip(a_n)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt();
+            let ratio = if error == 0.0 {
+                0.0
+            } else {
+                error / (control.absolute_tolerance + control.tolerance * excursion_now)
+            };
+            if !ratio.is_finite() || ratio > 1.0 {
+                let (min_step, _) = control.bounds(options);
+                if h <= min_step {
+                    return Err(fail(
+                        format!(
+                            "step {} from t = {t0} s: the local error estimate is {ratio:.3e} times the \
+                             allowed error (adaptive.tolerance = {:e}, absolute_tolerance = {:e}) at \
+                             min_step = {min_step:.3e} s: a load that sets in at once on a body at rest \
+                             needs an absolute_tolerance, unresolved high frequencies a spectral_radius \
+                             below 1, a discontinuity a smaller min_step",
+                            step + 1,
+                            control.tolerance,
+                            control.absolute_tolerance
+                        ),
+                        t0,
+                    ));
+                }
+                rejected_steps += 1;
+                h_next = control.next_step(options, h, ratio).min(0.9 * h).max(min_step);
+                lambda_c.copy_from_slice(&lambda_saved);
+                continue;
+            }
+            excursion = excursion_now;
+            h_next = control.next_step(options, h, ratio);
+        }
+        if let Some(residual) = at_floor {
+            round_off_steps += 1;
+            worst_floor = worst_floor.max(residual);
+        }
+        smallest_step = smallest_step.min(h);
+        largest_step = largest_step.max(h);
         solution_iterations += iterations;
         let lambda0 = load_factor(t0);
         let lambda1 = load_factor(t1);
@@ -963,6 +1190,7 @@ pub fn integrate_constrained<S: InertialSystem>(
         e.total = e.kinetic + e.strain - e.external_work + e.dissipated;
         energies.push(e);
         steps_done += 1;
+        step += 1;
         if observer(&state, &e) == StepControl::Stop {
             break;
         }
@@ -981,5 +1209,11 @@ pub fn integrate_constrained<S: InertialSystem>(
         multipliers: lambda_c,
         max_constraint_violation: max_violation,
         lu_fallbacks: solver.stats().lu_fallbacks,
+        rejected_steps,
+        step_range: if steps_done > 0 {
+            (smallest_step, largest_step)
+        } else {
+            (0.0, 0.0)
+        },
     })
 }

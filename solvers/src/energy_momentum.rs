@@ -137,6 +137,12 @@ pub fn integrate_energy_momentum<S: InertialSystem>(
             multipliers: Vec::new(),
             max_constraint_violation: 0.0,
             lu_fallbacks: solver.stats().lu_fallbacks,
+            rejected_steps: 0,
+            step_range: if steps > 0 {
+                (options.time_step, options.time_step)
+            } else {
+                (0.0, 0.0)
+            },
         }
     };
     if observer(&state, &energy) == StepControl::Stop {

@@ -115,6 +115,31 @@ fn dynamic_scene_writes_energies_and_a_series() {
     assert!(out.join("dynamic.pvd").is_file() && out.join("step-000050.vtu").is_file());
 }
 
+/// The bundled release with `[analysis.dynamic.adaptive]` (ρ∞ = 0.8): the run reaches
+/// the end time exactly, and result.json reports the rejected steps and the range of the
+/// accepted ones, which start below the scene's first step.
+#[test]
+fn adaptive_dynamic_scene_reports_its_steps() {
+    let (_dir, out) = run_bundled(
+        "cantilever-release.toml",
+        "end_time = 1.1\nspectral_radius = 1.0",
+        "end_time = 0.11\nspectral_radius = 0.8\n[analysis.dynamic.adaptive]\ntolerance = 1e-3",
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    assert_eq!(json["status"], "converged");
+    assert_eq!(json["time"].as_f64(), Some(0.11));
+    let (h_min, h_max) = (
+        json["step_range"][0].as_f64().unwrap(),
+        json["step_range"][1].as_f64().unwrap(),
+    );
+    assert!(0.0 < h_min && h_min <= h_max && h_min < 0.0022, "{h_min} {h_max}");
+    assert!(json["rejected_steps"].as_u64().is_some());
+    let steps = json["steps"].as_u64().unwrap() as usize;
+    let csv = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    assert_eq!(csv.lines().count(), steps + 2, "header + initial state + steps");
+}
+
 /// The bundled `scenes/spinning-plate.toml` (energy–momentum scheme), cut to 100 steps of
 /// 10 ms: the linear and angular momentum written to `energy.csv` stay at their initial
 /// values to 1e-10 relative, and the strain energy stays below 1e-10 of the kinetic energy.

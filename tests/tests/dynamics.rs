@@ -10,7 +10,9 @@ use ancf::scene::{BuiltScene, SceneFile};
 use ancf_core::interpolation::Functional;
 use ancf_core::model::Model;
 use ancf_core::system::StaticSystem;
-use ancf_solvers::dynamics::{integrate, DynamicsError, DynamicsOptions, Scheme, StepControl};
+use ancf_solvers::dynamics::{
+    integrate, AdaptiveStepping, DynamicsError, DynamicsOptions, Scheme, StepControl,
+};
 use ancf_solvers::eigen::{solve_eigen, EigenOptions};
 use ancf_solvers::{solve_static, NewtonOptions};
 use std::path::Path;
@@ -53,6 +55,12 @@ fn cantilever(force_per_length: f64) -> BuiltScene {
 /// A release's first eigenfrequency, tip deflection history `(t, w)` and energies `T + W`.
 type Release = (f64, Vec<(f64, f64)>, Vec<f64>);
 
+/// A solution's steps, rejected steps and `(smallest, largest)` accepted step.
+type Steps = (usize, usize, (f64, f64));
+
+/// The first eigenfrequency, the tip deflection history `(t, w)` and the steps of a run.
+type Motion = (f64, Vec<(f64, f64)>, Steps);
+
 /// Static deflection under the load, released at t = 0 (λ(t) = 0), integrated by `scheme`
 /// with `ρ∞ = 1`. Returns the first eigenfrequency, the tip deflection history (t, w) and
 /// the energies `T + W` of every state.
@@ -62,6 +70,18 @@ fn release(
     steps_per_period: f64,
     periods: f64,
 ) -> Result<Release, DynamicsError> {
+    release_with(scheme, force_per_length, steps_per_period, periods, &|_| {}).map(|(r, _)| r)
+}
+
+/// [`release`] with the options changed by `tweak` (after the step and end time are set),
+/// also returning the solution's `(steps, rejected steps, step range)`.
+fn release_with(
+    scheme: Scheme,
+    force_per_length: f64,
+    steps_per_period: f64,
+    periods: f64,
+    tweak: &dyn Fn(&mut DynamicsOptions),
+) -> Result<(Release, Steps), DynamicsError> {
     let built = cantilever(force_per_length);
     let model = &built.model;
     let f1 = solve_eigen(
@@ -84,22 +104,24 @@ fn release(
     let d0 = solve_static(model, &newton, None).unwrap().unknowns;
     let tip = unknown_of(model, built.mesh.points["ne"], 2);
     let w0 = model.initial_unknowns()[tip];
-    let options = DynamicsOptions {
+    let mut options = DynamicsOptions {
         scheme,
         time_step: 1.0 / (f1 * steps_per_period),
         end_time: periods / f1,
         spectral_radius: 1.0,
         ..Default::default()
     };
+    tweak(&mut options);
     let mut history = Vec::new();
     let mut totals = Vec::new();
     let v0 = vec![0.0; d0.len()];
-    integrate(model, RHO, &d0, &v0, &|_| 0.0, &options, &mut |s, e| {
+    let solution = integrate(model, RHO, &d0, &v0, &|_| 0.0, &options, &mut |s, e| {
         history.push((s.time, s.displacement[tip] - w0));
         totals.push(e.kinetic + e.strain);
         StepControl::Continue
     })?;
-    Ok((f1, history, totals))
+    let steps = (solution.steps, solution.rejected_steps, solution.step_range);
+    Ok(((f1, history, totals), steps))
 }
 
 /// (a) Period from the zero crossings of the tip deflection (linear interpolation).
@@ -432,4 +454,207 @@ fn energy_momentum_kelvin_voigt_damping_conserves_angular_momentum() {
         dl_ga > 100.0 * dl,
         "generalized-α with η K ḋ: {dl_ga:e} against {dl:e}"
     );
+}
+
+/// The tip deflection of `history` at time `t` (linear interpolation between its states).
+fn deflection_at(history: &[(f64, f64)], t: f64) -> f64 {
+    let k = history
+        .partition_point(|(s, _)| *s < t)
+        .clamp(1, history.len() - 1);
+    let ((t0, w0), (t1, w1)) = (history[k - 1], history[k]);
+    w0 + (w1 - w0) * (t - t0) / (t1 - t0)
+}
+
+/// Adaptive steps (`DynamicsOptions::adaptive`, local error estimate
+/// `(β − 1/6) h² (a_{n+1} − a_n)` against the tolerance times the largest excursion): the
+/// released cantilever of (a) over three periods with `ρ∞ = 0.8`, against the same
+/// integration with 2000 fixed steps per period (its own error `(ωh)²/12 ≈ 8e-7` of the
+/// amplitude). A second-order method with `h ∝ tol^{1/3}` has a global error `∝ tol^{2/3}`:
+/// a tenth of the tolerance must cut the error by at least 3 (4.6 expected) and take
+/// 1.5–3.5 times the steps (`10^{1/3} = 2.15` expected). Measured: 768, 2569 and 5620
+/// steps (97, 447 and 617 rejected) and tip errors 1.5e-2, 3.6e-3 and 3.9e-4 of the
+/// amplitude for 1e-3, 1e-4 and 1e-5. The estimate also resolves the higher modes the
+/// release excites, so it takes smaller steps than the first mode alone would need.
+#[test]
+fn adaptive_steps_follow_the_tolerance() {
+    let rho = |o: &mut DynamicsOptions| o.spectral_radius = 0.8;
+    let ((_, reference, _), _) = release_with(Scheme::GeneralizedAlpha, 1.0, 2000.0, 3.0, &rho).unwrap();
+    let amplitude = reference.iter().fold(0.0f64, |m, (_, w)| m.max(w.abs()));
+    let mut results = Vec::new();
+    for tolerance in [1e-3, 1e-4, 1e-5] {
+        let ((_, history, _), (steps, rejected, (h_min, h_max))) =
+            release_with(Scheme::GeneralizedAlpha, 1.0, 50.0, 3.0, &|o| {
+                rho(o);
+                o.adaptive = Some(AdaptiveStepping {
+                    tolerance,
+                    absolute_tolerance: 0.0,
+                    min_step: None,
+                    max_step: None,
+                });
+            })
+            .unwrap();
+        let error = history
+            .iter()
+            .map(|&(t, w)| (w - deflection_at(&reference, t)).abs())
+            .fold(0.0, f64::max)
+            / amplitude;
+        eprintln!(
+            "tolerance {tolerance:e}: {steps} steps ({rejected} rejected), h {h_min:.3e} to {h_max:.3e} s, \
+             largest tip error {error:.3e} of the amplitude"
+        );
+        results.push((steps, error));
+    }
+    for w in results.windows(2) {
+        let ((s0, e0), (s1, e1)) = (w[0], w[1]);
+        assert!(
+            e1 < e0 / 3.0,
+            "error {e0:e} -> {e1:e} for a tenth of the tolerance"
+        );
+        let more = s1 as f64 / s0 as f64;
+        assert!((1.5..3.5).contains(&more), "steps {s0} -> {s1}");
+    }
+}
+
+/// The cantilever of (a) at rest in its reference configuration under its load from
+/// `t = 0` (it vibrates about the static deflection), two periods, `ρ∞ = 0.8`; returns the
+/// first eigenfrequency, the tip deflection history and `(steps, rejected, step range)`.
+fn suddenly_loaded(tweak: &dyn Fn(&mut DynamicsOptions)) -> Result<Motion, DynamicsError> {
+    let built = cantilever(1.0);
+    let model = &built.model;
+    let f1 = solve_eigen(
+        model,
+        &model.initial_unknowns(),
+        0.0,
+        RHO,
+        &EigenOptions {
+            modes: 1,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .modes[0]
+        .frequency;
+    let tip = unknown_of(model, built.mesh.points["ne"], 2);
+    let d0 = model.initial_unknowns();
+    let w0 = d0[tip];
+    let mut options = DynamicsOptions {
+        time_step: 1.0 / (f1 * 50.0),
+        end_time: 2.0 / f1,
+        spectral_radius: 0.8,
+        ..Default::default()
+    };
+    tweak(&mut options);
+    let mut history = Vec::new();
+    let v0 = vec![0.0; d0.len()];
+    let solution = integrate(model, RHO, &d0, &v0, &|_| 1.0, &options, &mut |s, _| {
+        history.push((s.time, s.displacement[tip] - w0));
+        StepControl::Continue
+    })?;
+    Ok((
+        f1,
+        history,
+        (solution.steps, solution.rejected_steps, solution.step_range),
+    ))
+}
+
+/// A body at rest in its reference configuration has no displacement to measure a relative
+/// error against: with `absolute_tolerance = 0` the first step cannot meet the tolerance at
+/// any step and the integration stops with an error that names `absolute_tolerance`; with
+/// one (1e-10 m against a tip deflection of about 1.4e-5 m) the steps start small and
+/// grow, and the motion agrees with 2000 fixed steps per period within 2 % of the amplitude
+/// (measured: 1579 steps, 224 rejected, h from 6.7e-6 to 2.4e-4 s, deviation 1.7e-3).
+#[test]
+fn adaptive_steps_from_rest_need_an_absolute_tolerance() {
+    let adaptive = |absolute_tolerance| {
+        move |o: &mut DynamicsOptions| {
+            o.adaptive = Some(AdaptiveStepping {
+                tolerance: 1e-4,
+                absolute_tolerance,
+                min_step: None,
+                max_step: None,
+            })
+        }
+    };
+    let error = suddenly_loaded(&adaptive(0.0)).unwrap_err();
+    eprintln!("{}", error.message);
+    assert!(error.message.contains("absolute_tolerance"), "{}", error.message);
+    let (f1, history, (steps, rejected, (h_min, h_max))) = suddenly_loaded(&adaptive(1e-10)).unwrap();
+    let (_, reference, _) = suddenly_loaded(&|o| o.time_step = 1.0 / (f1 * 2000.0)).unwrap();
+    let amplitude = reference.iter().fold(0.0f64, |m, (_, w)| m.max(w.abs()));
+    let deviation = history
+        .iter()
+        .map(|&(t, w)| (w - deflection_at(&reference, t)).abs())
+        .fold(0.0, f64::max)
+        / amplitude;
+    eprintln!(
+        "{steps} steps ({rejected} rejected), h {h_min:.3e} to {h_max:.3e} s, largest tip deviation {deviation:.3e}"
+    );
+    assert!(h_min < h_max / 4.0, "steps {h_min:e} to {h_max:e}");
+    assert!(deviation < 0.02, "deviation {deviation:e}");
+}
+
+/// The adaptive options are checked, and each message names the option.
+#[test]
+fn adaptive_step_options_are_checked() {
+    let with = |adaptive: AdaptiveStepping, scheme| DynamicsOptions {
+        scheme,
+        time_step: 1e-3,
+        end_time: 1.0,
+        adaptive: Some(adaptive),
+        ..Default::default()
+    };
+    let base = AdaptiveStepping {
+        tolerance: 1e-4,
+        absolute_tolerance: 0.0,
+        min_step: None,
+        max_step: None,
+    };
+    assert!(with(base.clone(), Scheme::GeneralizedAlpha).validate().is_ok());
+    for (adaptive, scheme, names) in [
+        (base.clone(), Scheme::EnergyMomentum, "generalized_alpha"),
+        (
+            AdaptiveStepping {
+                tolerance: 0.0,
+                ..base.clone()
+            },
+            Scheme::GeneralizedAlpha,
+            "adaptive.tolerance",
+        ),
+        (
+            AdaptiveStepping {
+                absolute_tolerance: -1.0,
+                ..base.clone()
+            },
+            Scheme::GeneralizedAlpha,
+            "absolute_tolerance",
+        ),
+        (
+            AdaptiveStepping {
+                min_step: Some(0.0),
+                ..base.clone()
+            },
+            Scheme::GeneralizedAlpha,
+            "min_step",
+        ),
+        (
+            AdaptiveStepping {
+                max_step: Some(1e-6),
+                min_step: Some(1e-5),
+                ..base.clone()
+            },
+            Scheme::GeneralizedAlpha,
+            "max_step",
+        ),
+        (
+            AdaptiveStepping {
+                max_step: Some(1e-4),
+                ..base.clone()
+            },
+            Scheme::GeneralizedAlpha,
+            "time_step",
+        ),
+    ] {
+        let message = with(adaptive, scheme).validate().unwrap_err();
+        assert!(message.contains(names), "{message}");
+    }
 }
