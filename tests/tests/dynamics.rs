@@ -52,6 +52,23 @@ fn cantilever(force_per_length: f64) -> BuiltScene {
     )
 }
 
+/// The first eigenfrequency (Hz) of `model` about its reference configuration.
+fn first_frequency(model: &Model) -> f64 {
+    solve_eigen(
+        model,
+        &model.initial_unknowns(),
+        0.0,
+        RHO,
+        &EigenOptions {
+            modes: 1,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .modes[0]
+        .frequency
+}
+
 /// A release's first eigenfrequency, tip deflection history `(t, w)` and energies `T + W`.
 type Release = (f64, Vec<(f64, f64)>, Vec<f64>);
 
@@ -84,19 +101,7 @@ fn release_with(
 ) -> Result<(Release, Steps), DynamicsError> {
     let built = cantilever(force_per_length);
     let model = &built.model;
-    let f1 = solve_eigen(
-        model,
-        &model.initial_unknowns(),
-        0.0,
-        RHO,
-        &EigenOptions {
-            modes: 1,
-            ..Default::default()
-        },
-    )
-    .unwrap()
-    .modes[0]
-        .frequency;
+    let f1 = first_frequency(model);
     let newton = NewtonOptions {
         residual_tolerance: 1e-10,
         ..Default::default()
@@ -521,19 +526,7 @@ fn adaptive_steps_follow_the_tolerance() {
 fn suddenly_loaded(tweak: &dyn Fn(&mut DynamicsOptions)) -> Result<Motion, DynamicsError> {
     let built = cantilever(1.0);
     let model = &built.model;
-    let f1 = solve_eigen(
-        model,
-        &model.initial_unknowns(),
-        0.0,
-        RHO,
-        &EigenOptions {
-            modes: 1,
-            ..Default::default()
-        },
-    )
-    .unwrap()
-    .modes[0]
-        .frequency;
+    let f1 = first_frequency(model);
     let tip = unknown_of(model, built.mesh.points["ne"], 2);
     let d0 = model.initial_unknowns();
     let w0 = d0[tip];
