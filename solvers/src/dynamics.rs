@@ -130,9 +130,9 @@ pub struct DynamicsOptions {
 /// sets in at once makes the relative error of order one at any step: `absolute_tolerance`
 /// (in the units of the unknowns, default 0) is then the error accepted while the
 /// displacement is smaller than `absolute_tolerance / tolerance`. A step is accepted when
-/// `ε ≤ 1`; the
-/// next step is `h · min(2, max(0.2, 0.9 ε^{−1/3}))` (the local error is `O(h³)`), within
-/// `[min_step, max_step]`. A rejected step is repeated with that smaller step, and so is a
+/// `ε ≤ 1`; the next step is `h · min(2, max(0.2, 0.8 ε^{−1/3}))` (the local error is
+/// `O(h³)`), within `[min_step, max_step]`, and `h` itself when that factor lies in
+/// `[1, 1.5)` ([`AdaptiveStepping::next_step`]). A rejected step is repeated with that smaller step, and so is a
 /// step whose Newton iterations do not converge (half the step). A step that cannot meet
 /// the tolerance at `min_step` stops the integration with an error naming the time and
 /// the estimate: no step is ever accepted above the tolerance. The norm runs over all

@@ -470,6 +470,17 @@ fn deflection_at(history: &[(f64, f64)], t: f64) -> f64 {
     w0 + (w1 - w0) * (t - t0) / (t1 - t0)
 }
 
+/// The largest deviation of the tip deflections of `history` from those of `reference` at
+/// the same times, relative to the reference's largest deflection.
+fn largest_deviation(history: &[(f64, f64)], reference: &[(f64, f64)]) -> f64 {
+    let amplitude = reference.iter().fold(0.0f64, |m, (_, w)| m.max(w.abs()));
+    history
+        .iter()
+        .map(|&(t, w)| (w - deflection_at(reference, t)).abs())
+        .fold(0.0, f64::max)
+        / amplitude
+}
+
 /// Adaptive steps (`DynamicsOptions::adaptive`, local error estimate
 /// `(β − 1/6) h² (a_{n+1} − a_n)` against the tolerance times the largest excursion): the
 /// released cantilever of (a) over three periods with `ρ∞ = 0.8`, against the same
@@ -484,7 +495,6 @@ fn deflection_at(history: &[(f64, f64)], t: f64) -> f64 {
 fn adaptive_steps_follow_the_tolerance() {
     let rho = |o: &mut DynamicsOptions| o.spectral_radius = 0.8;
     let ((_, reference, _), _) = release_with(Scheme::GeneralizedAlpha, 1.0, 2000.0, 3.0, &rho).unwrap();
-    let amplitude = reference.iter().fold(0.0f64, |m, (_, w)| m.max(w.abs()));
     let mut results = Vec::new();
     for tolerance in [1e-3, 1e-4, 1e-5] {
         let ((_, history, _), (steps, rejected, (h_min, h_max))) =
@@ -498,11 +508,7 @@ fn adaptive_steps_follow_the_tolerance() {
                 });
             })
             .unwrap();
-        let error = history
-            .iter()
-            .map(|&(t, w)| (w - deflection_at(&reference, t)).abs())
-            .fold(0.0, f64::max)
-            / amplitude;
+        let error = largest_deviation(&history, &reference);
         eprintln!(
             "tolerance {tolerance:e}: {steps} steps ({rejected} rejected), h {h_min:.3e} to {h_max:.3e} s, \
              largest tip error {error:.3e} of the amplitude"
@@ -573,12 +579,7 @@ fn adaptive_steps_from_rest_need_an_absolute_tolerance() {
     assert!(error.message.contains("absolute_tolerance"), "{}", error.message);
     let (f1, history, (steps, rejected, (h_min, h_max))) = suddenly_loaded(&adaptive(1e-10)).unwrap();
     let (_, reference, _) = suddenly_loaded(&|o| o.time_step = 1.0 / (f1 * 2000.0)).unwrap();
-    let amplitude = reference.iter().fold(0.0f64, |m, (_, w)| m.max(w.abs()));
-    let deviation = history
-        .iter()
-        .map(|&(t, w)| (w - deflection_at(&reference, t)).abs())
-        .fold(0.0, f64::max)
-        / amplitude;
+    let deviation = largest_deviation(&history, &reference);
     eprintln!(
         "{steps} steps ({rejected} rejected), h {h_min:.3e} to {h_max:.3e} s, largest tip deviation {deviation:.3e}"
     );
