@@ -45,9 +45,15 @@ def run(cmd, env=None, check=True):
     return p
 
 
-def scene_for(n, tmp):
+def scene_for(n, tmp, reuse=True):
+    """The scene with an n × n mesh; with `reuse=False` every Newton correction factorizes
+    its tangent (`factorization_reuse.enabled = false`), so that each part is timed on the
+    same work at every mesh."""
     text = open(SCENE).read().replace("nx = 64", f"nx = {n}").replace("ny = 64", f"ny = {n}")
-    path = os.path.join(tmp, f"ss-plate-{n}.toml")
+    if not reuse:
+        text = text.replace("[analysis.newton]\n", "[analysis.newton]\nfactorization_reuse = { enabled = false }\n")
+        assert "factorization_reuse" in text
+    path = os.path.join(tmp, f"ss-plate-{n}{'' if reuse else '-factorizing'}.toml")
     open(path, "w").write(text)
     return path
 
@@ -72,6 +78,8 @@ def newton_split(scene, threads, repeat, tmp):
             "factorization": lin["factorization_seconds"] / k,
             "solve": lin["solve_seconds"] / k,
             "iteration": n["seconds"]["total"] / k,
+            "total": n["seconds"]["total"],
+            "held": lin.get("held_factorization_solves", 0),
             "symbolic": lin["symbolic_seconds"],
             "peak_memory": res.get("peak_memory_bytes") or 0,
             "deflection": res["points"]["center"]["displacement"][2],
@@ -79,7 +87,7 @@ def newton_split(scene, threads, repeat, tmp):
         if best is None:
             best = split
         else:
-            for key in ("element", "scatter", "factorization", "solve", "iteration", "symbolic"):
+            for key in ("element", "scatter", "factorization", "solve", "iteration", "total", "symbolic"):
                 best[key] = min(best[key], split[key])
             best["peak_memory"] = min(best["peak_memory"], split["peak_memory"])
     return best
@@ -144,12 +152,15 @@ def main():
         cholmod = cholmod_binary(tmp)
         splits = {}
         factors = {}
+        solves = {}
         for n in meshes:
-            scene = scene_for(n, tmp)
+            scene = scene_for(n, tmp, reuse=False)
             for t in threads:
                 splits[(n, t)] = newton_split(scene, t, args.repeat, tmp)
                 splits[(n, t)]["load"] = load()
                 print(f"{n}² {t} thread(s): {splits[(n, t)]['iteration']:.4f} s per iteration", file=sys.stderr)
+                solves[(n, t)] = newton_split(scene_for(n, tmp), t, args.repeat, tmp)
+                solves[(n, t)]["load"] = load()
             factors[n] = factor_pair(scene, threads, args.repeat, cholmod, tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -179,7 +190,9 @@ def main():
         "and one solve; the symbolic analysis (ordering and elimination tree) is done once per "
         "solve and listed apart. Element and scatter times come from `result.json`'s Newton "
         "timings, factorization and solve from its linear-solver statistics (divided by the "
-        "number of factorizations).\n"
+        "number of factorizations). The split is measured with `factorization_reuse` off, so "
+        "that every iteration does the same work; the whole solve with the default options, "
+        "where the last corrections reuse the previous factorization, follows it.\n"
     )
     for t in threads:
         L.append(f"\n## Per-iteration split, {t} thread{'s' if t > 1 else ''}\n")
@@ -191,6 +204,24 @@ def main():
                 f"| {n}² | {s['unknowns']} | {s['element']:.4f} | {s['scatter']:.4f} | {s['factorization']:.4f} | "
                 f"{s['solve']:.4f} | {s['iteration']:.4f} | {s['symbolic']:.3f} | {s['peak_memory'] / 2**20:.0f} MiB | "
                 f"{s['peak_memory'] / s['unknowns']:.0f} | {s['load']:.2f} |"
+            )
+    L.append("\n## Whole Newton solve with the default options\n")
+    L.append(
+        "`[analysis.newton.factorization_reuse]` on (the default): near convergence a correction "
+        "is solved with the previous iteration's factorization by preconditioned refinement to "
+        "the exact tangent's correction. Newton s is `newton.seconds.total` (all iterations, the "
+        "converged check included); per iteration = Newton s / Newton iterations. Without reuse "
+        "is the same solve with every correction factorizing (the split above).\n"
+    )
+    L.append("| mesh | threads | Newton iterations | factorizations | corrections with the previous factorization | Newton s | per iteration s | without reuse: Newton s | per iteration s | ratio | load |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    for n in meshes:
+        for t in threads:
+            a, b = solves[(n, t)], splits[(n, t)]
+            L.append(
+                f"| {n}² | {t} | {a['iterations']} | {a['factorizations']} | {a['held']} | {a['total']:.3f} | "
+                f"{a['total'] / a['iterations']:.4f} | {b['total']:.3f} | {b['total'] / b['iterations']:.4f} | "
+                f"{a['total'] / b['total']:.2f} | {a['load']:.2f} |"
             )
     if len(threads) > 1:
         L.append(f"\n## Speedup {threads[0]} → {threads[-1]} threads (whole iteration and parts)\n")

@@ -43,6 +43,11 @@ pub struct TransientResult {
     pub time: f64,
     /// Newton iterations, all steps.
     pub newton_iterations: usize,
+    /// Numeric factorizations (the mass matrix's, then the effective tangents').
+    pub factorizations: usize,
+    /// Newton corrections solved with the factorization of an earlier effective tangent
+    /// (`factorization_reuse`).
+    pub held_factorization_solves: usize,
     /// Steps accepted at the residual's round-off floor (see `ancf_solvers::dynamics`).
     pub round_off_limited_steps: usize,
     /// Steps rejected and repeated with a smaller step (`adaptive`; 0 with fixed steps).
@@ -146,6 +151,8 @@ pub fn run_transient(
         steps: 0,
         time: 0.0,
         newton_iterations: 0,
+        factorizations: 0,
+        held_factorization_solves: 0,
         round_off_limited_steps: 0,
         rejected_steps: 0,
         step_range: (0.0, 0.0),
@@ -273,6 +280,8 @@ pub fn run_transient(
             result.steps = sol.steps;
             result.time = sol.state.time;
             result.newton_iterations = sol.iterations;
+            result.factorizations = sol.factorizations;
+            result.held_factorization_solves = sol.held_factorization_solves;
             result.round_off_limited_steps = sol.round_off_limited_steps;
             result.rejected_steps = sol.rejected_steps;
             result.step_range = sol.step_range;
@@ -322,12 +331,15 @@ impl TransientResult {
             self.scene, self.variant, self.unknowns, self.options.spectral_radius, self.options.time_step
         );
         s += &format!(
-            "  {:?}: {} steps to t = {} s, {} Newton iterations ({:.2} per step), {:.3e} s per step\n",
+            "  {:?}: {} steps to t = {} s, {} Newton iterations ({:.2} per step; {} factorizations, {} corrections \
+             with an earlier one), {:.3e} s per step\n",
             self.status,
             self.steps,
             self.time,
             self.newton_iterations,
             self.newton_iterations as f64 / self.steps.max(1) as f64,
+            self.factorizations,
+            self.held_factorization_solves,
             self.seconds_per_step
         );
         if let (Some(a), Some(b)) = (self.initial_energy, self.final_energy) {

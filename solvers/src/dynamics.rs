@@ -69,7 +69,8 @@
 //! would meet its zero pivot. A step also requires `‖Φ‖∞ ≤ constraint_tolerance`.
 
 use crate::eigen::sparse_matvec;
-use crate::linear::{LinearSolverOptions, SparseSymmetricSolver};
+use crate::linear::{CorrectionPath, LinearSolverOptions, SparseSymmetricSolver};
+use crate::newton::FactorizationReuseOptions;
 use ancf_core::constraint::ConstraintSet;
 use ancf_core::system::{InertialSystem, SparsityPattern};
 use serde::{Deserialize, Serialize};
@@ -107,6 +108,16 @@ pub struct DynamicsOptions {
     /// Adaptive time steps with local error control ([`AdaptiveStepping`]; generalized-α
     /// only); `None` (default): fixed steps `time_step`.
     pub adaptive: Option<AdaptiveStepping>,
+    /// Newton corrections with the factorization of an earlier effective tangent
+    /// (`[analysis.dynamic.factorization_reuse]`, [`FactorizationReuseOptions`]; on by
+    /// default; both schemes): the effective tangent (generalized-α's
+    /// `S = K + (γ/(βh)) C + M/(βh²)`) is dominated by the mass term at the step sizes of a
+    /// dynamic analysis and changes little from iteration to iteration and step to step, so
+    /// every correction after the first effective factorization tries the refinement
+    /// preconditioned with the held one (the exact `S`'s correction to `relative_error`),
+    /// and factorizes `S` when it does not contract by `max_contraction`.
+    /// `below_increment` applies to static Newton only.
+    pub factorization_reuse: FactorizationReuseOptions,
 }
 
 /// Adaptive time stepping of generalized-α (`[analysis.dynamic.adaptive]`): `time_step` is
@@ -209,6 +220,7 @@ impl Default for DynamicsOptions {
             residual_tolerance: 1e-10,
             increment_tolerance: 1e-10,
             adaptive: None,
+            factorization_reuse: FactorizationReuseOptions::default(),
         }
     }
 }
@@ -382,8 +394,13 @@ pub struct DynamicSolution {
     pub steps: usize,
     /// Newton iterations, all steps.
     pub iterations: usize,
-    /// Numeric factorizations (mass matrix once, then one per Newton iteration).
+    /// Numeric factorizations (mass matrix once, then one per Newton iteration whose
+    /// correction did not reuse an earlier one).
     pub factorizations: usize,
+    /// Newton corrections solved with the factorization of an earlier effective tangent
+    /// ([`DynamicsOptions::factorization_reuse`]).
+    #[serde(default)]
+    pub held_factorization_solves: usize,
     /// Wall time (s).
     pub seconds: f64,
     /// Wall time per step (s).
@@ -820,6 +837,11 @@ pub fn integrate_constrained<S: InertialSystem>(
         }
     }
     let mut factorizations = 1;
+    let mut held_factorization_solves = 0;
+    // Whether the solver holds a factorization of an effective tangent (not the mass
+    // matrix's) that a correction may refine with.
+    let mut effective_held = false;
+    let reuse_tolerance = options.factorization_reuse.tolerance();
     let kinetic = |v: &[f64], mv: &mut Vec<f64>| {
         sparse_matvec(pattern, &m, v, mv);
         0.5 * dot(v, mv)
@@ -849,6 +871,7 @@ pub fn integrate_constrained<S: InertialSystem>(
             steps: 0,
             iterations: 0,
             factorizations,
+            held_factorization_solves: 0,
             seconds: start.elapsed().as_secs_f64(),
             seconds_per_step: 0.0,
             round_off_limited_steps: 0,
@@ -1025,44 +1048,42 @@ pub fn integrate_constrained<S: InertialSystem>(
                 *sv = stiffness_factor * k[p] + (mass_factor + c_m * damping_factor) * m[p];
             }
             let mut rhs: Vec<f64> = res.iter().map(|x| -x / (1.0 - ga.alpha_f)).collect();
-            match saddle.as_mut() {
-                None => {
-                    solver.factorize(&s).map_err(|e| {
-                        fail(format!("factorizing the effective tangent at t = {t1}: {e}"), t0)
-                    })?;
-                    solver
-                        .solve(&rhs, &mut delta)
-                        .map_err(|e| fail(format!("solving the effective system at t = {t1}: {e}"), t0))?;
-                }
+            let reuse = (options.factorization_reuse.enabled && effective_held).then_some(&reuse_tolerance);
+            let path = match saddle.as_mut() {
+                None => solver
+                    .solve_new_tangent(&s, &rhs, &mut delta, reuse)
+                    .map_err(|e| fail(format!("solving the effective system at t = {t1}: {e}"), t0))?,
                 Some(sd) => {
                     hess.iter_mut().for_each(|x| *x = 0.0);
                     let weights: Vec<f64> = mu.iter().map(|u| s_scale * u).collect();
                     constraints.add_weighted_hessian(&d1, t1, &weights, &mut hess);
                     sd.fill(&s, &hess, &jac, s_scale);
-                    solver.factorize(&sd.values).map_err(|e| {
-                        fail(
-                            format!(
-                                "factorizing the constrained effective tangent at t = {t1}: {e} \
-                                 (redundant or conflicting constraints?)"
-                            ),
-                            t0,
-                        )
-                    })?;
                     rhs.extend(phi.iter().map(|p| -s_scale * p));
                     let mut x = vec![0.0; n + m_c];
-                    solver.solve(&rhs, &mut x).map_err(|e| {
-                        fail(
-                            format!("solving the constrained effective system at t = {t1}: {e}"),
-                            t0,
-                        )
-                    })?;
+                    let path = solver
+                        .solve_new_tangent(&sd.values, &rhs, &mut x, reuse)
+                        .map_err(|e| {
+                            fail(
+                                format!(
+                                    "solving the constrained effective system at t = {t1}: {e} \
+                                 (redundant or conflicting constraints?)"
+                                ),
+                                t0,
+                            )
+                        })?;
                     delta.copy_from_slice(&x[..n]);
                     for (u, dx) in mu.iter_mut().zip(&x[n..]) {
                         *u += dx;
                     }
+                    path
                 }
+            };
+            effective_held = true;
+            if let CorrectionPath::Reused { .. } = path {
+                held_factorization_solves += 1;
+            } else {
+                factorizations += 1;
             }
-            factorizations += 1;
             for (d, x) in d1.iter_mut().zip(&delta) {
                 *d += x;
             }
@@ -1202,6 +1223,7 @@ pub fn integrate_constrained<S: InertialSystem>(
         steps: steps_done,
         iterations: solution_iterations,
         factorizations,
+        held_factorization_solves,
         seconds,
         seconds_per_step: seconds / steps_done.max(1) as f64,
         round_off_limited_steps: round_off_steps,

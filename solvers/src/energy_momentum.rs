@@ -36,7 +36,9 @@
 //! viscous stress of the strain rate, frame-indifferent unlike `η K ḋ`).
 //!
 //! **Newton** on `d_{n+1}`: the tangent `S = ∂Q̄/∂d_{n+1} + (2/h² + c_M/h) M` is
-//! non-symmetric and factored by the sparse `LU`; the convergence tests are those of
+//! non-symmetric and factored by the sparse `LU` (after the first correction, a correction
+//! is solved with the held factorization of an earlier tangent when its refinement
+//! contracts, [`DynamicsOptions::factorization_reuse`]); the convergence tests are those of
 //! [`crate::dynamics`] (residual against the sizes of its parts, increment against the step,
 //! steps limited by round-off accepted only at the residual's round-off floor and counted).
 //! Constraints, configuration-dependent loads (moments) and enhanced-assumed-strain elements
@@ -47,7 +49,7 @@ use crate::dynamics::{
     DynamicsOptions, StepControl, StepEnergy, StepNewton, ROUND_OFF_FACTOR,
 };
 use crate::eigen::sparse_matvec;
-use crate::linear::{LinearMethod, LinearSolverOptions, SparseSymmetricSolver};
+use crate::linear::{CorrectionPath, LinearMethod, LinearSolverOptions, SparseSymmetricSolver};
 use ancf_core::system::InertialSystem;
 use std::time::Instant;
 
@@ -130,6 +132,7 @@ pub fn integrate_energy_momentum<S: InertialSystem>(
             steps,
             iterations,
             factorizations,
+            held_factorization_solves: solver.stats().held_factorization_solves,
             seconds,
             seconds_per_step: seconds / steps.max(1) as f64,
             round_off_limited_steps: round_off.0,
@@ -156,6 +159,7 @@ pub fn integrate_energy_momentum<S: InertialSystem>(
     let mut v1 = vec![0.0; n];
     let mut cv = vec![0.0; n];
     let mass_factor = 2.0 / (h * h) + c_m / h;
+    let reuse_tolerance = options.factorization_reuse.tolerance();
     for step in 0..steps {
         let t0 = state.time;
         let t1 = (step + 1) as f64 * h;
@@ -204,13 +208,16 @@ pub fn integrate_energy_momentum<S: InertialSystem>(
                 *sv = k[p] + mass_factor * m[p];
             }
             let rhs: Vec<f64> = res.iter().map(|x| -x).collect();
-            solver
-                .factorize(&s)
-                .map_err(|e| fail(format!("factorizing the effective tangent at t = {t1}: {e}"), t0))?;
-            solver
-                .solve(&rhs, &mut delta)
+            // After the first, with the held factorization of an earlier tangent when the
+            // refinement contracts ([`DynamicsOptions::factorization_reuse`]).
+            let reuse =
+                (options.factorization_reuse.enabled && factorizations > 0).then_some(&reuse_tolerance);
+            let path = solver
+                .solve_new_tangent(&s, &rhs, &mut delta, reuse)
                 .map_err(|e| fail(format!("solving the effective system at t = {t1}: {e}"), t0))?;
-            factorizations += 1;
+            if !matches!(path, CorrectionPath::Reused { .. }) {
+                factorizations += 1;
+            }
             for (d, x) in d1.iter_mut().zip(&delta) {
                 *d += x;
             }

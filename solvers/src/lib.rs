@@ -61,6 +61,11 @@
 //! the unknown, never as NaN. [`LinearSolverStats`] counts symbolic analyses and numeric
 //! factorizations.
 //!
+//! Near convergence Newton solves a correction with the previous iteration's factorization
+//! ([`FactorizationReuseOptions`]): the new tangent's system by iterative refinement
+//! preconditioned with the held factorization, to a stated relative error, so the
+//! correction is still the exact tangent's ([`linear::SparseSymmetricSolver::solve_new_tangent`]).
+//!
 //! # Arc-length continuation
 //!
 //! [`solve_arc_length`] traces the equilibrium path `r(u, λ) = 0` past limit points with
@@ -89,18 +94,18 @@ pub use arclength::{
 };
 pub use eigen::{solve_eigen, EigenError, EigenMethod, EigenOptions, EigenSolution, Mode};
 pub use linear::{
-    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, NumericFactorization,
-    SparseSymmetricSolver, SupernodalMode,
+    CorrectionPath, HeldFactorizationTolerance, LinearMethod, LinearSolverError, LinearSolverOptions,
+    LinearSolverStats, NumericFactorization, SparseSymmetricSolver, SupernodalMode,
 };
 pub use linear_static::{
     solve_linear, solve_linear_with_solver, LinearStaticError, LinearStaticReport, LinearStaticSolution,
 };
 pub use newton::{
     convergence_orders, convergence_ratios, solve_static, solve_static_controlled, solve_static_with_solver,
-    solve_static_with_solver_controlled, ConvergenceCriterion, ConvergenceSummary, IterationRecord,
-    LineSearchMethod, LineSearchOptions, LoadSteppingOptions, NewtonOptions, Progress, ProgressEvent,
-    RoundOffPolicy, SolveControl, SolveError, SolveErrorKind, SolveReport, SolveWarning, StaticSolution,
-    StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
+    solve_static_with_solver_controlled, ConvergenceCriterion, ConvergenceSummary, FactorizationReuseOptions,
+    IterationRecord, LineSearchMethod, LineSearchOptions, LoadSteppingOptions, NewtonOptions, Progress,
+    ProgressEvent, RoundOffPolicy, SolveControl, SolveError, SolveErrorKind, SolveReport, SolveWarning,
+    StaticSolution, StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
 };
 pub use ordering::FillOrdering;
 pub use path::{solve_load_levels, LevelState, LevelsError, LoadSegment};

@@ -36,6 +36,9 @@ use std::cmp::Ordering;
 use std::fmt;
 use std::time::Instant;
 
+mod held_factorization;
+pub use held_factorization::{CorrectionPath, HeldFactorizationTolerance};
+
 use crate::ordering::{fill_reducing_permutation, FillOrdering};
 use crate::supernodal::{self, PermutedMatrix, SupernodalTree};
 use ancf_core::system::{SparsityPattern, StaticSystem};
@@ -136,6 +139,7 @@ impl Default for LinearSolverOptions {
 
 /// Counters and timings of a [`SparseSymmetricSolver`].
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct LinearSolverStats {
     /// Symbolic `LDLᵀ` analyses (ordering + elimination tree): 1 per solver.
     pub symbolic_analyses: usize,
@@ -154,6 +158,15 @@ pub struct LinearSolverStats {
     pub solves: usize,
     /// Iterative refinement steps over all solves.
     pub refinement_steps: usize,
+    /// Solves of a new tangent with the held factorization of an earlier one
+    /// ([`SparseSymmetricSolver::solve_new_tangent`]) that met their tolerance: each saved
+    /// one numeric factorization.
+    pub held_factorization_solves: usize,
+    /// Preconditioned corrections of those solves.
+    pub held_factorization_corrections: usize,
+    /// Tries with the held factorization that did not contract fast enough and ended with
+    /// a factorization of the new tangent.
+    pub held_factorization_declined: usize,
     /// Seconds in symbolic analyses.
     pub symbolic_seconds: f64,
     /// Seconds in numeric factorizations (including pivot checks).
@@ -324,6 +337,9 @@ pub struct SparseSymmetricSolver {
     scaled_norm: f64,
     matrix_norm: f64,
     active: Active,
+    /// Whether the active factorization is of the loaded values (false after
+    /// [`Self::solve_new_tangent`] solved with the factorization of an earlier tangent).
+    factor_is_current: bool,
     collapsed: Option<CollapsedPivot>,
     negative_pivots: Option<usize>,
     /// Unknowns whose `LDLᵀ` pivot collapsed in the last factorization (at most
@@ -496,6 +512,7 @@ impl SparseSymmetricSolver {
             scaled_norm: 0.0,
             matrix_norm: 0.0,
             active: Active::None,
+            factor_is_current: false,
             collapsed: None,
             negative_pivots: None,
             collapsed_unknowns: Vec::new(),
@@ -706,9 +723,14 @@ impl SparseSymmetricSolver {
 
     fn factorize_inner(&mut self, values: &[f64]) -> Result<(), LinearSolverError> {
         self.active = Active::None;
-        self.collapsed = None;
-        self.negative_pivots = None;
-        self.collapsed_unknowns.clear();
+        self.load_values(values)?;
+        self.factorize_loaded()
+    }
+
+    /// Checks (same length as the pattern, every entry finite) and copies new tangent
+    /// values, and updates the scaling and norms of the checks. The factorization held
+    /// (if any) is left as it is: it is then the factorization of an earlier matrix.
+    fn load_values(&mut self, values: &[f64]) -> Result<(), LinearSolverError> {
         if values.len() != self.col_idx.len() {
             return Err(LinearSolverError::DimensionMismatch {
                 what: "tangent values",
@@ -736,7 +758,23 @@ impl SparseSymmetricSolver {
             .zip(values.par_chunks(ENTRIES_PER_TASK))
             .for_each(|(to, from)| to.copy_from_slice(from));
         self.update_norms();
+        self.factor_is_current = false;
+        Ok(())
+    }
 
+    /// Numeric factorization of the loaded values ([`Self::load_values`]).
+    fn factorize_loaded(&mut self) -> Result<(), LinearSolverError> {
+        self.active = Active::None;
+        self.collapsed = None;
+        self.negative_pivots = None;
+        self.collapsed_unknowns.clear();
+        let result = self.factorize_method();
+        self.factor_is_current = self.active != Active::None;
+        result
+    }
+
+    /// The numeric factorization of [`LinearSolverOptions::method`] of the loaded values.
+    fn factorize_method(&mut self) -> Result<(), LinearSolverError> {
         match self.options.method {
             LinearMethod::Lu => self.factorize_lu(),
             LinearMethod::Ldlt => {
@@ -1124,6 +1162,14 @@ impl SparseSymmetricSolver {
             return Err(LinearSolverError::Backend(format!(
                 "right-hand side entry {i} is not finite"
             )));
+        }
+        if self.active != Active::None && !self.factor_is_current {
+            // The held factorization is of an earlier tangent: the loaded one is
+            // factorized first, so a solve is always with the matrix it is checked against.
+            let t = Instant::now();
+            let factorized = self.factorize_loaded();
+            self.stats.factorization_seconds += t.elapsed().as_secs_f64();
+            factorized?;
         }
         let start = Instant::now();
         self.stats.solves += 1;

@@ -12,7 +12,8 @@ use ancf_core::system::{AssemblyTimings, StaticSystem};
 use serde::{Deserialize, Serialize};
 
 use crate::linear::{
-    LinearMethod, LinearSolverError, LinearSolverOptions, LinearSolverStats, SparseSymmetricSolver,
+    CorrectionPath, HeldFactorizationTolerance, LinearMethod, LinearSolverError, LinearSolverOptions,
+    LinearSolverStats, SparseSymmetricSolver,
 };
 
 /// Which convergence tests must pass.
@@ -147,6 +148,57 @@ impl Default for LoadSteppingOptions {
     }
 }
 
+/// Newton corrections with the previous iteration's factorization
+/// ([`SparseSymmetricSolver::solve_new_tangent`], [`crate::linear`]): once the iterates
+/// converge, the new tangent is assembled as always, but its system is solved by iterative
+/// refinement preconditioned with the factorization held from the previous iteration
+/// instead of a new factorization. The correction is the exact-tangent Newton correction
+/// to `relative_error`, so Newton's quadratic convergence is kept (it is not the
+/// modified-Newton chord step); when the refinement does not contract fast enough the new
+/// tangent is factorized as without the option.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FactorizationReuseOptions {
+    /// Whether to try at all (default `true`).
+    pub enabled: bool,
+    /// Tried at an iteration when the previous correction's relative increment
+    /// (`‖W⁻¹ Δu‖₂ / ‖W⁻¹ (u − u_ref)‖₂`, as in the increment test) was at most this
+    /// (default `1e-2`): the tangent has then changed little. After a try that did not
+    /// contract fast enough, the next one in the same load step waits for an increment ten
+    /// times below that try's.
+    pub below_increment: f64,
+    /// Largest estimated relative error of the correction (default `1e-8`).
+    pub relative_error: f64,
+    /// Largest estimated contraction of the refinement before the tangent is factorized
+    /// instead (default `0.1`).
+    pub max_contraction: f64,
+    /// Most refinement corrections (default 4, at least 2).
+    pub max_corrections: usize,
+}
+
+impl Default for FactorizationReuseOptions {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            below_increment: 1e-2,
+            relative_error: 1e-8,
+            max_contraction: 0.1,
+            max_corrections: 4,
+        }
+    }
+}
+
+impl FactorizationReuseOptions {
+    /// The tolerance of the linear solver's refinement.
+    pub(crate) fn tolerance(&self) -> HeldFactorizationTolerance {
+        HeldFactorizationTolerance {
+            relative_error: self.relative_error,
+            max_contraction: self.max_contraction,
+            max_corrections: self.max_corrections,
+        }
+    }
+}
+
 /// Options of [`solve_static`]. Deserializable from scene files; unknown fields are
 /// rejected and missing fields take their defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -192,6 +244,8 @@ pub struct NewtonOptions {
     pub stepping: LoadSteppingOptions,
     /// Sparse linear solver.
     pub linear: LinearSolverOptions,
+    /// Newton corrections with the previous iteration's factorization near convergence.
+    pub factorization_reuse: FactorizationReuseOptions,
 }
 
 impl Default for NewtonOptions {
@@ -208,6 +262,7 @@ impl Default for NewtonOptions {
             line_search: LineSearchOptions::default(),
             stepping: LoadSteppingOptions::default(),
             linear: LinearSolverOptions::default(),
+            factorization_reuse: FactorizationReuseOptions::default(),
         }
     }
 }
@@ -272,6 +327,31 @@ impl NewtonOptions {
         if self.line_search.armijo >= 1.0 {
             return Err("line_search.armijo must be < 1".into());
         }
+        let f = &self.factorization_reuse;
+        if !(f.below_increment.is_finite() && f.below_increment >= 0.0) {
+            return Err(format!(
+                "factorization_reuse.below_increment must be finite and ≥ 0, got {}",
+                f.below_increment
+            ));
+        }
+        if !(f.relative_error > 0.0 && f.relative_error < 1.0) {
+            return Err(format!(
+                "factorization_reuse.relative_error must be in (0, 1), got {}",
+                f.relative_error
+            ));
+        }
+        if !(f.max_contraction > 0.0 && f.max_contraction < 1.0) {
+            return Err(format!(
+                "factorization_reuse.max_contraction must be in (0, 1), got {}",
+                f.max_contraction
+            ));
+        }
+        if f.max_corrections < 2 {
+            return Err(format!(
+                "factorization_reuse.max_corrections must be ≥ 2 (the contraction estimate needs two), got {}",
+                f.max_corrections
+            ));
+        }
         Ok(())
     }
 }
@@ -324,6 +404,10 @@ pub struct IterationRecord {
     /// Accepted line-search factor `α` (1 without line search; 0 when the correction was
     /// not applied: converged or failed).
     pub line_search_factor: f64,
+    /// Whether the correction was solved with the previous iteration's factorization
+    /// ([`FactorizationReuseOptions`]) instead of a factorization of this tangent.
+    #[serde(default)]
+    pub held_factorization: bool,
     /// Time split of the iteration.
     pub seconds: Timings,
 }
@@ -862,6 +946,11 @@ impl Ctx<'_, '_> {
         let system = self.system;
         let mut wr0 = f64::NAN;
         let mut wr_prev = f64::INFINITY;
+        // Relative increment of the previous correction of this step, and the one below which
+        // the held factorization is tried (tightened tenfold below the increment of a try that
+        // was declined, so a step whose tangent keeps changing does not pay for many tries).
+        let mut rel_inc_prev = f64::INFINITY;
+        let mut held_below = opt.factorization_reuse.below_increment;
         let fail = |kind: SolveErrorKind| StepFailure {
             kind,
             fatal: false,
@@ -885,6 +974,7 @@ impl Ctx<'_, '_> {
                 relative_residual: f64::NAN,
                 relative_increment: 0.0,
                 line_search_factor: 0.0,
+                held_factorization: false,
                 seconds: Timings::default(),
             };
             // The first iteration of a step that starts from a converged state whose tangent
@@ -967,13 +1057,42 @@ impl Ctx<'_, '_> {
             for (n, r) in self.ws.neg_r.iter_mut().zip(&self.ws.r) {
                 *n = -r;
             }
-            let factorized = if reuse {
-                self.reused_factorizations += 1;
-                Ok(())
+            // Near convergence the previous iteration's factorization preconditions the
+            // exact-tangent correction ([`FactorizationReuseOptions`]).
+            let held = &opt.factorization_reuse;
+            let tolerance = held.tolerance();
+            let try_held = !reuse && k > 0 && held.enabled && rel_inc_prev <= held_below;
+            let first = !reuse && !try_held && std::mem::replace(&mut self.first_factorization, false);
+            let lin = if reuse {
+                // The solver holds the converged state's tangent; its factorization is that
+                // tangent's, or the previous iteration's when the last correction reused it.
+                self.solver
+                    .solve_held(
+                        &self.ws.neg_r,
+                        &mut self.ws.du,
+                        held.enabled.then_some(&tolerance),
+                    )
+                    .map(|path| {
+                        if path != CorrectionPath::Factorized {
+                            self.reused_factorizations += 1;
+                        }
+                        it.held_factorization = matches!(path, CorrectionPath::Reused { .. });
+                    })
             } else {
-                self.solver.factorize(&self.ws.k)
+                self.solver
+                    .solve_new_tangent(
+                        &self.ws.k,
+                        &self.ws.neg_r,
+                        &mut self.ws.du,
+                        try_held.then_some(&tolerance),
+                    )
+                    .map(|path| {
+                        it.held_factorization = matches!(path, CorrectionPath::Reused { .. });
+                        if try_held && !it.held_factorization {
+                            held_below = 0.1 * rel_inc_prev;
+                        }
+                    })
             };
-            let first = !reuse && std::mem::replace(&mut self.first_factorization, false);
             let collapsed = self.solver.collapsed_unknowns().to_vec();
             if first && !collapsed.is_empty() && self.solver.options().method != LinearMethod::Lu {
                 // A stress-free reference state with a singular tangent: a rigid-body mode
@@ -982,7 +1101,6 @@ impl Ctx<'_, '_> {
                 // reported either way.
                 self.reference_collapsed = collapsed.clone();
             }
-            let lin = factorized.and_then(|_| self.solver.solve(&self.ws.neg_r, &mut self.ws.du));
             if self.solver.uses_lu() && self.lu_fallback_unknowns.is_empty() {
                 self.lu_fallback_unknowns = collapsed.clone();
             }
@@ -1017,6 +1135,7 @@ impl Ctx<'_, '_> {
                 .sqrt();
             let rel_inc = relative(dnorm_w, disp_w);
             it.relative_increment = rel_inc;
+            rel_inc_prev = rel_inc;
             let inc_ok = dnorm_w <= opt.increment_tolerance * disp_w
                 || (opt.absolute_increment_tolerance > 0.0 && dnorm <= opt.absolute_increment_tolerance);
             let converged = match opt.convergence {

@@ -99,9 +99,10 @@ fn symbolic_analysis_reused_over_many_steps() {
     assert_eq!(rep.converged_steps, 10);
     assert_eq!(rep.linear.symbolic_analyses, 1);
     assert_eq!(rep.linear.lu_symbolic_analyses, 0);
-    // One factorization per assembled state: corrections + the converged check per step.
+    // One linear solve per assembled state (corrections + the converged check per step),
+    // each with a factorization of its tangent or with the previous one's held factorization.
     assert_eq!(
-        rep.linear.numeric_factorizations,
+        rep.linear.numeric_factorizations + rep.linear.held_factorization_solves,
         rep.total_iterations + rep.converged_steps
     );
     println!(
@@ -131,6 +132,9 @@ fn with_and_without_reuse(chain: &SpringChain, opt: &NewtonOptions) -> (StaticSo
 fn converged_factorization_is_reused_by_the_next_step() {
     let chain = SpringChain::new(250, true, 2.0, 3.0);
     let mut opt = NewtonOptions::default();
+    // Every factorization of the tangent it solves with: the reuse across steps alone, whose
+    // iterates are bit-identical (`held_factorization_keeps_the_newton_iterates` below).
+    opt.factorization_reuse.enabled = false;
     opt.stepping.initial_steps = 10;
     opt.stepping.adaptive = false;
     let (fresh, reused) = with_and_without_reuse(&chain, &opt);
@@ -173,6 +177,7 @@ fn reuse_survives_step_cutting() {
     let mut chain = SpringChain::new(100, false, 1.0, 2.0);
     chain.e_max = Some(1.05);
     let mut opt = NewtonOptions::default();
+    opt.factorization_reuse.enabled = false;
     opt.line_search.enabled = false;
     opt.stepping.initial_steps = 2;
     let (fresh, reused) = with_and_without_reuse(&chain, &opt);
@@ -398,4 +403,89 @@ fn report_timings_and_records_are_consistent() {
         }
     }
     assert!((sol.report.steps.last().unwrap().load_factor - 1.0).abs() == 0.0);
+}
+
+/// Near convergence a correction is solved with the previous iteration's factorization
+/// (`FactorizationReuseOptions`, on by default): each such correction saves a
+/// factorization, and the iterates stay Newton's (the exact tangent's corrections to 1e-8):
+/// the same iterations in every step, the same residuals down to round-off, and the same
+/// solution.
+#[test]
+fn held_factorization_keeps_the_newton_iterates() {
+    let chain = SpringChain::new(300, true, 1.0, 1.5);
+    let mut off = NewtonOptions::default();
+    off.factorization_reuse.enabled = false;
+    let on = NewtonOptions::default();
+    let a = solve_static(&chain, &off, None).expect("converges");
+    let b = solve_static(&chain, &on, None).expect("converges");
+    let (ra, rb) = (&a.report, &b.report);
+    let held = rb.linear.held_factorization_solves;
+    assert!(held >= 1, "{:#?}", rb.linear);
+    assert_eq!(ra.linear.held_factorization_solves, 0);
+    assert_eq!(
+        rb.linear.numeric_factorizations,
+        ra.linear.numeric_factorizations - held
+    );
+    let flagged: usize = rb
+        .steps
+        .iter()
+        .map(|s| s.records.iter().filter(|r| r.held_factorization).count())
+        .sum();
+    assert_eq!(flagged, held);
+    for (x, y) in ra.steps.iter().zip(&rb.steps) {
+        assert_eq!(x.iterations, y.iterations);
+        for (w, q) in x.records.windows(2).zip(&y.records[1..]) {
+            // A correction with relative error δ = 1e-8 changes the next residual by about
+            // δ times the previous one (the rest of the next residual is Newton's quadratic
+            // term): checked with a margin of 100.
+            let d = (w[1].residual_norm - q.residual_norm).abs() / w[0].residual_norm;
+            println!(
+                "iteration {}: {:.3e} vs {:.3e}, difference / previous residual {d:.1e}",
+                q.iteration, w[1].residual_norm, q.residual_norm
+            );
+            assert!(
+                d < 1e-6,
+                "iteration {}: {} vs {}",
+                q.iteration,
+                w[1].residual_norm,
+                q.residual_norm
+            );
+        }
+    }
+    let scale = a.unknowns.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let diff = a
+        .unknowns
+        .iter()
+        .zip(&b.unknowns)
+        .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(diff <= 1e-10 * scale, "{diff:e}");
+    for i in 0..300 {
+        let e = b.unknowns[i] - if i > 0 { b.unknowns[i - 1] } else { 0.0 };
+        assert!((e - chain.exact_elongation(i, 1.0)).abs() < 1e-9);
+    }
+    println!(
+        "{} iterations: {} factorizations without, {} with {} held-factorization corrections",
+        rb.total_iterations, ra.linear.numeric_factorizations, rb.linear.numeric_factorizations, held
+    );
+}
+
+/// The options of the reuse are checked, each naming itself.
+#[test]
+fn factorization_reuse_options_are_checked() {
+    type Edit = fn(&mut NewtonOptions);
+    let cases: [(&str, Edit); 4] = [
+        ("below_increment", |o| {
+            o.factorization_reuse.below_increment = f64::NAN
+        }),
+        ("relative_error", |o| o.factorization_reuse.relative_error = 1.0),
+        ("max_contraction", |o| o.factorization_reuse.max_contraction = 0.0),
+        ("max_corrections", |o| o.factorization_reuse.max_corrections = 1),
+    ];
+    assert!(NewtonOptions::default().validate().is_ok());
+    for (name, set) in cases {
+        let mut o = NewtonOptions::default();
+        set(&mut o);
+        let message = o.validate().unwrap_err();
+        assert!(message.contains(name), "{name}: {message}");
+    }
 }

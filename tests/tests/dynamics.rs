@@ -652,3 +652,73 @@ fn adaptive_step_options_are_checked() {
         assert!(message.contains(names), "{message}");
     }
 }
+
+/// Generalized-α's corrections with the factorization of an earlier effective tangent
+/// (`DynamicsOptions::factorization_reuse`, on by default) are the exact tangent's to 1e-8:
+/// the released cantilever (`release_with`, 3 periods at 40 steps per period) takes the same
+/// Newton iterations in every step with and without the reuse, its tip history agrees to
+/// 1e-9 of the amplitude (the Newton tolerance is 1e-10 of the residual scale), and after
+/// the first effective tangent almost every correction saves a factorization.
+#[test]
+fn factorization_reuse_keeps_the_motion() {
+    let built = cantilever(1.0);
+    let model = &built.model;
+    let f1 = first_frequency(model);
+    let newton = NewtonOptions {
+        residual_tolerance: 1e-10,
+        ..Default::default()
+    };
+    let d0 = solve_static(model, &newton, None).unwrap().unknowns;
+    let tip = unknown_of(model, built.mesh.points["ne"], 2);
+    let w0 = model.initial_unknowns()[tip];
+    let v0 = vec![0.0; d0.len()];
+    let run = |reuse: bool| {
+        let mut options = DynamicsOptions {
+            time_step: 1.0 / (f1 * 40.0),
+            end_time: 3.0 / f1,
+            spectral_radius: 1.0,
+            ..Default::default()
+        };
+        options.factorization_reuse.enabled = reuse;
+        let mut history = Vec::new();
+        let mut iterations = Vec::new();
+        let solution = integrate(model, RHO, &d0, &v0, &|_| 0.0, &options, &mut |s, e| {
+            history.push(s.displacement[tip] - w0);
+            iterations.push(e.iterations);
+            StepControl::Continue
+        })
+        .unwrap();
+        (solution, history, iterations)
+    };
+    let (with, h_with, it_with) = run(true);
+    let (without, h_without, it_without) = run(false);
+    assert_eq!(it_with, it_without);
+    let amplitude = h_without.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
+    let deviation = h_with
+        .iter()
+        .zip(&h_without)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    eprintln!(
+        "{} steps, {} iterations: {} factorizations without reuse, {} with and {} corrections \
+         with an earlier one; tip deviation / amplitude {:.2e}",
+        with.steps,
+        with.iterations,
+        without.factorizations,
+        with.factorizations,
+        with.held_factorization_solves,
+        deviation / amplitude
+    );
+    assert!(deviation <= 1e-9 * amplitude, "{deviation:e} of {amplitude:e}");
+    assert_eq!(without.held_factorization_solves, 0);
+    assert_eq!(without.factorizations, 1 + without.iterations);
+    assert_eq!(
+        with.factorizations + with.held_factorization_solves,
+        1 + with.iterations
+    );
+    assert!(
+        with.held_factorization_solves * 10 >= with.iterations * 9,
+        "{} of {} corrections reused a factorization",
+        with.held_factorization_solves,
+        with.iterations
+    );
+}

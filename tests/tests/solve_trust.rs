@@ -220,9 +220,23 @@ fn dead_load_steps_reuse_the_converged_factorization() {
     assert_eq!(n.cutbacks, 0);
     assert!(r.load_steps > 1);
     assert_eq!(n.reused_factorizations, r.load_steps - 1);
-    // One factorization per Newton correction, plus the converged check of the last step
-    // only: the others' checks are the next steps' first factorizations.
-    assert_eq!(n.linear.numeric_factorizations, r.newton_iterations + 1);
+    // One linear solve per Newton correction and per step's converged check.
+    assert_eq!(n.linear.solves, r.newton_iterations + r.load_steps);
+    // Every solve but those of the converged checks of the steps before the last (whose
+    // factorizations the next steps' first corrections reuse) is a factorization, or a
+    // refinement with the previous iteration's held factorization (`factorization_reuse`,
+    // near convergence). A step's first correction is such a refinement when its converged
+    // check was one.
+    let refined_first = n
+        .steps
+        .iter()
+        .filter(|s| s.records.first().is_some_and(|it| it.held_factorization))
+        .count();
+    assert_eq!(
+        n.linear.numeric_factorizations + n.linear.held_factorization_solves - refined_first,
+        r.newton_iterations + 1
+    );
+    assert!(n.linear.held_factorization_solves > refined_first);
     let moment = scene_with("strip-end-moment.toml", &[("nx = 16", "nx = 4")]);
     let built = moment.build().unwrap_or_else(|e| panic!("{e}"));
     assert!(built.model.tangent_depends_on_load_factor());
