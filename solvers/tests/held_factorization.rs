@@ -4,46 +4,13 @@ mod common;
 
 use ancf_solvers::{CorrectionPath, HeldFactorizationTolerance, LinearSolverOptions, SparseSymmetricSolver};
 use common::LinearSystem;
-use nalgebra::{DMatrix, DVector};
 
-/// A 9-point-stencil grid matrix with two unknowns per node (weighted graph Laplacian,
-/// a coupling of the two unknowns across edges, a diagonal shift) minus `sigma · I`.
+/// The 9-point-stencil grid matrix of `common::grid` on `nx × nx` nodes with two unknowns
+/// per node, minus `sigma · I`.
 fn grid(nx: usize, sigma: f64) -> LinearSystem {
-    let (ny, dofs) = (nx, 2);
-    let node = |i: usize, j: usize| i * ny + j;
-    let n = nx * ny * dofs;
-    let mut t = Vec::new();
-    let mut w = 0.0_f64;
-    for i in 0..nx {
-        for j in 0..ny {
-            for di in 0..=1usize {
-                for dj in [-1i64, 0, 1] {
-                    let (ii, jj) = (i + di, j as i64 + dj);
-                    if (di == 0 && dj <= 0) || ii >= nx || jj < 0 || jj >= ny as i64 {
-                        continue;
-                    }
-                    let (a, b) = (node(i, j), node(ii, jj as usize));
-                    for d in 0..dofs {
-                        w += 0.37;
-                        let kk = 1.0 + 0.5 * w.sin();
-                        let (p, q) = (a * dofs + d, b * dofs + d);
-                        t.push((p, p, kk));
-                        t.push((q, q, kk));
-                        t.push((p, q, -kk));
-                    }
-                    t.push((a * dofs, b * dofs + 1, 0.1));
-                    t.push((a * dofs, a * dofs, 0.1));
-                    t.push((b * dofs + 1, b * dofs + 1, 0.1));
-                }
-            }
-        }
-    }
-    for p in 0..n {
-        t.push((p, p, 0.05 - sigma));
-    }
-    let f = (0..n).map(|i| (0.3 * i as f64).cos()).collect();
-    LinearSystem::from_triplets(n, &t, f, vec![0.0; n])
+    common::grid(nx, nx, 2, sigma)
 }
+use nalgebra::{DMatrix, DVector};
 
 /// `K` with every entry `(i, j)` scaled by `1 + epsilon · sin(i + j)`: symmetric, and
 /// `epsilon` sets how far it is from `K`.

@@ -69,6 +69,39 @@ fn first_frequency(model: &Model) -> f64 {
         .frequency
 }
 
+/// The cantilever statically deflected by a line load `force_per_length` on its free edge:
+/// its first eigenfrequency `f1` (Hz), the deflected state `d0`, the unknown `tip` of the
+/// free corner's deflection and its reference value `w0`.
+struct Deflected {
+    built: BuiltScene,
+    f1: f64,
+    d0: Vec<f64>,
+    tip: usize,
+    w0: f64,
+}
+
+impl Deflected {
+    fn new(force_per_length: f64) -> Self {
+        let built = cantilever(force_per_length);
+        let model = &built.model;
+        let f1 = first_frequency(model);
+        let newton = NewtonOptions {
+            residual_tolerance: 1e-10,
+            ..Default::default()
+        };
+        let d0 = solve_static(model, &newton, None).unwrap().unknowns;
+        let tip = unknown_of(model, built.mesh.points["ne"], 2);
+        let w0 = model.initial_unknowns()[tip];
+        Self {
+            built,
+            f1,
+            d0,
+            tip,
+            w0,
+        }
+    }
+}
+
 /// A release's first eigenfrequency, tip deflection history `(t, w)` and energies `T + W`.
 type Release = (f64, Vec<(f64, f64)>, Vec<f64>);
 
@@ -99,16 +132,14 @@ fn release_with(
     periods: f64,
     tweak: &dyn Fn(&mut DynamicsOptions),
 ) -> Result<(Release, Steps), DynamicsError> {
-    let built = cantilever(force_per_length);
+    let Deflected {
+        built,
+        f1,
+        d0,
+        tip,
+        w0,
+    } = Deflected::new(force_per_length);
     let model = &built.model;
-    let f1 = first_frequency(model);
-    let newton = NewtonOptions {
-        residual_tolerance: 1e-10,
-        ..Default::default()
-    };
-    let d0 = solve_static(model, &newton, None).unwrap().unknowns;
-    let tip = unknown_of(model, built.mesh.points["ne"], 2);
-    let w0 = model.initial_unknowns()[tip];
     let mut options = DynamicsOptions {
         scheme,
         time_step: 1.0 / (f1 * steps_per_period),
@@ -661,16 +692,14 @@ fn adaptive_step_options_are_checked() {
 /// the first effective tangent almost every correction saves a factorization.
 #[test]
 fn factorization_reuse_keeps_the_motion() {
-    let built = cantilever(1.0);
+    let Deflected {
+        built,
+        f1,
+        d0,
+        tip,
+        w0,
+    } = Deflected::new(1.0);
     let model = &built.model;
-    let f1 = first_frequency(model);
-    let newton = NewtonOptions {
-        residual_tolerance: 1e-10,
-        ..Default::default()
-    };
-    let d0 = solve_static(model, &newton, None).unwrap().unknowns;
-    let tip = unknown_of(model, built.mesh.points["ne"], 2);
-    let w0 = model.initial_unknowns()[tip];
     let v0 = vec![0.0; d0.len()];
     let run = |reuse: bool| {
         let mut options = DynamicsOptions {
