@@ -47,11 +47,15 @@ def run(cmd, env=None, check=True):
 
 def scene_for(n, tmp, reuse=True):
     """The scene with an n × n mesh; with `reuse=False` every Newton correction factorizes
-    its tangent (`factorization_reuse.enabled = false`), so that each part is timed on the
+    its tangent (`factorization_reuse.enabled = false`) and the converged check is made with
+    a new tangent too (`converged_check = "tangent"`), so that each part is timed on the
     same work at every mesh."""
     text = open(SCENE).read().replace("nx = 64", f"nx = {n}").replace("ny = 64", f"ny = {n}")
     if not reuse:
-        text = text.replace("[analysis.newton]\n", "[analysis.newton]\nfactorization_reuse = { enabled = false }\n")
+        text = text.replace(
+            "[analysis.newton]\n",
+            '[analysis.newton]\nconverged_check = "tangent"\nfactorization_reuse = { enabled = false }\n',
+        )
         assert "factorization_reuse" in text
     path = os.path.join(tmp, f"ss-plate-{n}{'' if reuse else '-factorizing'}.toml")
     open(path, "w").write(text)
@@ -80,6 +84,7 @@ def newton_split(scene, threads, repeat, tmp):
             "iteration": n["seconds"]["total"] / k,
             "total": n["seconds"]["total"],
             "held": lin.get("held_factorization_solves", 0),
+            "checks": sum(1 for st in n["steps"] for it in st["records"] if it.get("held_check")),
             "symbolic": lin["symbolic_seconds"],
             "peak_memory": res.get("peak_memory_bytes") or 0,
             "deflection": res["points"]["center"]["displacement"][2],
@@ -209,17 +214,20 @@ def main():
     L.append(
         "`[analysis.newton.factorization_reuse]` on (the default): near convergence a correction "
         "is solved with the previous iteration's factorization by preconditioned refinement to "
-        "the exact tangent's correction. Newton s is `newton.seconds.total` (all iterations, the "
-        "converged check included); per iteration = Newton s / Newton iterations. Without reuse "
-        "is the same solve with every correction factorizing (the split above).\n"
+        "the exact tangent's correction; and `converged_check = \"held_factorization\"` (the "
+        "default): the increment test after a very small correction uses the held factorization "
+        "and the residual alone, without a new tangent. Newton s is `newton.seconds.total` (all "
+        "iterations, the converged check included); per iteration = Newton s / Newton iterations. "
+        "Without reuse is the same solve with every correction and the converged check "
+        "factorizing (the split above).\n"
     )
-    L.append("| mesh | threads | Newton iterations | factorizations | corrections with the previous factorization | Newton s | per iteration s | without reuse: Newton s | per iteration s | ratio | load |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("| mesh | threads | Newton iterations | factorizations | corrections with the previous factorization | converged checks without a tangent | Newton s | per iteration s | without reuse: Newton s | per iteration s | ratio | load |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for n in meshes:
         for t in threads:
             a, b = solves[(n, t)], splits[(n, t)]
             L.append(
-                f"| {n}² | {t} | {a['iterations']} | {a['factorizations']} | {a['held']} | {a['total']:.3f} | "
+                f"| {n}² | {t} | {a['iterations']} | {a['factorizations']} | {a['held']} | {a['checks']} | {a['total']:.3f} | "
                 f"{a['total'] / a['iterations']:.4f} | {b['total']:.3f} | {b['total'] / b['iterations']:.4f} | "
                 f"{a['total'] / b['total']:.2f} | {a['load']:.2f} |"
             )

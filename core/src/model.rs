@@ -660,7 +660,7 @@ pub struct Model {
     /// The nodal vectors whose coordinates are local components, sorted by vector.
     vector_frames: Vec<(usize, LocalFrame)>,
     /// The tangent's pattern, built on first use ([`Model::pattern`]).
-    pattern: OnceLock<SparsityPattern>,
+    pattern: OnceLock<ScatterPattern>,
     load_norm: f64,
 }
 
@@ -772,45 +772,102 @@ fn split_rows<'a>(
     parts
 }
 
+/// The tangent's pattern and, for every row, the first row of the run of consecutive rows
+/// with the same column set as it (a node's unknowns: see [`identical_row_runs`]).
+struct ScatterPattern {
+    pattern: SparsityPattern,
+    run_start: Vec<usize>,
+}
+
+/// For every row `i` of `p`, the first row of the maximal run of consecutive rows with the
+/// same column set as row `i`. Every element that holds one of a node's unknowns holds
+/// them all, so the rows of a node's free unknowns form one run: a column has the same
+/// position within each of them, and a scatter finds it once per node instead of once per
+/// row (George & Liu's indistinguishable nodes, as in the fill-reducing ordering).
+fn identical_row_runs(p: &SparsityPattern) -> Vec<usize> {
+    let row = |i: usize| &p.col_idx[p.row_ptr[i]..p.row_ptr[i + 1]];
+    let mut start = Vec::with_capacity(p.n);
+    for i in 0..p.n {
+        let first = if i > 0 && row(i) == row(i - 1) {
+            start[i - 1]
+        } else {
+            i
+        };
+        start.push(first);
+    }
+    start
+}
+
+/// The maximal runs `(b, len, u)` of an element's local coordinates `b .. b + len` whose
+/// unknowns are the consecutive `u .. u + len` (fixed coordinates, with no unknown, end a
+/// run and belong to none). The pattern holds every pair of an element's unknowns and is
+/// sorted, so a run's columns are contiguous in every row the element touches.
+fn unknown_runs(unknowns: &[usize], runs: &mut Vec<(usize, usize, usize)>) {
+    runs.clear();
+    for (b, &u) in unknowns.iter().enumerate() {
+        if u == usize::MAX {
+            continue;
+        }
+        match runs.last_mut() {
+            Some((b0, len, u0)) if *b0 + *len == b && *u0 + *len == u => *len += 1,
+            _ => runs.push((b, 1, u)),
+        }
+    }
+}
+
 impl Batch<'_> {
     /// Add the batch's forces and tangents to the rows of `part`, element by element in
     /// the batch's order: every entry receives its contributions in the order of a
     /// sequential scatter, so the sums are bit-identical for any number of parts.
-    fn scatter(&self, part: &mut RowPart<'_>, unknown_of: &[usize], pattern: Option<&SparsityPattern>) {
+    ///
+    /// An element row adds its tangent run by run ([`unknown_runs`]): the position of a
+    /// run's first column is searched in the first row of a run of identical rows and
+    /// reused for the others ([`identical_row_runs`]), and the run is added as one
+    /// contiguous slice.
+    fn scatter(&self, part: &mut RowPart<'_>, unknown_of: &[usize], pattern: Option<&ScatterPattern>) {
         let rows = part.first..part.first + part.r.len();
+        let mut unknowns = Vec::with_capacity(self.max_n);
+        let mut runs = Vec::new();
+        let mut positions = Vec::new();
         for (offset, me) in self.elements.iter().enumerate() {
             let chunk = &self.buffer[offset * self.stride..(offset + 1) * self.stride];
             let fe = &chunk[self.max_n..2 * self.max_n];
             let ke = &chunk[2 * self.max_n..];
             let n = me.coords.len();
-            for (a, ca) in me.coords.iter().enumerate() {
-                let ua = unknown_of[*ca];
+            unknowns.clear();
+            unknowns.extend(me.coords.iter().map(|c| unknown_of[*c]));
+            if !unknowns.iter().any(|u| rows.contains(u)) {
+                continue;
+            }
+            unknown_runs(&unknowns, &mut runs);
+            // The row of the identical-row run the positions were found in.
+            let mut positions_of = usize::MAX;
+            for (a, &ua) in unknowns.iter().enumerate() {
                 if !rows.contains(&ua) {
                     continue;
                 }
                 part.r[ua - part.first] += fe[a];
-                let (Some(k), Some(pattern)) = (part.k.as_deref_mut(), pattern) else {
+                let (Some(k), Some(sp)) = (part.k.as_deref_mut(), pattern) else {
                     continue;
                 };
-                let base = pattern.row_ptr[ua];
-                let row = &pattern.col_idx[base..pattern.row_ptr[ua + 1]];
-                let k_row = &mut k[base - part.k_offset..];
-                // A node's coordinates are consecutive unknowns, so the entry after the
-                // previous one is usually the next: tried before a binary search.
-                let mut next = 0;
-                for (b, cb) in me.coords.iter().enumerate() {
-                    let ub = unknown_of[*cb];
-                    if ub == usize::MAX {
-                        continue;
-                    }
+                let p = &sp.pattern;
+                let first = sp.run_start[ua];
+                if first != positions_of {
+                    let row = &p.col_idx[p.row_ptr[first]..p.row_ptr[first + 1]];
+                    positions.clear();
                     // The pattern contains every pair of the element's unknowns.
-                    let pos = if row.get(next) == Some(&ub) {
-                        next
-                    } else {
-                        row.binary_search(&ub).unwrap_or_else(|_| unreachable!())
-                    };
-                    k_row[pos] += ke[a * n + b];
-                    next = pos + 1;
+                    positions.extend(
+                        runs.iter()
+                            .map(|&(_, _, u0)| row.binary_search(&u0).unwrap_or_else(|_| unreachable!())),
+                    );
+                    positions_of = first;
+                }
+                let k_row = &mut k[p.row_ptr[ua] - part.k_offset..p.row_ptr[ua + 1] - part.k_offset];
+                let ke_row = &ke[a * n..(a + 1) * n];
+                for (&(b0, len, _), &pos) in runs.iter().zip(&positions) {
+                    for (kv, &x) in k_row[pos..pos + len].iter_mut().zip(&ke_row[b0..b0 + len]) {
+                        *kv += x;
+                    }
                 }
             }
         }
@@ -818,6 +875,26 @@ impl Batch<'_> {
 }
 
 impl Model {
+    /// The tangent's pattern with its runs of identical rows, built on first use.
+    fn scatter_pattern(&self) -> &ScatterPattern {
+        self.pattern.get_or_init(|| {
+            let cliques: Vec<&[usize]> = self
+                .elements
+                .iter()
+                .map(|me| me.coords.as_slice())
+                .chain(self.loads.iter().map(|l| l.coords.as_slice()))
+                .collect();
+            let pattern = build_pattern(
+                &cliques,
+                &self.unknown_of,
+                &self.coord_of_unknown,
+                self.q_ref.len(),
+            );
+            let run_start = identical_row_runs(&pattern);
+            ScatterPattern { pattern, run_start }
+        })
+    }
+
     /// Number of nodes.
     pub fn n_nodes(&self) -> usize {
         self.nodes.len()
@@ -1060,7 +1137,8 @@ impl Model {
             k.par_chunks_mut(1 << 15).for_each(|c| c.fill(0.0));
         }
         let want_k = k_values.is_some();
-        let pattern = want_k.then(|| self.pattern());
+        let scatter_pattern = want_k.then(|| self.scatter_pattern());
+        let pattern = scatter_pattern.map(|sp| &sp.pattern);
         let mut timings = AssemblyTimings::default();
         let threads = rayon::current_num_threads().max(1) as f64;
         // One buffer for a whole batch, reused: per element its coordinates, forces and
@@ -1113,7 +1191,7 @@ impl Model {
             parts
                 .par_iter_mut()
                 .filter(|part| part.first >= band.start && part.first + part.r.len() <= band.end)
-                .for_each(|part| batch.scatter(part, &self.unknown_of, pattern));
+                .for_each(|part| batch.scatter(part, &self.unknown_of, scatter_pattern));
             timings.element_seconds += batch_wall.min(element_cpu / threads).max(0.0);
             timings.scatter_seconds += t1.elapsed().as_secs_f64();
         }
@@ -1221,10 +1299,9 @@ impl Model {
     /// Approximate bytes held by the model (element data excluded), for memory reports.
     pub fn heap_bytes(&self) -> usize {
         8 * (self.q_ref.len() * 4 + self.unknown_of.len() + self.coord_of_unknown.len())
-            + self
-                .pattern
-                .get()
-                .map_or(0, |p| 8 * (p.col_idx.len() + p.row_ptr.len()))
+            + self.pattern.get().map_or(0, |p| {
+                8 * (p.pattern.col_idx.len() + p.pattern.row_ptr.len() + p.run_start.len())
+            })
             + self.elements.iter().map(|e| 8 * e.coords.len()).sum::<usize>()
     }
 }
@@ -1234,20 +1311,7 @@ impl StaticSystem for Model {
         self.coord_of_unknown.len()
     }
     fn pattern(&self) -> &SparsityPattern {
-        self.pattern.get_or_init(|| {
-            let cliques: Vec<&[usize]> = self
-                .elements
-                .iter()
-                .map(|me| me.coords.as_slice())
-                .chain(self.loads.iter().map(|l| l.coords.as_slice()))
-                .collect();
-            build_pattern(
-                &cliques,
-                &self.unknown_of,
-                &self.coord_of_unknown,
-                self.q_ref.len(),
-            )
-        })
+        &self.scatter_pattern().pattern
     }
     fn initial_unknowns(&self) -> Vec<f64> {
         if self.vector_frames.is_empty() {

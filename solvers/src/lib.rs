@@ -102,10 +102,10 @@ pub use linear_static::{
 };
 pub use newton::{
     convergence_orders, convergence_ratios, solve_static, solve_static_controlled, solve_static_with_solver,
-    solve_static_with_solver_controlled, ConvergenceCriterion, ConvergenceSummary, FactorizationReuseOptions,
-    IterationRecord, LineSearchMethod, LineSearchOptions, LoadSteppingOptions, NewtonOptions, Progress,
-    ProgressEvent, RoundOffPolicy, SolveControl, SolveError, SolveErrorKind, SolveReport, SolveWarning,
-    StaticSolution, StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
+    solve_static_with_solver_controlled, ConvergedCheck, ConvergenceCriterion, ConvergenceSummary,
+    FactorizationReuseOptions, IterationRecord, LineSearchMethod, LineSearchOptions, LoadSteppingOptions,
+    NewtonOptions, Progress, ProgressEvent, RoundOffPolicy, SolveControl, SolveError, SolveErrorKind,
+    SolveReport, SolveWarning, StaticSolution, StepRecord, Timings, WarningKind, ROUND_OFF_ACCEPT_LIMIT,
 };
 pub use ordering::FillOrdering;
 pub use path::{solve_load_levels, LevelState, LevelsError, LoadSegment};

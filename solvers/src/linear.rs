@@ -167,6 +167,10 @@ pub struct LinearSolverStats {
     /// Tries with the held factorization that did not contract fast enough and ended with
     /// a factorization of the new tangent.
     pub held_factorization_declined: usize,
+    /// Corrections `P⁻¹ b` with the held factorization alone, without refinement
+    /// ([`SparseSymmetricSolver::held_correction`]: the convergence checks of
+    /// [`crate::newton::NewtonOptions::converged_check`]).
+    pub held_checks: usize,
     /// Seconds in symbolic analyses.
     pub symbolic_seconds: f64,
     /// Seconds in numeric factorizations (including pivot checks).
@@ -340,6 +344,10 @@ pub struct SparseSymmetricSolver {
     /// Whether the active factorization is of the loaded values (false after
     /// [`Self::solve_new_tangent`] solved with the factorization of an earlier tangent).
     factor_is_current: bool,
+    /// The estimated contraction `q ≈ ρ(I − P⁻¹ K)` of the held factorization `P` for the
+    /// loaded matrix `K`: 0 when `P` is `K`'s own, the estimate of the refinement that last
+    /// solved `K` with an earlier `P`, `None` when unknown (values loaded since).
+    held_contraction: Option<f64>,
     collapsed: Option<CollapsedPivot>,
     negative_pivots: Option<usize>,
     /// Unknowns whose `LDLᵀ` pivot collapsed in the last factorization (at most
@@ -513,6 +521,7 @@ impl SparseSymmetricSolver {
             matrix_norm: 0.0,
             active: Active::None,
             factor_is_current: false,
+            held_contraction: None,
             collapsed: None,
             negative_pivots: None,
             collapsed_unknowns: Vec::new(),
@@ -759,6 +768,7 @@ impl SparseSymmetricSolver {
             .for_each(|(to, from)| to.copy_from_slice(from));
         self.update_norms();
         self.factor_is_current = false;
+        self.held_contraction = None;
         Ok(())
     }
 
@@ -770,6 +780,7 @@ impl SparseSymmetricSolver {
         self.collapsed_unknowns.clear();
         let result = self.factorize_method();
         self.factor_is_current = self.active != Active::None;
+        self.held_contraction = self.factor_is_current.then_some(0.0);
         result
     }
 
@@ -1145,10 +1156,9 @@ impl SparseSymmetricSolver {
         Ok(())
     }
 
-    /// Solves `K x = b` with the current factorization; `x` is overwritten. The solution
-    /// is checked (finite, backward error, condition estimate). In [`LinearMethod::Auto`],
-    /// an inaccurate `LDLᵀ` solution triggers a re-factorization with `LU`.
-    pub fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<(), LinearSolverError> {
+    /// The right-hand side and the solution have the solver's dimension, and the
+    /// right-hand side is finite.
+    fn check_right_hand_side(&self, b: &[f64], x: &[f64]) -> Result<(), LinearSolverError> {
         for (what, len) in [("right-hand side", b.len()), ("solution", x.len())] {
             if len != self.n {
                 return Err(LinearSolverError::DimensionMismatch {
@@ -1163,6 +1173,14 @@ impl SparseSymmetricSolver {
                 "right-hand side entry {i} is not finite"
             )));
         }
+        Ok(())
+    }
+
+    /// Solves `K x = b` with the current factorization; `x` is overwritten. The solution
+    /// is checked (finite, backward error, condition estimate). In [`LinearMethod::Auto`],
+    /// an inaccurate `LDLᵀ` solution triggers a re-factorization with `LU`.
+    pub fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<(), LinearSolverError> {
+        self.check_right_hand_side(b, x)?;
         if self.active != Active::None && !self.factor_is_current {
             // The held factorization is of an earlier tangent: the loaded one is
             // factorized first, so a solve is always with the matrix it is checked against.

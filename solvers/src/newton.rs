@@ -31,6 +31,29 @@ pub enum ConvergenceCriterion {
     Either,
 }
 
+/// How the increment test is made at an iterate that follows a very small correction
+/// ([`NewtonOptions::converged_check`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConvergedCheck {
+    /// With the held factorization `P` and the residual alone (default). Once a
+    /// correction's relative increment is at most `0.1 √increment_tolerance` (Newton's
+    /// quadratic convergence then puts the next one far below the tolerance), the next
+    /// iterate's increment test uses the held factorization's correction `P⁻¹ r` instead
+    /// of assembling and solving the tangent there. With `q` the contraction estimated when
+    /// `P` last solved the previous tangent (0 when it is that tangent's own
+    /// factorization), the Newton correction obeys `‖K⁻¹ r‖ ≤ ‖P⁻¹ r‖ / (1 − q)` up to the
+    /// change of the tangent over the last correction, and the test passes when that bound
+    /// is at most **half** the tolerance (the half covers that change). Otherwise the
+    /// iteration is made in full at the same state, so the iterates, and the returned
+    /// state, are those of [`ConvergedCheck::Tangent`]. The step's negative pivots are
+    /// then those of `P`, whose inertia is the previous tangent's.
+    #[default]
+    HeldFactorization,
+    /// With the tangent assembled and solved at the iterate, as at every other one.
+    Tangent,
+}
+
 /// How a line search judges a trial step `u + α Δu`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -246,6 +269,10 @@ pub struct NewtonOptions {
     pub linear: LinearSolverOptions,
     /// Newton corrections with the previous iteration's factorization near convergence.
     pub factorization_reuse: FactorizationReuseOptions,
+    /// The increment test after a very small correction: with the held factorization and
+    /// the residual alone, or with a new tangent ([`ConvergedCheck`]; default
+    /// `held_factorization`).
+    pub converged_check: ConvergedCheck,
 }
 
 impl Default for NewtonOptions {
@@ -263,6 +290,7 @@ impl Default for NewtonOptions {
             stepping: LoadSteppingOptions::default(),
             linear: LinearSolverOptions::default(),
             factorization_reuse: FactorizationReuseOptions::default(),
+            converged_check: ConvergedCheck::HeldFactorization,
         }
     }
 }
@@ -408,6 +436,11 @@ pub struct IterationRecord {
     /// ([`FactorizationReuseOptions`]) instead of a factorization of this tangent.
     #[serde(default)]
     pub held_factorization: bool,
+    /// Whether the iteration was the convergence check with the held factorization
+    /// ([`NewtonOptions::converged_check`]): no tangent assembled at `u_k`,
+    /// `increment_norm` is `‖P⁻¹ r‖₂` and `relative_increment` the bound of the test.
+    #[serde(default)]
+    pub held_check: bool,
     /// Time split of the iteration.
     pub seconds: Timings,
 }
@@ -797,7 +830,32 @@ struct StepOutcome {
     residual_met: bool,
     /// Whether the last factorization is at the returned state.
     factorized: bool,
+    /// Whether the step ended with the convergence check with the held factorization: the
+    /// solver holds the previous iterate's tangent, and its negative pivots are known.
+    held_check: bool,
 }
+
+/// The residual test at an iterate (see [`NewtonOptions::residual_tolerance`]).
+struct ResidualTest {
+    /// `‖W r‖₂`.
+    wr: f64,
+    /// The load scale `s(λ)`.
+    scale: f64,
+    /// `residual_tolerance · s(λ)`.
+    tol_w: f64,
+    /// `‖W r‖₂ / s(λ)`.
+    rel_r: f64,
+    /// The round-off floor of `‖W r‖₂` and its relative value.
+    floor: f64,
+    rel_floor: f64,
+    /// Whether the test holds.
+    res_ok: bool,
+}
+
+/// Below this multiple of `√increment_tolerance` of the previous correction's relative
+/// increment, the convergence check with the held factorization is tried
+/// ([`NewtonOptions::converged_check`]).
+const HELD_CHECK_FACTOR: f64 = 0.1;
 
 /// The fixed scales of the convergence tests of one solve.
 #[derive(Default)]
@@ -860,6 +918,10 @@ struct Ctx<'a, 'o> {
     /// ([`StaticSystem::tangent_depends_on_load_factor`] is false): the next step's first
     /// iteration then reuses it.
     start_factorized: bool,
+    /// Whether the last step ended with the convergence check with the held factorization
+    /// (valid at any load factor, as for `start_factorized`): the next step's first
+    /// tangent is then close to the held factorization's, which is tried on it.
+    start_near_factorized: bool,
     /// First iterations of a step solved with the previous step's last factorization.
     reused_factorizations: usize,
     /// Collapsed pivots of the first factorization that fell back to `LU`.
@@ -914,6 +976,120 @@ impl Ctx<'_, '_> {
         s.sqrt()
     }
 
+    /// The residual test of the residual in `ws.r` at `u` (weights from the first tangent,
+    /// taken now if this is it).
+    fn residual_test(&mut self, u: &[f64], lambda: f64) -> ResidualTest {
+        let opt = self.options;
+        if self.scales.w.is_empty() {
+            self.init_weights();
+        }
+        let wr = wnorm(&self.ws.r, &self.scales.w);
+        let mut scale = lambda.abs() * self.scales.f_ext_w + self.scales.f0_w;
+        if scale.is_nan() || scale <= 0.0 {
+            scale = self.internal_scale(u);
+        }
+        let tol_w = opt.residual_tolerance * scale;
+        let floor = self.round_off_floor(u);
+        let res_ok = wr <= tol_w
+            || (opt.absolute_residual_tolerance > 0.0 && norm(&self.ws.r) <= opt.absolute_residual_tolerance);
+        ResidualTest {
+            wr,
+            scale,
+            tol_w,
+            rel_r: relative(wr, scale),
+            floor,
+            rel_floor: relative(floor, scale),
+            res_ok,
+        }
+    }
+
+    /// `(‖W⁻¹ Δu‖₂, ‖W⁻¹ (u − u_ref)‖₂)` of the correction in `ws.du` at `u`: the two
+    /// sides of the increment test.
+    fn increment_norms(&self, u: &[f64]) -> (f64, f64) {
+        let w = &self.scales.w;
+        let disp_w = u
+            .iter()
+            .zip(&self.u_ref)
+            .zip(w)
+            .map(|((a, b), s)| ((a - b) / s) * ((a - b) / s))
+            .sum::<f64>()
+            .sqrt();
+        (wnorm_inv(&self.ws.du, w), disp_w)
+    }
+
+    /// The convergence check with the held factorization at `u`
+    /// ([`NewtonOptions::converged_check`]): the residual alone is assembled
+    /// and the increment test applied to `P⁻¹ r` with half the tolerance. `Some` with the
+    /// step's outcome when both tests hold; `None` when they do not (or the held
+    /// factorization cannot tell), and the iteration is then done in full. Its time is
+    /// added to `it`.
+    fn held_check(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        it: &mut IterationRecord,
+    ) -> Result<Option<StepOutcome>, StepFailure> {
+        let opt = self.options;
+        let t = Instant::now();
+        let assembled = self.system.residual(u, lambda, &mut self.ws.r);
+        it.seconds.element += t.elapsed().as_secs_f64();
+        if let Err(e) = assembled {
+            return Err(StepFailure {
+                kind: SolveErrorKind::Element(e.message),
+                fatal: false,
+                unknowns: Vec::new(),
+            });
+        }
+        let rnorm = norm(&self.ws.r);
+        if !rnorm.is_finite() {
+            // The full iteration reports it.
+            return Ok(None);
+        }
+        let test = self.residual_test(u, lambda);
+        if !test.res_ok && opt.convergence != ConvergenceCriterion::Increment {
+            return Ok(None);
+        }
+        let t_lin = Instant::now();
+        for (n, r) in self.ws.neg_r.iter_mut().zip(&self.ws.r) {
+            *n = -r;
+        }
+        let contraction = self.solver.held_correction(&self.ws.neg_r, &mut self.ws.du);
+        it.seconds.linear += t_lin.elapsed().as_secs_f64();
+        let Ok(Some(q)) = contraction else {
+            return Ok(None);
+        };
+        if q >= 0.5 {
+            return Ok(None);
+        }
+        let (dnorm_w, disp_w) = self.increment_norms(u);
+        let bound_w = dnorm_w / (1.0 - q);
+        let dnorm = norm(&self.ws.du);
+        let inc_ok = bound_w <= 0.5 * opt.increment_tolerance * disp_w
+            || (opt.absolute_increment_tolerance > 0.0
+                && dnorm / (1.0 - q) <= 0.5 * opt.absolute_increment_tolerance);
+        if !inc_ok {
+            return Ok(None);
+        }
+        let rel_inc = relative(bound_w, disp_w);
+        it.residual_norm = rnorm;
+        it.relative_residual = test.rel_r;
+        it.increment_norm = dnorm;
+        it.relative_increment = rel_inc;
+        it.held_check = true;
+        Ok(Some(StepOutcome {
+            iterations: it.iteration,
+            residual_norm: rnorm,
+            relative_residual: test.rel_r,
+            relative_increment: rel_inc,
+            load_scale: test.scale,
+            relative_floor: test.rel_floor,
+            round_off_limited: false,
+            residual_met: test.res_ok,
+            factorized: false,
+            held_check: true,
+        }))
+    }
+
     /// Round-off floor of `‖W r‖₂`: the internal forces are computed from the absolute
     /// coordinates, so each equation carries an error of about `ε Σⱼ |Kᵢⱼ| |uⱼ|`.
     fn round_off_floor(&self, u: &[f64]) -> f64 {
@@ -951,6 +1127,11 @@ impl Ctx<'_, '_> {
         // was declined, so a step whose tangent keeps changing does not pay for many tries).
         let mut rel_inc_prev = f64::INFINITY;
         let mut held_below = opt.factorization_reuse.below_increment;
+        // Converged checks with the held factorization that failed in this step: tried at
+        // most twice (a residual still above its tolerance after a tiny correction usually
+        // meets it one iteration later; one that stagnates at round-off would fail each
+        // time, and each try costs a residual assembly).
+        let mut held_check_failures = 0;
         let fail = |kind: SolveErrorKind| StepFailure {
             kind,
             fatal: false,
@@ -975,8 +1156,30 @@ impl Ctx<'_, '_> {
                 relative_increment: 0.0,
                 line_search_factor: 0.0,
                 held_factorization: false,
+                held_check: false,
                 seconds: Timings::default(),
             };
+            let held = &opt.factorization_reuse;
+            // Converged by the check with the held factorization, without a new tangent.
+            if k > 0
+                && held_check_failures < 2
+                && opt.converged_check == ConvergedCheck::HeldFactorization
+                && matches!(
+                    opt.convergence,
+                    ConvergenceCriterion::Both | ConvergenceCriterion::Increment
+                )
+                && rel_inc_prev <= HELD_CHECK_FACTOR * opt.increment_tolerance.sqrt()
+            {
+                if let Some(out) = self.held_check(u, lambda, &mut it)? {
+                    record.negative_pivots = self.solver.negative_pivots();
+                    it.seconds.total = t_iter.elapsed().as_secs_f64();
+                    record.seconds.add(&it.seconds);
+                    record.records.push(it.clone());
+                    self.progress_iteration(step, k, lambda, out.residual_norm);
+                    return Ok(out);
+                }
+                held_check_failures += 1;
+            }
             // The first iteration of a step that starts from a converged state whose tangent
             // is still factorized and does not depend on λ needs only the residual: its
             // tangent, and so its factorization, are the previous step's last ones.
@@ -998,8 +1201,8 @@ impl Ctx<'_, '_> {
                     return Err(fail(SolveErrorKind::Element(e.message)));
                 }
             };
-            it.seconds.element = timings.element_seconds;
-            it.seconds.scatter = timings.scatter_seconds;
+            it.seconds.element += timings.element_seconds;
+            it.seconds.scatter += timings.scatter_seconds;
             let rnorm = norm(&self.ws.r);
             it.residual_norm = rnorm;
             let finish = |it: &mut IterationRecord, record: &mut StepRecord| {
@@ -1013,21 +1216,16 @@ impl Ctx<'_, '_> {
                     "residual norm at iteration {k} of the step to λ = {lambda}"
                 ))));
             }
-            if self.scales.w.is_empty() {
-                self.init_weights();
-            }
-            let wr = wnorm(&self.ws.r, &self.scales.w);
-            let mut scale = lambda.abs() * self.scales.f_ext_w + self.scales.f0_w;
-            if scale.is_nan() || scale <= 0.0 {
-                scale = self.internal_scale(u);
-            }
-            let tol_w = opt.residual_tolerance * scale;
-            let rel_r = relative(wr, scale);
+            let ResidualTest {
+                wr,
+                scale,
+                tol_w,
+                rel_r,
+                floor,
+                rel_floor,
+                res_ok,
+            } = self.residual_test(u, lambda);
             it.relative_residual = rel_r;
-            let floor = self.round_off_floor(u);
-            let rel_floor = relative(floor, scale);
-            let res_ok = wr <= tol_w
-                || (opt.absolute_residual_tolerance > 0.0 && rnorm <= opt.absolute_residual_tolerance);
             let outcome = |iterations: usize, rel_inc: f64, limited: bool, factorized: bool| StepOutcome {
                 iterations,
                 residual_norm: rnorm,
@@ -1038,6 +1236,7 @@ impl Ctx<'_, '_> {
                 round_off_limited: limited,
                 residual_met: res_ok,
                 factorized,
+                held_check: false,
             };
             if opt.convergence == ConvergenceCriterion::Residual && res_ok {
                 finish(&mut it, record);
@@ -1059,9 +1258,11 @@ impl Ctx<'_, '_> {
             }
             // Near convergence the previous iteration's factorization preconditions the
             // exact-tangent correction ([`FactorizationReuseOptions`]).
-            let held = &opt.factorization_reuse;
             let tolerance = held.tolerance();
-            let try_held = !reuse && k > 0 && held.enabled && rel_inc_prev <= held_below;
+            // At a step's start after a check with the held factorization, the tangent
+            // is the checked state's, close to the held factorization's.
+            let near = k == 0 && std::mem::take(&mut self.start_near_factorized);
+            let try_held = !reuse && held.enabled && ((k > 0 && rel_inc_prev <= held_below) || near);
             let first = !reuse && !try_held && std::mem::replace(&mut self.first_factorization, false);
             let lin = if reuse {
                 // The solver holds the converged state's tangent; its factorization is that
@@ -1125,14 +1326,7 @@ impl Ctx<'_, '_> {
                 ))));
             }
             let w = &self.scales.w;
-            let dnorm_w = wnorm_inv(&self.ws.du, w);
-            let disp_w = u
-                .iter()
-                .zip(&self.u_ref)
-                .zip(w)
-                .map(|((a, b), s)| ((a - b) / s) * ((a - b) / s))
-                .sum::<f64>()
-                .sqrt();
+            let (dnorm_w, disp_w) = self.increment_norms(u);
             let rel_inc = relative(dnorm_w, disp_w);
             it.relative_increment = rel_inc;
             rel_inc_prev = rel_inc;
@@ -1459,6 +1653,7 @@ pub fn solve_static_with_solver_controlled(
         },
         first_factorization: true,
         start_factorized: false,
+        start_near_factorized: false,
         reused_factorizations: 0,
         lu_fallback_unknowns: Vec::new(),
         reference_collapsed: Vec::new(),
@@ -1620,6 +1815,7 @@ pub fn solve_static_with_solver_controlled(
                 // The last factorization (if the step ended with one) is the tangent's at the
                 // returned state.
                 ctx.start_factorized = out.factorized && !system.tangent_depends_on_load_factor();
+                ctx.start_near_factorized = out.held_check && !system.tangent_depends_on_load_factor();
                 ctx.converged_lambda = lambda;
                 last = Some(out);
                 ctx.notify(Progress {
@@ -1633,7 +1829,7 @@ pub fn solve_static_with_solver_controlled(
                 attempt += 1;
                 if lambda >= 1.0 {
                     let mut negative = report.steps.last().and_then(|s| s.negative_pivots);
-                    if !out.factorized {
+                    if !out.factorized && !out.held_check {
                         // The residual test ended the step before a factorization at the
                         // returned state: factorize once for its stability.
                         negative = ctx

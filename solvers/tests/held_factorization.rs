@@ -178,3 +178,57 @@ fn a_non_finite_new_tangent_is_an_error() {
         .unwrap_err();
     assert!(err.to_string().contains("non-finite tangent entry"), "{err}");
 }
+
+/// The held factorization's correction alone (`held_correction`, the converged check of
+/// `NewtonOptions::converged_check`): `P⁻¹ b` and the contraction `q` that bounds its distance
+/// from `K⁻¹ b`, against dense solves. `q` is 0 for the matrix's own factorization, the
+/// refinement's estimate after a solve with an earlier one; `P⁻¹ b` is then within
+/// `q / (1 − q)` of the new matrix's solution (checked with a factor 2 for the estimate).
+#[test]
+fn held_correction_reports_its_contraction() {
+    let k0 = grid(16, 0.0);
+    let k1 = perturbed(&k0, 1e-3);
+    let n = k0.pattern.n;
+    let mut solver = SparseSymmetricSolver::new(&k0.pattern, LinearSolverOptions::default()).unwrap();
+    let mut x = vec![0.0; n];
+    assert!(
+        solver.held_correction(&k0.f, &mut x).is_err(),
+        "nothing is factorized yet"
+    );
+    solver.factorize(&k0.values).unwrap();
+    let q = solver.held_correction(&k0.f, &mut x).unwrap();
+    assert_eq!(q, Some(0.0));
+    let own = dense_solve(&k0);
+    assert!(scaled_relative_error(&k0, &x, own.as_slice()) < 1e-12);
+
+    let mut refined = vec![0.0; n];
+    let path = solver
+        .solve_new_tangent(&k1.values, &k1.f, &mut refined, Some(&TOLERANCE))
+        .unwrap();
+    assert!(matches!(path, CorrectionPath::Reused { .. }), "{path:?}");
+    let q = solver
+        .held_correction(&k1.f, &mut x)
+        .unwrap()
+        .expect("the refinement estimated it");
+    let reference = dense_solve(&k1);
+    let chord_error = scaled_relative_error(&k1, &x, reference.as_slice());
+    println!("q = {q:.2e}, P⁻¹b against K⁻¹b: {chord_error:.2e}");
+    assert!(q > 0.0 && q <= TOLERANCE.max_contraction, "{q:e}");
+    assert!(
+        chord_error <= 2.0 * q / (1.0 - q),
+        "{chord_error:e} against q = {q:e}"
+    );
+    // `P⁻¹ b` is the earlier matrix's solution, not the new one's.
+    let mut p_solution = vec![0.0; n];
+    let mut direct = SparseSymmetricSolver::new(&k0.pattern, LinearSolverOptions::default()).unwrap();
+    direct.factorize(&k0.values).unwrap();
+    direct.solve(&k1.f, &mut p_solution).unwrap();
+    assert!(scaled_relative_error(&k1, &x, &p_solution) < 1e-12);
+    assert_eq!(solver.stats().held_checks, 2);
+    assert_eq!(solver.stats().numeric_factorizations, 1);
+    // A non-finite right-hand side is named, not solved.
+    let mut bad = k1.f.clone();
+    bad[3] = f64::NAN;
+    let err = solver.held_correction(&bad, &mut x).unwrap_err();
+    assert!(err.to_string().contains("entry 3"), "{err}");
+}

@@ -3,8 +3,8 @@ mod common;
 
 use ancf_core::system::StaticSystem;
 use ancf_solvers::{
-    convergence_orders, convergence_ratios, solve_static, NewtonOptions, Progress, ProgressEvent,
-    SolveErrorKind, StaticSolution,
+    convergence_orders, convergence_ratios, solve_static, ConvergedCheck, NewtonOptions, Progress,
+    ProgressEvent, SolveErrorKind, SolveReport, StaticSolution,
 };
 use common::{LinearSystem, SpringChain, VonMisesTruss};
 
@@ -99,10 +99,14 @@ fn symbolic_analysis_reused_over_many_steps() {
     assert_eq!(rep.converged_steps, 10);
     assert_eq!(rep.linear.symbolic_analyses, 1);
     assert_eq!(rep.linear.lu_symbolic_analyses, 0);
-    // One linear solve per assembled state (corrections + the converged check per step),
-    // each with a factorization of its tangent or with the previous one's held factorization.
+    // One linear solve per state (corrections + the converged check per step), each with a
+    // factorization of its tangent, with the previous one's held factorization, or (the
+    // converged check without a new tangent) with the held factorization alone.
+    let held_checks = held_checks(rep);
+    assert!(held_checks >= 1);
+    assert!(rep.linear.held_checks >= held_checks);
     assert_eq!(
-        rep.linear.numeric_factorizations + rep.linear.held_factorization_solves,
+        rep.linear.numeric_factorizations + rep.linear.held_factorization_solves + held_checks,
         rep.total_iterations + rep.converged_steps
     );
     println!(
@@ -112,6 +116,16 @@ fn symbolic_analysis_reused_over_many_steps() {
         rep.linear.numeric_factorizations,
         rep.linear.symbolic_analyses
     );
+}
+
+/// Iterations that were the converged check with the held factorization, without a new
+/// tangent (`NewtonOptions::converged_check`).
+fn held_checks(report: &SolveReport) -> usize {
+    report
+        .steps
+        .iter()
+        .map(|s| s.records.iter().filter(|r| r.held_check).count())
+        .sum()
 }
 
 /// Solves `chain` as it is (a tangent claimed to depend on λ) and claiming its dead load.
@@ -135,6 +149,9 @@ fn converged_factorization_is_reused_by_the_next_step() {
     // Every factorization of the tangent it solves with: the reuse across steps alone, whose
     // iterates are bit-identical (`held_factorization_keeps_the_newton_iterates` below).
     opt.factorization_reuse.enabled = false;
+    // The converged check with a new tangent, whose factorization the next step reuses (the
+    // check with the held factorization assembles none: then the next step assembles it).
+    opt.converged_check = ConvergedCheck::Tangent;
     opt.stepping.initial_steps = 10;
     opt.stepping.adaptive = false;
     let (fresh, reused) = with_and_without_reuse(&chain, &opt);
@@ -415,6 +432,7 @@ fn held_factorization_keeps_the_newton_iterates() {
     let chain = SpringChain::new(300, true, 1.0, 1.5);
     let mut off = NewtonOptions::default();
     off.factorization_reuse.enabled = false;
+    off.converged_check = ConvergedCheck::Tangent;
     let on = NewtonOptions::default();
     let a = solve_static(&chain, &off, None).expect("converges");
     let b = solve_static(&chain, &on, None).expect("converges");
@@ -422,9 +440,11 @@ fn held_factorization_keeps_the_newton_iterates() {
     let held = rb.linear.held_factorization_solves;
     assert!(held >= 1, "{:#?}", rb.linear);
     assert_eq!(ra.linear.held_factorization_solves, 0);
+    // Each held-factorization correction saves a factorization, and so does each converged
+    // check without a new tangent.
     assert_eq!(
         rb.linear.numeric_factorizations,
-        ra.linear.numeric_factorizations - held
+        ra.linear.numeric_factorizations - held - held_checks(rb)
     );
     let flagged: usize = rb
         .steps
@@ -487,5 +507,58 @@ fn factorization_reuse_options_are_checked() {
         set(&mut o);
         let message = o.validate().unwrap_err();
         assert!(message.contains(name), "{name}: {message}");
+    }
+}
+
+/// The converged check without a new tangent (`NewtonOptions::converged_check`)
+/// ends each step at the same iterate as the check with the assembled tangent, so the
+/// solution is bit-identical; it only saves that tangent's assembly and solve. Its bound
+/// `‖P⁻¹ r‖ / (1 − q)` is the exact-tangent correction of the full check up to the change
+/// of the tangent over the last correction. In the single step the check is tried one
+/// iteration early too, where the residual test does not hold yet: that iteration is then
+/// made in full, and the iterates are still the same.
+#[test]
+fn converged_check_with_the_held_factorization_returns_the_same_state() {
+    let chain = SpringChain::new(300, true, 1.0, 1.5);
+    for steps in [1, 4] {
+        let mut full = NewtonOptions::default();
+        full.stepping.initial_steps = steps;
+        full.stepping.adaptive = false;
+        full.converged_check = ConvergedCheck::Tangent;
+        let mut checked = full.clone();
+        checked.converged_check = ConvergedCheck::HeldFactorization;
+        let a = solve_static(&chain, &full, None).expect("converges");
+        let b = solve_static(&chain, &checked, None).expect("converges");
+        assert_eq!(a.unknowns, b.unknowns, "{steps} step(s)");
+        assert_eq!(held_checks(&a.report), 0);
+        assert_eq!(held_checks(&b.report), steps, "one check per step");
+        assert_eq!(b.report.linear.held_checks, steps);
+        for (x, y) in a.report.steps.iter().zip(&b.report.steps) {
+            assert_eq!(x.iterations, y.iterations);
+            assert_eq!(x.negative_pivots, y.negative_pivots);
+            let (last_a, last_b) = (x.records.last().unwrap(), y.records.last().unwrap());
+            assert!(last_b.held_check && !last_a.held_check);
+            assert_eq!(last_a.residual_norm, last_b.residual_norm);
+            // The check's bound against the exact-tangent correction of the full check.
+            let (exact, bound) = (last_a.relative_increment, last_b.relative_increment);
+            println!(
+                "{steps} step(s), step {}: correction {exact:.3e}, bound {bound:.3e}",
+                x.step
+            );
+            // The bound holds up to the change of the tangent over the last correction
+            // (relative increment at most 0.1 √1e-8 = 1e-5, times the chain's nonlinearity):
+            // here within 2e-4 of the exact correction, checked to 1e-2 where the correction
+            // is above round-off (1e-12 relative; the single step's is 4e-17, rounding
+            // noise); the half tolerance of the check covers a factor 2, so the full check
+            // passes whenever it does.
+            if exact > 1e-12 {
+                assert!((bound / exact - 1.0).abs() < 1e-2, "{bound:e} vs {exact:e}");
+            }
+            assert!(bound <= 0.5 * full.increment_tolerance);
+            assert!(exact <= full.increment_tolerance);
+        }
+        // The check saves one linear solve with a new tangent per step.
+        let solves = |r: &SolveReport| r.linear.numeric_factorizations + r.linear.held_factorization_solves;
+        assert_eq!(solves(&a.report), solves(&b.report) + steps);
     }
 }

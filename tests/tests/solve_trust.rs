@@ -83,6 +83,52 @@ fn assert_unit_invariant(name: &str, si_edits: &[(&str, &str)], mm_edits: &[(&st
     assert!(worst <= 1e-8, "{name}: mm differs from SI × 1e3 by {worst:e}");
     // The same iterations: the tests see the same (weighted, relative) numbers.
     assert_eq!(r_si.newton_iterations, r_mm.newton_iterations, "{name}");
+    // The converged check with the held factorization (the default) passes at the state the
+    // check with a new tangent passes at, in either unit system: the same displacements, bit
+    // for bit, and the same iterations. With the scenes' increment tolerance (1e-9) their
+    // last correction (6e-10 on B1) is the one that meets it, so no check is tried; at 1e-11
+    // the state after it is checked (at 1e-12 B1's correction is at round-off, 1.1e-12).
+    for (edits, unit) in [(si_edits, "SI"), (&all[..], "mm")] {
+        let tight = ("increment_tolerance = 1e-9", "increment_tolerance = 1e-11");
+        let held: Vec<(&str, &str)> = edits.iter().copied().chain([tight]).collect();
+        let tangent: Vec<(&str, &str)> = held
+            .iter()
+            .copied()
+            .chain([(
+                "[analysis.newton]\n",
+                "[analysis.newton]\nconverged_check = \"tangent\"\n",
+            )])
+            .collect();
+        let (u_held, r_held) = solve_field(&scene_with(name, &held));
+        let (u_tangent, r_tangent) = solve_field(&scene_with(name, &tangent));
+        for r in [&r_held, &r_tangent] {
+            assert!(r.converged, "{name} {unit}: {:?}", r.error);
+        }
+        let checks = |r: &ancf::run::RunResult| {
+            r.newton
+                .steps
+                .iter()
+                .flat_map(|s| &s.records)
+                .filter(|it| it.held_check)
+                .count()
+        };
+        println!(
+            "{name} {unit}: {} converged checks with the held factorization, {} with a new tangent",
+            checks(&r_held),
+            checks(&r_tangent)
+        );
+        assert_eq!(
+            checks(&r_held),
+            r_held.load_steps,
+            "{name} {unit}: one per load step"
+        );
+        assert_eq!(checks(&r_tangent), 0);
+        assert_eq!(
+            r_tangent.newton_iterations, r_held.newton_iterations,
+            "{name} {unit}"
+        );
+        assert!(u_tangent == u_held, "{name} {unit}: the returned states differ");
+    }
 }
 
 /// Done-when 1 of issue 11, B1: the simply supported plate in millimetres.
@@ -211,7 +257,12 @@ fn thin_cantilever_converges_in_at_most_40_load_steps() {
 #[test]
 fn dead_load_steps_reuse_the_converged_factorization() {
     use ancf_core::system::StaticSystem;
-    let dead = scene_with("strip-end-shear.toml", &[]);
+    // The converged check with a new tangent, whose factorization the next step reuses.
+    let tangent_check = (
+        "[analysis.newton]\n",
+        "[analysis.newton]\nconverged_check = \"tangent\"\n",
+    );
+    let dead = scene_with("strip-end-shear.toml", &[tangent_check]);
     let built = dead.build().unwrap_or_else(|e| panic!("{e}"));
     assert!(!built.model.tangent_depends_on_load_factor());
     let (_, r) = solve_field(&dead);
@@ -237,6 +288,44 @@ fn dead_load_steps_reuse_the_converged_factorization() {
         r.newton_iterations + 1
     );
     assert!(n.linear.held_factorization_solves > refined_first);
+    // The default check with the held factorization assembles no tangent at the converged
+    // state, so there is nothing to reuse: each later step's first correction refines with
+    // the held factorization instead, and ends within the increment tolerance (1e-10 of
+    // the displacement) of the same states (here on the same states: the check with a new
+    // tangent had refined with the same held factorization, and its next step reused that).
+    let (u_tangent, _) = solve_field(&dead);
+    let (u_held, r) = solve_field(&scene_with("strip-end-shear.toml", &[]));
+    assert!(r.converged, "{:?}", r.error);
+    let n = &r.newton;
+    assert_eq!(n.reused_factorizations, 0);
+    let checks = n
+        .steps
+        .iter()
+        .filter(|s| s.records.last().is_some_and(|it| it.held_check))
+        .count();
+    let refined_first = n
+        .steps
+        .iter()
+        .skip(1)
+        .filter(|s| s.records.first().is_some_and(|it| it.held_factorization))
+        .count();
+    println!(
+        "{} steps: {checks} end with the check with the held factorization, {refined_first} start \
+         with a refined correction",
+        r.load_steps
+    );
+    assert_eq!(checks, r.load_steps);
+    assert_eq!(refined_first, r.load_steps - 1);
+    let scale = u_tangent.iter().fold(0.0_f64, |m, (d, _)| m.max(d.abs()));
+    let worst = u_tangent
+        .iter()
+        .zip(&u_held)
+        .fold(0.0_f64, |m, ((a, _), (b, _))| m.max((a - b).abs()));
+    println!(
+        "largest difference {:.2e} of the largest displacement",
+        worst / scale
+    );
+    assert!(worst <= 1e-9 * scale, "{worst:e} against {scale:e}");
     let moment = scene_with("strip-end-moment.toml", &[("nx = 16", "nx = 4")]);
     let built = moment.build().unwrap_or_else(|e| panic!("{e}"));
     assert!(built.model.tangent_depends_on_load_factor());

@@ -115,17 +115,7 @@ impl SparseSymmetricSolver {
                 CorrectionPath::Current
             });
         };
-        if b.len() != self.n || x.len() != self.n {
-            return Err(LinearSolverError::DimensionMismatch {
-                what: if b.len() != self.n {
-                    "right-hand side"
-                } else {
-                    "solution"
-                },
-                expected: self.n,
-                found: if b.len() != self.n { b.len() } else { x.len() },
-            });
-        }
+        self.check_right_hand_side(b, x)?;
         let start = Instant::now();
         let reused = self.refine_with_held_factorization(b, x, tolerance)?;
         self.stats.solve_seconds += start.elapsed().as_secs_f64();
@@ -143,6 +133,24 @@ impl SparseSymmetricSolver {
                 Ok(CorrectionPath::Factorized)
             }
         }
+    }
+
+    /// The held factorization's correction `x = P⁻¹ b` alone, without refinement and
+    /// without factorizing the loaded matrix `K` when `P` is an earlier tangent's, and the
+    /// estimated contraction `q ≈ ρ(I − P⁻¹ K)` that bounds its distance from `K⁻¹ b`:
+    /// `‖K⁻¹ b‖ ≤ ‖P⁻¹ b‖ / (1 − q)` (from `K⁻¹ = (I − E)⁻¹ P⁻¹`, `E = I − P⁻¹ K`). `q` is 0
+    /// when `P` is `K`'s own factorization, the estimate of the refinement that last solved
+    /// `K` with `P` otherwise, and `None` when unknown (then `x` is `P⁻¹ b` all the same).
+    /// An error when no factorization is held or `b` is not finite.
+    pub fn held_correction(&mut self, b: &[f64], x: &mut [f64]) -> Result<Option<f64>, LinearSolverError> {
+        self.check_right_hand_side(b, x)?;
+        let start = Instant::now();
+        x.copy_from_slice(b);
+        let applied = self.apply(x);
+        self.stats.solve_seconds += start.elapsed().as_secs_f64();
+        applied?;
+        self.stats.held_checks += 1;
+        Ok(self.held_contraction)
     }
 
     /// The preconditioned Richardson iteration of the [module docs](self): `Some(number of
@@ -196,6 +204,7 @@ impl SparseSymmetricSolver {
                 if eta.is_nan() || eta > self.options.backward_error_tolerance {
                     return Ok(None);
                 }
+                self.held_contraction = Some(q);
                 return Ok(Some(j + 1));
             }
         }
