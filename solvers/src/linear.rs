@@ -362,6 +362,16 @@ const ROWS_PER_TASK: usize = 4096;
 /// Entries per rayon task in the entry-parallel passes over the matrix values (check, copy).
 const ENTRIES_PER_TASK: usize = 1 << 15;
 
+/// `len` zeros whose memory is committed now, by all threads: a zeroed allocation of
+/// tens of megabytes (the factor's values, the tangent's) is otherwise mapped page by page
+/// at its first write, which made the first numeric factorization of a 64 × 64 plate
+/// 40 ms slower than the others. Paid once per solver, with its symbolic analysis.
+fn committed(len: usize) -> Vec<f64> {
+    let mut v = vec![0.0; len];
+    v.par_chunks_mut(ENTRIES_PER_TASK).for_each(|c| c.fill(0.0));
+    v
+}
+
 /// How many collapsed pivots [`SparseSymmetricSolver::collapsed_unknowns`] lists at most.
 pub const MAX_COLLAPSED_REPORTED: usize = 16;
 
@@ -515,7 +525,7 @@ impl SparseSymmetricSolver {
             lu_symbolic: None,
             lu: NumericLu::new(),
             lu_buffer: None,
-            values: vec![0.0; pattern.nnz()],
+            values: committed(pattern.nnz()),
             scale: vec![1.0; n],
             scaled_norm: 0.0,
             matrix_norm: 0.0,
@@ -568,7 +578,7 @@ impl SparseSymmetricSolver {
             this.ldlt_solve_buffer = Some(
                 MemBuffer::try_new(solve_req).map_err(|e| LinearSolverError::Backend(format!("{e:?}")))?,
             );
-            this.ldlt_values = vec![0.0; sym.len_val()];
+            this.ldlt_values = committed(sym.len_val());
             if this.options.numeric == NumericFactorization::TreeParallel {
                 if let SymbolicCholeskyRaw::Supernodal(s) = sym.raw() {
                     if let Some(tree) = SupernodalTree::new(s) {
