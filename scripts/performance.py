@@ -195,9 +195,10 @@ def main():
         "and one solve; the symbolic analysis (ordering and elimination tree) is done once per "
         "solve and listed apart. Element and scatter times come from `result.json`'s Newton "
         "timings, factorization and solve from its linear-solver statistics (divided by the "
-        "number of factorizations). The split is measured with `factorization_reuse` off, so "
-        "that every iteration does the same work; the whole solve with the default options, "
-        "where the last corrections reuse the previous factorization, follows it.\n"
+        "number of factorizations). The split is measured with `factorization_reuse` off and "
+        "`converged_check = \"tangent\"`, so that every iteration does the same work; the whole "
+        "solve with the default options, where the last corrections reuse the previous "
+        "factorization, follows it.\n"
     )
     for t in threads:
         L.append(f"\n## Per-iteration split, {t} thread{'s' if t > 1 else ''}\n")
