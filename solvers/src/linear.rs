@@ -325,10 +325,13 @@ pub struct SparseSymmetricSolver {
     options: LinearSolverOptions,
     par: Par,
     ldlt_symbolic: Option<SymbolicCholesky<usize>>,
-    /// The supernodal tree and the permutation (forward, inverse) for the tree-parallel
-    /// numeric factorization ([`NumericFactorization::TreeParallel`]).
-    ldlt_tree: Option<(SupernodalTree, Vec<usize>, Vec<usize>)>,
+    /// The tree-parallel numeric factorization's analysis
+    /// ([`NumericFactorization::TreeParallel`]).
+    ldlt_tree: Option<TreeLdlt>,
     ldlt_values: Vec<f64>,
+    /// The pivots of the last `LDLᵀ` factorization (the diagonal of `D`), in elimination
+    /// order.
+    ldlt_pivots: Vec<f64>,
     ldlt_factor_buffer: Option<MemBuffer>,
     ldlt_solve_buffer: Option<MemBuffer>,
     lu_symbolic: Option<SymbolicLu<usize>>,
@@ -337,6 +340,8 @@ pub struct SparseSymmetricSolver {
     /// Scratch of the `LU` factorization and solves.
     lu_buffer: Option<MemBuffer>,
     values: Vec<f64>,
+    /// `|K_ii|` of the loaded values, by unknown.
+    diag_abs: Vec<f64>,
     scale: Vec<f64>,
     scaled_norm: f64,
     matrix_norm: f64,
@@ -354,6 +359,14 @@ pub struct SparseSymmetricSolver {
     /// [`MAX_COLLAPSED_REPORTED`]), in elimination order.
     collapsed_unknowns: Vec<usize>,
     stats: LinearSolverStats,
+}
+
+/// What the tree-parallel factorization ([`crate::supernodal`]) keeps from the analysis.
+struct TreeLdlt {
+    tree: SupernodalTree,
+    /// The elimination order: `forward[k]` is the unknown eliminated `k`-th.
+    forward: Vec<usize>,
+    inverse: Vec<usize>,
 }
 
 /// Rows per rayon task in the row-parallel passes over the matrix (norms, residuals).
@@ -520,12 +533,14 @@ impl SparseSymmetricSolver {
             ldlt_symbolic: None,
             ldlt_tree: None,
             ldlt_values: Vec::new(),
+            ldlt_pivots: vec![0.0; n],
             ldlt_factor_buffer: None,
             ldlt_solve_buffer: None,
             lu_symbolic: None,
             lu: NumericLu::new(),
             lu_buffer: None,
             values: committed(pattern.nnz()),
+            diag_abs: vec![0.0; n],
             scale: vec![1.0; n],
             scaled_norm: 0.0,
             matrix_norm: 0.0,
@@ -586,7 +601,11 @@ impl SparseSymmetricSolver {
                             Some(p) => (p.arrays().0.to_vec(), p.arrays().1.to_vec()),
                             None => ((0..n).collect(), (0..n).collect()),
                         };
-                        this.ldlt_tree = Some((tree, forward, inverse));
+                        this.ldlt_tree = Some(TreeLdlt {
+                            tree,
+                            forward,
+                            inverse,
+                        });
                     }
                 }
             }
@@ -669,7 +688,7 @@ impl SparseSymmetricSolver {
             }
         }
         stats.critical_path_flops = match &self.ldlt_tree {
-            Some((tree, ..)) => tree.critical_path_flops,
+            Some(t) => t.tree.critical_path_flops,
             None => stats.flops,
         };
         Some(stats)
@@ -828,10 +847,12 @@ impl SparseSymmetricSolver {
         let (values, diag_pos) = (&self.values, &self.diag_pos);
         self.scale
             .par_iter_mut()
+            .zip(self.diag_abs.par_iter_mut())
             .enumerate()
             .with_min_len(ROWS_PER_TASK)
-            .for_each(|(i, s)| {
+            .for_each(|(i, (s, diag))| {
                 let d = values[diag_pos[i]].abs();
+                *diag = d;
                 *s = if d > 0.0 && d.is_finite() {
                     1.0 / d.sqrt()
                 } else {
@@ -882,15 +903,22 @@ impl SparseSymmetricSolver {
             dynamic_regularization_epsilon: f64::MIN_POSITIVE,
         };
         let result = match &self.ldlt_tree {
-            Some((tree, forward, inverse)) => {
+            Some(t) => {
                 let permuted = PermutedMatrix {
                     row_ptr: &self.row_ptr,
                     col_idx: &self.col_idx,
                     values: &self.values,
-                    forward,
-                    inverse,
+                    forward: &t.forward,
+                    inverse: &t.inverse,
                 };
-                supernodal::factorize(tree, &permuted, &regularization, &mut self.ldlt_values).map_err(|_| ())
+                supernodal::factorize(
+                    &t.tree,
+                    &permuted,
+                    &regularization,
+                    &mut self.ldlt_values,
+                    &mut self.ldlt_pivots,
+                )
+                .map_err(|_| ())
             }
             None => sym
                 .factorize_numeric_ldlt::<f64>(
@@ -926,8 +954,11 @@ impl SparseSymmetricSolver {
                 Ok(())
             }
             Ok(_) => {
-                let mut pivots = vec![0.0; self.n];
+                // The tree-parallel factorization wrote its pivots; faer's are read from
+                // its factor.
+                let pivots = &mut self.ldlt_pivots;
                 match sym.raw() {
+                    _ if self.ldlt_tree.is_some() => {}
                     SymbolicCholeskyRaw::Simplicial(s) => {
                         for (k, p) in pivots.iter_mut().enumerate() {
                             *p = self.ldlt_values[s.col_ptr()[k]];
@@ -950,9 +981,9 @@ impl SparseSymmetricSolver {
                 // The first collapsed pivot in elimination order is the cause; later
                 // ones may be its consequences.
                 let mut first: Option<(usize, f64)> = None;
-                for (k, &d) in pivots.iter().enumerate() {
+                for (k, &d) in self.ldlt_pivots.iter().enumerate() {
                     let i = unknown_of(k);
-                    let diag = self.values[self.diag_pos[i]].abs();
+                    let diag = self.diag_abs[i];
                     let ratio = if diag > 0.0 { d.abs() / diag } else { d.abs() };
                     let collapsed = !d.is_finite() || d.abs() <= f64::MIN_POSITIVE || ratio <= tol;
                     if collapsed && self.collapsed_unknowns.len() < MAX_COLLAPSED_REPORTED {
@@ -1036,11 +1067,11 @@ impl SparseSymmetricSolver {
                     return Err(LinearSolverError::NotFactorized);
                 };
                 // The tree-parallel factor is solved over its tree (subtrees in parallel).
-                if let Some((tree, forward, _)) = &self.ldlt_tree {
+                if let Some(t) = &self.ldlt_tree {
                     let factor = supernodal::Factor {
-                        tree,
+                        tree: &t.tree,
                         values: &self.ldlt_values,
-                        forward,
+                        forward: &t.forward,
                     };
                     factor.solve_in_place(x);
                     return Ok(());

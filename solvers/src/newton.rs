@@ -845,9 +845,6 @@ struct ResidualTest {
     tol_w: f64,
     /// `‖W r‖₂ / s(λ)`.
     rel_r: f64,
-    /// The round-off floor of `‖W r‖₂` and its relative value.
-    floor: f64,
-    rel_floor: f64,
     /// Whether the test holds.
     res_ok: bool,
 }
@@ -989,7 +986,6 @@ impl Ctx<'_, '_> {
             scale = self.internal_scale(u);
         }
         let tol_w = opt.residual_tolerance * scale;
-        let floor = self.round_off_floor(u);
         let res_ok = wr <= tol_w
             || (opt.absolute_residual_tolerance > 0.0 && norm(&self.ws.r) <= opt.absolute_residual_tolerance);
         ResidualTest {
@@ -997,8 +993,6 @@ impl Ctx<'_, '_> {
             scale,
             tol_w,
             rel_r: relative(wr, scale),
-            floor,
-            rel_floor: relative(floor, scale),
             res_ok,
         }
     }
@@ -1082,7 +1076,7 @@ impl Ctx<'_, '_> {
             relative_residual: test.rel_r,
             relative_increment: rel_inc,
             load_scale: test.scale,
-            relative_floor: test.rel_floor,
+            relative_floor: relative(self.round_off_floor(u), test.scale),
             round_off_limited: false,
             residual_met: test.res_ok,
             factorized: false,
@@ -1091,7 +1085,9 @@ impl Ctx<'_, '_> {
     }
 
     /// Round-off floor of `‖W r‖₂`: the internal forces are computed from the absolute
-    /// coordinates, so each equation carries an error of about `ε Σⱼ |Kᵢⱼ| |uⱼ|`.
+    /// coordinates, so each equation carries an error of about `ε Σⱼ |Kᵢⱼ| |uⱼ|`. One pass
+    /// over the tangent, so it is computed only where it is used: for a step's outcome and
+    /// when the residual stagnates.
     fn round_off_floor(&self, u: &[f64]) -> f64 {
         let p = self.system.pattern();
         let (k, w) = (&self.ws.k, &self.scales.w);
@@ -1221,27 +1217,26 @@ impl Ctx<'_, '_> {
                 scale,
                 tol_w,
                 rel_r,
-                floor,
-                rel_floor,
                 res_ok,
             } = self.residual_test(u, lambda);
             it.relative_residual = rel_r;
-            let outcome = |iterations: usize, rel_inc: f64, limited: bool, factorized: bool| StepOutcome {
-                iterations,
-                residual_norm: rnorm,
-                relative_residual: rel_r,
-                relative_increment: rel_inc,
-                load_scale: scale,
-                relative_floor: rel_floor,
-                round_off_limited: limited,
-                residual_met: res_ok,
-                factorized,
-                held_check: false,
-            };
+            let outcome =
+                |iterations: usize, rel_inc: f64, floor: f64, limited: bool, factorized: bool| StepOutcome {
+                    iterations,
+                    residual_norm: rnorm,
+                    relative_residual: rel_r,
+                    relative_increment: rel_inc,
+                    load_scale: scale,
+                    relative_floor: relative(floor, scale),
+                    round_off_limited: limited,
+                    residual_met: res_ok,
+                    factorized,
+                    held_check: false,
+                };
             if opt.convergence == ConvergenceCriterion::Residual && res_ok {
                 finish(&mut it, record);
                 self.progress_iteration(step, k, lambda, rnorm);
-                return Ok(outcome(k, 0.0, false, false));
+                return Ok(outcome(k, 0.0, self.round_off_floor(u), false, false));
             }
             if k == 0 {
                 wr0 = wr;
@@ -1341,14 +1336,26 @@ impl Ctx<'_, '_> {
             if converged {
                 finish(&mut it, record);
                 self.progress_iteration(step, k, lambda, rnorm);
-                return Ok(outcome(k, rel_inc, false, true));
+                return Ok(outcome(k, rel_inc, self.round_off_floor(u), false, true));
             }
             // Round-off: the residual stagnates at (or below) its estimated floor, or the
             // correction is at the rounding level of the coordinates themselves. Neither
-            // can improve with more iterations; the tolerances are not met.
+            // can improve with more iterations; the tolerances are not met. (The floor is
+            // needed only when the residual did not halve, or at the last iteration.)
+            let floor = if (k > 0 && wr > 0.5 * wr_prev) || k == opt.max_iterations {
+                self.round_off_floor(u)
+            } else {
+                f64::NAN
+            };
             let stagnant = wr <= floor && wr > 0.5 * wr_prev;
             let at_rounding = dnorm_w <= 64.0 * f64::EPSILON * wnorm_inv(u, w);
             if (k > 0 && (stagnant || at_rounding)) || (k == opt.max_iterations && wr <= floor) {
+                let floor = if floor.is_nan() {
+                    self.round_off_floor(u)
+                } else {
+                    floor
+                };
+                let rel_floor = relative(floor, scale);
                 finish(&mut it, record);
                 self.progress_iteration(step, k, lambda, rnorm);
                 if !res_ok && (opt.round_off == RoundOffPolicy::Error || rel_r > ROUND_OFF_ACCEPT_LIMIT) {
@@ -1364,7 +1371,7 @@ impl Ctx<'_, '_> {
                         unknowns: Vec::new(),
                     });
                 }
-                return Ok(outcome(k, rel_inc, true, true));
+                return Ok(outcome(k, rel_inc, floor, true, true));
             }
             wr_prev = wr;
             if k == opt.max_iterations {

@@ -13,8 +13,10 @@
 //! Each supernode applies its updates in the same order (ascending `d`) and computes them
 //! with the same dense kernels whatever the number of threads, so the factor is
 //! bit-identical on any thread count: only which thread computes a subtree changes. The
-//! factor has faer's layout (`SupernodalLdltRef`), so the pivot check reads it unchanged;
-//! the solves with it are tree-parallel too (`Factor::solve_in_place`).
+//! factor has faer's layout (`SupernodalLdltRef`); each supernode also writes its pivots
+//! (the diagonal of `D`) to a vector, so the pivot check reads them in order instead of
+//! gathering the diagonals from the 10⁷ factor entries. The solves with the factor are
+//! tree-parallel too (`Factor::solve_in_place`).
 //!
 //! At the top of the tree (the first separators of a nested dissection) there are too few
 //! subtrees to keep the threads busy, while the largest supernodes gather the updates of
@@ -212,77 +214,104 @@ pub(crate) struct PermutedMatrix<'a> {
     pub(crate) inverse: &'a [usize],
 }
 
+/// The part of the factor one task writes: the values of a range of consecutive supernodes
+/// (a subtree in the postorder) and their pivots, the diagonal of `D` by column.
+struct Part<'a> {
+    values: &'a mut [f64],
+    pivots: &'a mut [f64],
+}
+
 /// A zero pivot stopped the dense factorization of a supernode at this (permuted) column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct ZeroPivot(pub(crate) usize);
 
 /// Numeric `LDLᵀ` of `a` into `l_values` (faer's supernodal layout for the analysis the
-/// tree came from), subtrees in parallel on the current rayon pool.
+/// tree came from) and its pivots, the diagonal of `D` by (permuted) column, into `pivots`;
+/// subtrees in parallel on the current rayon pool.
 pub(crate) fn factorize(
     tree: &SupernodalTree,
     a: &PermutedMatrix<'_>,
     regularization: &LdltRegularization<'_, f64>,
     l_values: &mut [f64],
+    pivots: &mut [f64],
 ) -> Result<(), ZeroPivot> {
     // The roots' subtrees are consecutive ranges covering all supernodes.
-    let mut parts = Vec::with_capacity(tree.roots.len());
-    let mut rest = l_values;
-    let mut offset = 0;
-    for &r in &tree.roots {
-        let len = tree.val_ptr[r + 1] - offset;
-        let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
-        parts.push((r, head));
-        rest = tail;
-        offset += len;
-    }
-    parts
+    let whole = Part {
+        values: l_values,
+        pivots,
+    };
+    split_subtrees(tree, &tree.roots, whole, 0, 0)
         .into_par_iter()
         .with_max_len(1)
-        .try_for_each(|(r, values)| factorize_subtree(tree, a, regularization, r, values))
+        .try_for_each(|(r, part)| factorize_subtree(tree, a, regularization, r, part))
 }
 
-/// Factorizes the subtree rooted at `s`, whose values are `values` (the storage of
-/// supernodes `first[s]..=s`).
+/// Splits `part` (the storage of consecutive supernodes, starting at value offset `base`
+/// and column `first_column`) into the parts of the subtrees rooted at `roots`, which
+/// cover it in order.
+fn split_subtrees<'a>(
+    tree: &SupernodalTree,
+    roots: &[usize],
+    part: Part<'a>,
+    base: usize,
+    first_column: usize,
+) -> Vec<(usize, Part<'a>)> {
+    let mut parts = Vec::with_capacity(roots.len());
+    let Part {
+        values: mut rest_values,
+        pivots: mut rest_pivots,
+    } = part;
+    let (mut offset, mut column) = (base, first_column);
+    for &r in roots {
+        let first = tree.first[r];
+        debug_assert_eq!(tree.val_ptr[first], offset, "subtrees are contiguous");
+        debug_assert_eq!(tree.begin[first], column, "subtrees are contiguous");
+        let (values, tail) = std::mem::take(&mut rest_values).split_at_mut(tree.val_ptr[r + 1] - offset);
+        let (pivots, pivots_tail) = std::mem::take(&mut rest_pivots).split_at_mut(tree.end[r] - column);
+        parts.push((r, Part { values, pivots }));
+        rest_values = tail;
+        rest_pivots = pivots_tail;
+        offset = tree.val_ptr[r + 1];
+        column = tree.end[r];
+    }
+    parts
+}
+
+/// Factorizes the subtree rooted at `s`, whose storage is `part` (supernodes
+/// `first[s]..=s`).
 fn factorize_subtree(
     tree: &SupernodalTree,
     a: &PermutedMatrix<'_>,
     regularization: &LdltRegularization<'_, f64>,
     s: usize,
-    values: &mut [f64],
+    part: Part<'_>,
 ) -> Result<(), ZeroPivot> {
-    let base = tree.val_ptr[tree.first[s]];
-    let own_start = tree.val_ptr[s] - base;
-    let (descendants, own) = values.split_at_mut(own_start);
+    let first = tree.first[s];
+    let (base, first_column) = (tree.val_ptr[first], tree.begin[first]);
+    let (descendants, own) = part.values.split_at_mut(tree.val_ptr[s] - base);
+    let (descendant_pivots, own_pivots) = part.pivots.split_at_mut(tree.begin[s] - first_column);
+    let children = Part {
+        values: &mut *descendants,
+        pivots: descendant_pivots,
+    };
+    let parts = split_subtrees(tree, &tree.children[s], children, base, first_column);
     if tree.subtree_flops[s] < SEQUENTIAL_SUBTREE_FLOPS {
-        for &c in &tree.children[s] {
-            let lo = tree.val_ptr[tree.first[c]] - base;
-            let hi = tree.val_ptr[c + 1] - base;
-            factorize_subtree(tree, a, regularization, c, &mut descendants[lo..hi])?;
+        for (c, part) in parts {
+            factorize_subtree(tree, a, regularization, c, part)?;
         }
     } else {
-        let mut parts = Vec::with_capacity(tree.children[s].len());
-        let mut rest = &mut *descendants;
-        let mut offset = 0;
-        for &c in &tree.children[s] {
-            let lo = tree.val_ptr[tree.first[c]] - base;
-            let hi = tree.val_ptr[c + 1] - base;
-            let (gap, tail) = std::mem::take(&mut rest).split_at_mut(lo - offset);
-            debug_assert!(gap.is_empty(), "children's subtrees are contiguous");
-            let (head, tail) = tail.split_at_mut(hi - lo);
-            parts.push((c, head));
-            rest = tail;
-            offset = hi;
-        }
         parts
             .into_par_iter()
             .with_max_len(1)
-            .try_for_each(|(c, v)| factorize_subtree(tree, a, regularization, c, v))?;
+            .try_for_each(|(c, part)| factorize_subtree(tree, a, regularization, c, part))?;
     }
-    factorize_supernode(tree, a, regularization, s, descendants, base, own)
+    factorize_supernode(tree, a, regularization, s, descendants, base, own, own_pivots)
 }
 
 /// Supernode `s` from `A`'s columns and its descendants' updates (`descendants`: the values
-/// of supernodes `first[s]..s`, starting at storage offset `base`).
+/// of supernodes `first[s]..s`, starting at storage offset `base`), into its storage `own`
+/// and its pivots `own_pivots`.
+#[allow(clippy::too_many_arguments)]
 fn factorize_supernode(
     tree: &SupernodalTree,
     a: &PermutedMatrix<'_>,
@@ -291,6 +320,7 @@ fn factorize_supernode(
     descendants: &[f64],
     base: usize,
     own: &mut [f64],
+    own_pivots: &mut [f64],
 ) -> Result<(), ZeroPivot> {
     let (begin, end) = (tree.begin[s], tree.end[s]);
     let pattern = tree.pattern(s);
@@ -384,6 +414,7 @@ fn factorize_supernode(
         faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => ZeroPivot(begin + index),
     })?;
     for j in 0..ncols {
+        own_pivots[j] = top[(j, j)];
         for i in 0..j {
             top[(i, j)] = 0.0;
         }
@@ -412,11 +443,11 @@ struct Columns {
 /// ascending `d`, lower part only. `local` maps a global (permuted) row of `s` to its local
 /// row.
 #[allow(clippy::too_many_arguments)]
-fn apply_updates(
+fn apply_updates<F: Fn(usize) -> usize>(
     tree: &SupernodalTree,
     s: usize,
     cols: &Columns,
-    local: &dyn Fn(usize) -> usize,
+    local: &F,
     descendants: &[f64],
     base: usize,
     own: &mut [f64],
