@@ -1155,6 +1155,11 @@ impl Ctx<'_, '_> {
                 held_check: false,
                 seconds: Timings::default(),
             };
+            let finish = |it: &mut IterationRecord, record: &mut StepRecord| {
+                it.seconds.total = t_iter.elapsed().as_secs_f64();
+                record.seconds.add(&it.seconds);
+                record.records.push(it.clone());
+            };
             let held = &opt.factorization_reuse;
             // Converged by the check with the held factorization, without a new tangent.
             if k > 0
@@ -1168,9 +1173,7 @@ impl Ctx<'_, '_> {
             {
                 if let Some(out) = self.held_check(u, lambda, &mut it)? {
                     record.negative_pivots = self.solver.negative_pivots();
-                    it.seconds.total = t_iter.elapsed().as_secs_f64();
-                    record.seconds.add(&it.seconds);
-                    record.records.push(it.clone());
+                    finish(&mut it, record);
                     self.progress_iteration(step, k, lambda, out.residual_norm);
                     return Ok(out);
                 }
@@ -1201,11 +1204,6 @@ impl Ctx<'_, '_> {
             it.seconds.scatter += timings.scatter_seconds;
             let rnorm = norm(&self.ws.r);
             it.residual_norm = rnorm;
-            let finish = |it: &mut IterationRecord, record: &mut StepRecord| {
-                it.seconds.total = t_iter.elapsed().as_secs_f64();
-                record.seconds.add(&it.seconds);
-                record.records.push(it.clone());
-            };
             if !rnorm.is_finite() {
                 finish(&mut it, record);
                 return Err(fail(SolveErrorKind::NonFinite(format!(
