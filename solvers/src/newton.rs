@@ -800,6 +800,17 @@ struct StepFailure {
     unknowns: Vec<usize>,
 }
 
+impl StepFailure {
+    /// A failure that a smaller load step may avoid, attributed to no unknown.
+    fn retryable(kind: SolveErrorKind) -> Self {
+        Self {
+            kind,
+            fatal: false,
+            unknowns: Vec::new(),
+        }
+    }
+}
+
 pub(crate) fn linear_kind(e: LinearSolverError) -> SolveErrorKind {
     match e {
         LinearSolverError::SingularTangent { .. } => SolveErrorKind::SingularTangent(e.to_string()),
@@ -1028,11 +1039,7 @@ impl Ctx<'_, '_> {
         let assembled = self.system.residual(u, lambda, &mut self.ws.r);
         it.seconds.element += t.elapsed().as_secs_f64();
         if let Err(e) = assembled {
-            return Err(StepFailure {
-                kind: SolveErrorKind::Element(e.message),
-                fatal: false,
-                unknowns: Vec::new(),
-            });
+            return Err(StepFailure::retryable(SolveErrorKind::Element(e.message)));
         }
         let rnorm = norm(&self.ws.r);
         if !rnorm.is_finite() {
@@ -1128,11 +1135,7 @@ impl Ctx<'_, '_> {
         // meets it one iteration later; one that stagnates at round-off would fail each
         // time, and each try costs a residual assembly).
         let mut held_check_failures = 0;
-        let fail = |kind: SolveErrorKind| StepFailure {
-            kind,
-            fatal: false,
-            unknowns: Vec::new(),
-        };
+        let fail = StepFailure::retryable;
         for k in 0..=opt.max_iterations {
             if self.cancelled() {
                 return Err(StepFailure {
